@@ -1,0 +1,34 @@
+# walker: two commands do all set-up on a fresh machine, `make demo` and `make test`.
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+export LP_NUM_THREADS ?= 1
+
+.PHONY: install test demo bench lint clean
+
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --upgrade pip
+	$(PY) -m pip install -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+demo: $(STAMP)
+	$(PY) -m walker lipm fig2 --out results/paper
+	$(PY) -m walker lipm fig3 --out results/paper
+
+bench: $(STAMP)
+	$(PY) -m walker.bench --out results/bench.md
+
+lint: $(STAMP)
+	$(PY) -m ruff check walker tests experiments
+	$(PY) -m ruff format --check walker tests
+	$(PY) -m mypy walker
+
+clean:
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

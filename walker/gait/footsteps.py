@@ -1,0 +1,106 @@
+"""Footsteps and footstep plans: the contract between planners, balance strategies and the reference ZMP.
+
+Timing convention. Footstep ``i`` is the *support* foot from ``t_begin`` to ``t_end``. Its support starts with a
+double support of length ``double_support`` in which the ZMP moves from the previous footstep onto this one; the
+rest is single support on this foot, during which the other foot swings to footstep ``i + 1``, which lands at
+``t_end`` (= its ``t_begin``). The first two footsteps of a plan are the feet where the robot stands.
+
+Positions are those of the sole frame: the ankle projected onto the ground, world frame, x forward, y left.
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, replace
+from typing import Literal
+
+from walker.errors import ConfigError, check_finite
+
+Side = Literal["left", "right"]
+SIDES: tuple[Side, Side] = ("left", "right")
+
+
+def other_side(side: Side) -> Side:
+    return "right" if side == "left" else "left"
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """One planned foot placement and the time it carries the robot."""
+
+    side: Side
+    x: float  # [m] sole-frame origin, world
+    y: float  # [m]
+    yaw: float  # [rad] about world z
+    t_begin: float  # [s] weight transfer onto this foot starts
+    t_end: float  # [s] this foot stops being the support (next footstep lands)
+    double_support: float = 0.0  # [s] length of the weight transfer at the start of the support
+
+    def __post_init__(self) -> None:
+        if self.side not in SIDES:
+            raise ConfigError(f"Footstep.side = {self.side!r}; valid choices: 'left', 'right'")
+        for name in ("x", "y", "yaw", "t_begin", "t_end", "double_support"):
+            check_finite(f"Footstep.{name}", getattr(self, name))
+        if self.t_end < self.t_begin:
+            raise ConfigError(f"Footstep.t_end = {self.t_end} s is before t_begin = {self.t_begin} s")
+        if not 0.0 <= self.double_support <= self.t_end - self.t_begin:
+            raise ConfigError(
+                f"Footstep.double_support = {self.double_support} s; valid range is "
+                f"[0, {self.t_end - self.t_begin:g}] s (the support duration)")
+
+    @property
+    def t_single(self) -> float:
+        """[s] start of the single support on this foot (the other foot lifts off)."""
+        return self.t_begin + self.double_support
+
+    def moved(self, dx: float = 0.0, dy: float = 0.0) -> Footstep:
+        return replace(self, x=self.x + dx, y=self.y + dy)
+
+
+@dataclass(frozen=True)
+class FootstepPlan:
+    """An ordered, time-contiguous sequence of footsteps (sides alternate)."""
+
+    steps: tuple[Footstep, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.steps) < 2:
+            raise ConfigError(f"FootstepPlan needs at least the two standing feet, got {len(self.steps)} footsteps")
+        for i in range(1, len(self.steps)):
+            a, b = self.steps[i - 1], self.steps[i]
+            if abs(b.t_begin - a.t_end) > 1e-9:
+                raise ConfigError(
+                    f"FootstepPlan: footstep {i} begins at {b.t_begin:g} s but footstep {i - 1} ends at {a.t_end:g} s")
+
+    @classmethod
+    def of(cls, steps: Sequence[Footstep]) -> FootstepPlan:
+        return cls(tuple(steps))
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def __iter__(self) -> Iterator[Footstep]:
+        return iter(self.steps)
+
+    def __getitem__(self, i: int) -> Footstep:
+        return self.steps[i]
+
+    @property
+    def t_start(self) -> float:
+        return self.steps[0].t_begin
+
+    @property
+    def t_final(self) -> float:
+        return self.steps[-1].t_end
+
+    def index_at(self, t: float) -> int:
+        """Index of the support footstep at time ``t`` (clamped to the plan)."""
+        ends = [s.t_end for s in self.steps]
+        return min(bisect.bisect_right(ends, t), len(self.steps) - 1)
+
+    def shifted(self, from_index: int, dx: float, dy: float) -> FootstepPlan:
+        """The plan with every footstep from ``from_index`` on moved by (dx, dy) (a lunge, paper eqs. 17-19)."""
+        if not 0 <= from_index < len(self.steps):
+            raise ConfigError(f"FootstepPlan.shifted: from_index = {from_index}; valid range is [0, {len(self.steps) - 1}]")
+        return FootstepPlan(self.steps[:from_index] + tuple(s.moved(dx, dy) for s in self.steps[from_index:]))
