@@ -1,0 +1,40 @@
+"""The small interface between a simulator (or a robot) and the walker.
+
+A simulator fills a :class:`SensorRecord` every control tick and applies the :class:`JointCommand` it gets back.
+Nothing here knows about MuJoCo, so the same walker can drive another simulator or a real Nao.
+
+Conventions: world frame x forward, y left, z up; quaternions (w, x, y, z); joints in the order of
+``joint_names``; FSR values in newtons in the order FL, FR, RL, RR (front/rear, left/right of each foot).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+FSR_ORDER: tuple[str, str, str, str] = ("FL", "FR", "RL", "RR")
+
+
+@dataclass(frozen=True)
+class SensorRecord:
+    """What the robot's sensors read at time ``t`` (possibly delayed and noisy)."""
+
+    t: float  # [s]
+    joint_names: tuple[str, ...]
+    q: np.ndarray  # [rad] joint encoder angles, (n,)
+    dq: np.ndarray  # [rad/s] joint velocities, (n,)
+    imu_quat: np.ndarray  # (4,) torso orientation in the world, (w, x, y, z)
+    imu_gyro: np.ndarray  # [rad/s] (3,) angular velocity in the IMU frame
+    imu_acc: np.ndarray  # [m/s^2] (3,) specific force in the IMU frame
+    fsr_left: np.ndarray  # [N] (4,) left-foot FSRs, FSR_ORDER
+    fsr_right: np.ndarray  # [N] (4,) right-foot FSRs, FSR_ORDER
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """Servo position targets for the named joints."""
+
+    joint_names: tuple[str, ...]
+    q_target: np.ndarray  # [rad] (n,)
+    info: dict[str, float] = field(default_factory=dict)  # controller signals worth logging (zmp_ref_x, ...)
