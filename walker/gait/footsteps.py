@@ -102,5 +102,6 @@ class FootstepPlan:
     def shifted(self, from_index: int, dx: float, dy: float) -> FootstepPlan:
         """The plan with every footstep from ``from_index`` on moved by (dx, dy) (a lunge, paper eqs. 17-19)."""
         if not 0 <= from_index < len(self.steps):
-            raise ConfigError(f"FootstepPlan.shifted: from_index = {from_index}; valid range is [0, {len(self.steps) - 1}]")
+            raise ConfigError(
+                f"FootstepPlan.shifted: from_index = {from_index}; valid range is [0, {len(self.steps) - 1}]")
         return FootstepPlan(self.steps[:from_index] + tuple(s.moved(dx, dy) for s in self.steps[from_index:]))

@@ -1,0 +1,196 @@
+"""Simulator side on a tiny biped: sensors, truth, delay and noise, pushes, falls, divergence, the closed loop."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from walker.errors import ConfigError, ModelError
+from walker.interfaces import JointCommand, SensorRecord
+from walker.sim.closed_loop import LoopConfig, run_closed_loop
+from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
+from walker.sim.mujoco_sensors import MujocoSensors
+from walker.sim.push import Push, PushInjector
+from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
+
+G = 9.81
+TINY_FALL = FallCriteria(min_torso_height=0.02)  # the tiny biped torso stands 0.05 m high
+
+
+class Hold:
+    """Holds every joint at zero and remembers what it saw."""
+
+    def __init__(self, names=("LAnkleRoll", "RAnkleRoll")):
+        self.names = tuple(names)
+        self.seen: list[SensorRecord] = []
+
+    def step(self, record: SensorRecord) -> JointCommand:
+        self.seen.append(record)
+        return JointCommand(self.names, np.zeros(len(self.names)), {"seen_t": record.t})
+
+
+def _settled(model, seconds=1.0):
+    data = mujoco.MjData(model)
+    for _ in range(int(seconds / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    mujoco.mj_step1(model, data)
+    return data
+
+
+def test_standing_sensors_read_weight_and_truth_cop(tiny_model):
+    data = _settled(tiny_model)
+    s = MujocoSensors(tiny_model)
+    rec, truth = s.read(data), s.truth(data)
+    mg = tiny_model.body_subtreemass[1] * G
+    assert rec.fsr_left.sum() + rec.fsr_right.sum() == pytest.approx(mg, rel=1e-6)
+    assert truth.foot_force.sum() == pytest.approx(mg, rel=1e-6)
+    # symmetric stance: the true CoP lies under the CoM, midway between the feet
+    assert np.allclose(truth.zmp, truth.com[:2], atol=1e-6)
+    assert np.allclose(truth.foot_cop[:, 1], [0.05, -0.05], atol=1e-5)
+    assert rec.joint_names == ("LAnkleRoll", "RAnkleRoll")
+    assert np.allclose(rec.q, data.qpos[7:9]) and np.allclose(rec.imu_acc, [0, 0, G], atol=1e-6)
+
+
+def test_missing_sensor_names_the_sensor():
+    xml = "<mujoco><worldbody><body name='torso'><freejoint/><geom size='0.1'/><body>" \
+          "<joint name='J' type='hinge'/><geom size='0.05'/></body></body></worldbody></mujoco>"
+    with pytest.raises(ModelError, match="no sensor named 'J_pos'"):
+        MujocoSensors(mujoco.MjModel.from_xml_string(xml))
+
+
+def _record(t: float) -> SensorRecord:
+    return SensorRecord(t, ("A",), np.array([0.1]), np.zeros(1), np.array([1.0, 0, 0, 0]), np.zeros(3),
+                        np.array([0, 0, G]), np.full(4, 5.0), np.full(4, 5.0))
+
+
+def test_delay_returns_the_record_from_n_frames_ago():
+    sensors = DelayedNoisySensors(SensorModel.ideal(delay_frames=3), seed=0)
+    seen = [sensors.push(_record(0.01 * k)).t for k in range(6)]
+    assert seen == pytest.approx([0.0, 0.0, 0.0, 0.0, 0.01, 0.02])
+
+
+def test_noise_is_seeded_and_physical():
+    model = SensorModel(delay_frames=0, joint_noise=0.01, fsr_noise=1.0)
+    a = [DelayedNoisySensors(model, seed=7).push(_record(0.0)) for _ in range(2)]
+    b = DelayedNoisySensors(model, seed=8).push(_record(0.0))
+    assert np.array_equal(a[0].q, a[1].q) and np.array_equal(a[0].fsr_left, a[1].fsr_left)
+    assert not np.array_equal(a[0].q, b.q)
+    assert np.linalg.norm(a[0].imu_quat) == pytest.approx(1.0)
+    assert np.all(a[0].fsr_left >= 0)
+    res = np.deg2rad(0.1)
+    assert np.allclose(a[0].q / res, np.round(a[0].q / res))
+
+
+def test_sensor_model_rejects_bad_values():
+    with pytest.raises(ConfigError, match=r"sensors.delay_frames = -1 .*valid range is \[0, 50\]"):
+        SensorModel(delay_frames=-1)
+    with pytest.raises(ConfigError, match="must be an integer"):
+        SensorModel(delay_frames=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="sensors.fsr_noise"):
+        SensorModel(fsr_noise=-0.1)
+
+
+def test_push_delivers_exactly_its_impulse_and_torque():
+    xml = """<mujoco><option gravity="0 0 0" timestep="0.002" integrator="implicitfast"/><worldbody>
+      <body name="box"><freejoint/><geom type="box" size="0.1 0.1 0.1" mass="2"/></body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    push = Push(force=100.0, direction=90.0, duration=0.01, t_start=0.004, body="box", point=(0.0, 0.0, 0.1))
+    inj = PushInjector(model, [push])
+    for _ in range(20):
+        inj.apply(data)
+        mujoco.mj_step(model, data)
+    assert push.impulse == pytest.approx(1.0)
+    # linear momentum m v equals the impulse, along +y (90 deg = left)
+    assert data.qvel[:3] * 2.0 == pytest.approx([0.0, 1.0, 0.0], abs=1e-9)
+    # a push 0.1 m above the CoM spins the box about -x: angular impulse r x J = (0,0,0.1) x (0,1,0) = (-0.1,0,0)
+    inertia = model.body_inertia[1]
+    # (to 1e-3: the lever arm turns with the box during the 10 ms push)
+    assert data.qvel[3] * inertia[0] == pytest.approx(-0.1, rel=1e-3)
+    assert np.all(data.xfrc_applied == 0.0)
+
+
+def test_push_validation_and_unknown_body(tiny_model):
+    with pytest.raises(ConfigError, match=r"push.duration = -0.1 s is out of range; valid range is \(0, 10\] s"):
+        Push(force=10, direction=0, duration=-0.1, t_start=1)
+    with pytest.raises(ConfigError, match="push.direction must be a number, got 'left'"):
+        Push(force=10, direction="left", duration=0.1, t_start=1)  # type: ignore[arg-type]
+    with pytest.raises(ModelError, match="push.body = 'pelvis' is not a body of the model; valid bodies: torso"):
+        PushInjector(tiny_model, [Push(force=10, direction=0, duration=0.1, t_start=1, body="pelvis")])
+
+
+def test_closed_loop_delay_timing_and_log(tiny_model):
+    data = mujoco.MjData(tiny_model)
+    ctrl = Hold()
+    res = run_closed_loop(tiny_model, data, ctrl, config=LoopConfig(duration=0.5),
+                          sensor_model=SensorModel.ideal(delay_frames=3), seed=0, fall=TINY_FALL)
+    assert res.status == "ok" and len(res.columns["t"]) == 50
+    t = res.columns["t"]
+    assert np.allclose(np.diff(t), 0.01)
+    # the controller at tick k saw the sensors of tick k - 3
+    assert np.allclose(res.columns["seen_t"][3:], t[:-3])
+    for key in ("zmp_true_x", "com_true_z", "foot_left_y", "push_fx"):
+        assert key in res.columns
+
+
+def test_closed_loop_is_deterministic(tiny_model):
+    logs = []
+    for _ in range(2):
+        data = mujoco.MjData(tiny_model)
+        res = run_closed_loop(tiny_model, data, Hold(), config=LoopConfig(duration=0.3),
+                              sensor_model=SensorModel(), seed=3,
+                              pushes=(Push(force=20, direction=45, duration=0.05, t_start=0.1),), fall=TINY_FALL)
+        logs.append(res.columns)
+    assert all(np.array_equal(logs[0][k], logs[1][k], equal_nan=True) for k in logs[0])
+
+
+def test_fall_is_detected_and_named(tiny_model):
+    data = mujoco.MjData(tiny_model)
+    res = run_closed_loop(tiny_model, data, Hold(), config=LoopConfig(duration=3.0),
+                          sensor_model=SensorModel.ideal(), seed=0,
+                          pushes=(Push(force=300, direction=0, duration=0.05, t_start=0.2, point=(0, 0, 0.1)),),
+                          fall=TINY_FALL)
+    assert res.status == "fell", res.reason
+    assert "torso_box" in res.reason or "tilt" in res.reason or "height" in res.reason
+    assert res.t_end < 3.0
+
+
+def test_fall_criteria_body_contact(tiny_model):
+    data = mujoco.MjData(tiny_model)
+    data.qpos[3:7] = [np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0]  # on its side
+    mujoco.mj_forward(tiny_model, data)
+    det = FallDetector(tiny_model, FallCriteria(min_torso_height=0.0, max_tilt=np.pi))
+    for _ in range(200):
+        mujoco.mj_step(tiny_model, data)
+    assert det.check(data) == "body 'torso' touched the floor"
+
+
+def test_divergence_is_detected(tiny_model):
+    data = mujoco.MjData(tiny_model)
+    mon = DivergenceMonitor(data)
+    mujoco.mj_step(tiny_model, data)
+    assert mon.check(data) is None
+    data.qvel[:] = 1e12
+    mujoco.mj_step(tiny_model, data)
+    assert "BADQVEL" in (mon.check(data) or "") or "backwards" in (mon.check(data) or "")
+
+
+def test_nan_command_ends_the_run_as_diverged(tiny_model):
+    class NaNController(Hold):
+        def step(self, record):
+            cmd = super().step(record)
+            return dataclasses.replace(cmd, q_target=np.array([np.nan, 0.0])) if record.t > 0.1 else cmd
+
+    res = run_closed_loop(tiny_model, mujoco.MjData(tiny_model), NaNController(), config=LoopConfig(duration=1.0),
+                          sensor_model=SensorModel.ideal(), seed=0, fall=TINY_FALL)
+    assert res.status == "diverged" and "['LAnkleRoll']" in res.reason
+
+
+def test_loop_config_validation():
+    with pytest.raises(ConfigError, match="whole multiple"):
+        LoopConfig(physics_dt=0.003, control_dt=0.01)
+    with pytest.raises(ConfigError, match=r"sim.physics_dt = 0.02 s is out of range"):
+        LoopConfig(physics_dt=0.02)

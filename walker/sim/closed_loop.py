@@ -1,0 +1,169 @@
+"""The closed loop: MuJoCo physics at ``physics_dt``, a controller at ``control_dt``, sensors in, servo targets out.
+
+Each physics step is split into ``mj_step1`` (positions, velocities, sensors at ``data.time``) and ``mj_step2``
+(forces, integration), so on a control tick the controller sees sensors that describe the current time and its
+targets act from this very step on. The controller only ever sees :class:`~walker.interfaces.SensorRecord` values
+passed through a :class:`~walker.sim.sensor_model.DelayedNoisySensors`; ground truth goes to the log.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import mujoco
+import numpy as np
+
+from walker.errors import ConfigError, ModelError, check_range
+from walker.interfaces import JointCommand, SensorRecord
+from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
+from walker.sim.mujoco_sensors import MujocoSensors
+from walker.sim.push import Push, PushInjector
+from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
+
+
+class Controller(Protocol):
+    """Anything that turns a sensor record into servo targets, once per control tick."""
+
+    def step(self, record: SensorRecord) -> JointCommand: ...
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    physics_dt: float = 0.002  # [s] MuJoCo timestep (implicitfast is stable at 1-10 ms)
+    control_dt: float = 0.01  # [s] controller period (Nao DCM: 10 ms)
+    duration: float = 10.0  # [s]
+
+    def __post_init__(self) -> None:
+        check_range("sim.physics_dt", self.physics_dt, 0.0005, 0.005, unit="s")
+        check_range("sim.control_dt", self.control_dt, self.physics_dt, 0.05, unit="s")
+        check_range("sim.duration", self.duration, 0.0, 3600.0, lo_open=True, unit="s")
+        ratio = self.control_dt / self.physics_dt
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError(f"sim.control_dt = {self.control_dt} s must be a whole multiple of "
+                              f"sim.physics_dt = {self.physics_dt} s")
+
+    @property
+    def substeps(self) -> int:
+        return round(self.control_dt / self.physics_dt)
+
+    @property
+    def ticks(self) -> int:
+        return math.floor(self.duration / self.control_dt + 1e-9)
+
+
+@dataclass
+class LoopResult:
+    status: str  # "ok", "fell" or "diverged"
+    reason: str  # why the run ended early ("" when it ran to the end)
+    t_end: float  # [s]
+    columns: dict[str, np.ndarray] = field(default_factory=dict)  # one value per control tick
+
+
+class _Recorder:
+    """Preallocated per-tick columns; controller ``info`` keys become columns on the first tick."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.i = 0
+        self.cols: dict[str, np.ndarray] = {}
+
+    def add(self, values: dict[str, float]) -> None:
+        if self.i == 0:
+            self.cols = {k: np.full(self.n, np.nan) for k in values}
+        for k, v in values.items():
+            col = self.cols.get(k)
+            if col is None:  # a signal that appeared later: NaN before it
+                col = self.cols[k] = np.full(self.n, np.nan)
+            col[self.i] = v
+        self.i += 1
+
+    def finish(self) -> dict[str, np.ndarray]:
+        return {k: v[: self.i].copy() for k, v in self.cols.items()}
+
+
+def _actuator_map(model: mujoco.MjModel, joint_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """For each joint-driven actuator: its id and the index of its joint in ``joint_names``."""
+    index = {n: i for i, n in enumerate(joint_names)}
+    act_ids, cmd_idx = [], []
+    for a in range(model.nu):
+        if int(model.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT):
+            continue
+        jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.actuator_trnid[a, 0]))
+        if jname not in index:
+            raise ModelError(f"actuator on joint {jname!r} has no target in the controller's command "
+                             f"(commanded joints: {', '.join(joint_names)})")
+        act_ids.append(a)
+        cmd_idx.append(index[jname])
+    return np.array(act_ids, dtype=int), np.array(cmd_idx, dtype=int)
+
+
+def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller, *,
+                    config: LoopConfig, sensor_model: SensorModel, seed: int,
+                    pushes: tuple[Push, ...] = (), fall: FallCriteria | None = None,
+                    progress: Callable[[int], None] | None = None) -> LoopResult:
+    """Run ``controller`` on the model from the state in ``data`` for ``config.duration`` seconds.
+
+    The run ends early, with status ``fell`` or ``diverged`` and a reason, instead of raising: a sweep must record
+    the outcome and go on.
+    """
+    if abs(model.opt.timestep - config.physics_dt) > 1e-12:
+        model.opt.timestep = config.physics_dt
+    sensors = MujocoSensors(model)
+    delayed = DelayedNoisySensors(sensor_model, seed)
+    injector = PushInjector(model, pushes)
+    falls = FallDetector(model, fall or FallCriteria())
+    divergence = DivergenceMonitor(data)
+    rec = _Recorder(config.ticks)
+    l_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "l_sole")
+    r_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "r_sole")
+    act_map: tuple[np.ndarray, np.ndarray] | None = None
+    status, reason = "ok", ""
+    push_f = np.zeros(2)
+    t_good = float(data.time)
+    for tick in range(config.ticks):
+        for sub in range(config.substeps):
+            mujoco.mj_step1(model, data)
+            if sub == 0:
+                exact = sensors.read(data)
+                command = controller.step(delayed.push(exact))
+                if not np.all(np.isfinite(command.q_target)):
+                    bad = [n for n, v in zip(command.joint_names, command.q_target, strict=True)
+                           if not np.isfinite(v)]
+                    status = "diverged"
+                    reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
+                    break
+                if act_map is None:
+                    act_map = _actuator_map(model, command.joint_names)
+                data.ctrl[act_map[0]] = command.q_target[act_map[1]]
+                truth = sensors.truth(data)
+                row = {"t": float(data.time),
+                       "com_true_x": truth.com[0], "com_true_y": truth.com[1], "com_true_z": truth.com[2],
+                       "zmp_true_x": truth.zmp[0], "zmp_true_y": truth.zmp[1],
+                       "force_left": truth.foot_force[0], "force_right": truth.foot_force[1]}
+                if l_sole >= 0 and r_sole >= 0:
+                    for key, sid in (("left", l_sole), ("right", r_sole)):
+                        p = data.site_xpos[sid]
+                        row[f"foot_{key}_x"], row[f"foot_{key}_y"], row[f"foot_{key}_z"] = p[0], p[1], p[2]
+            push_f = injector.apply(data)
+            if sub == 0:
+                row["push_fx"], row["push_fy"] = push_f[0], push_f[1]
+                row.update(command.info)
+                rec.add(row)
+            mujoco.mj_step2(model, data)
+            problem = divergence.check(data)
+            if problem:
+                status, reason = "diverged", problem
+                break
+            t_good = float(data.time)
+        if status != "ok":
+            break
+        problem = falls.check(data)
+        if problem:
+            status, reason = "fell", problem
+            break
+        if progress is not None:
+            progress(tick)
+    return LoopResult(status=status, reason=reason, t_end=t_good, columns=rec.finish())

@@ -1,0 +1,107 @@
+"""Watching a run: falls (torso low or tilted, a non-foot body on the floor) and numerical divergence.
+
+MuJoCo does not raise on divergence: by default it resets the state to ``qpos0`` and moves ``time`` back, and
+counts the event in ``data.warning``. So a NaN check alone misses it; :class:`DivergenceMonitor` watches the sticky
+BADQPOS/BADQVEL/BADQACC counters and that time keeps increasing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from walker.errors import ModelError, check_range
+
+_BAD_WARNINGS = {
+    "BADQPOS": mujoco.mjtWarning.mjWARN_BADQPOS,
+    "BADQVEL": mujoco.mjtWarning.mjWARN_BADQVEL,
+    "BADQACC": mujoco.mjtWarning.mjWARN_BADQACC,
+}
+
+
+class DivergenceMonitor:
+    """Reports the first sign that the simulation diverged, as a short reason string."""
+
+    def __init__(self, data: mujoco.MjData) -> None:
+        self._counts = {k: int(data.warning[w].number) for k, w in _BAD_WARNINGS.items()}
+        self._last_time = float(data.time)
+
+    def check(self, data: mujoco.MjData) -> str | None:
+        for name, w in _BAD_WARNINGS.items():
+            if int(data.warning[w].number) > self._counts[name]:
+                return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
+        if data.time <= self._last_time:
+            return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {data.time:.4f} s)"
+        self._last_time = float(data.time)
+        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            return f"NaN or inf in the state at t = {data.time:.4f} s"
+        return None
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """When a run counts as fallen."""
+
+    min_torso_height: float = 0.20  # [m] torso origin above the floor (stands at ~0.31 m)
+    max_tilt: float = np.deg2rad(45.0)  # [rad] angle between torso z axis and world z
+    non_foot_contact: bool = True  # any body other than the feet touching the floor
+
+    def __post_init__(self) -> None:
+        check_range("fall.min_torso_height", self.min_torso_height, 0.0, 1.0, unit="m")
+        check_range("fall.max_tilt", self.max_tilt, 0.0, np.pi, lo_open=True, unit="rad")
+
+
+class FallDetector:
+    """Classifies the robot as fallen; the reason names the criterion that fired."""
+
+    def __init__(self, model: mujoco.MjModel, criteria: FallCriteria, *, torso: str = "torso",
+                 feet: tuple[str, ...] = ("l_foot", "r_foot"), floor: str = "floor") -> None:
+        self.criteria = criteria
+        self._torso = _body_id(model, torso)
+        fid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, floor)
+        if fid < 0:
+            raise ModelError(f"the scene has no geom named {floor!r} (the floor)")
+        self._floor = fid
+        foot_ids = {_body_id(model, f) for f in feet}
+        # every geom whose body belongs to a foot subtree is allowed to touch the floor
+        allowed = np.zeros(model.ngeom, dtype=bool)
+        for g in range(model.ngeom):
+            b = int(model.geom_bodyid[g])
+            while b > 0:
+                if b in foot_ids:
+                    allowed[g] = True
+                    break
+                b = int(model.body_parentid[b])
+        self._allowed = allowed
+        self._model = model
+
+    def check(self, data: mujoco.MjData) -> str | None:
+        c = self.criteria
+        height = float(data.xpos[self._torso, 2])
+        if height < c.min_torso_height:
+            return f"torso height {height:.3f} m below {c.min_torso_height:.3f} m"
+        zz = float(np.clip(data.xmat[self._torso, 8], -1.0, 1.0))
+        tilt = float(np.arccos(zz))
+        if tilt > c.max_tilt:
+            return f"torso tilt {np.rad2deg(tilt):.1f} deg above {np.rad2deg(c.max_tilt):.1f} deg"
+        if c.non_foot_contact:
+            for i in range(data.ncon):
+                con = data.contact[i]
+                g1, g2 = int(con.geom1), int(con.geom2)
+                if self._floor in (g1, g2):
+                    other = g2 if g1 == self._floor else g1
+                    if not self._allowed[other]:
+                        body = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY,
+                                                 int(self._model.geom_bodyid[other]))
+                        return f"body {body!r} touched the floor"
+        return None
+
+
+def _body_id(model: mujoco.MjModel, name: str) -> int:
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    if bid < 0:
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, i) for i in range(1, model.nbody)]
+        raise ModelError(f"the model has no body named {name!r}; bodies: {names}")
+    return bid

@@ -1,0 +1,101 @@
+"""What the robot's sensors add to the truth: delay, noise, quantisation (simulator side, numpy only).
+
+On the Nao the sensor values reach the walking engine about three control frames late (30 ms at 100 Hz); the
+encoders resolve 0.1 deg; FSRs are noisy at the 0.1 N level. :class:`SensorModel` holds those numbers and
+:class:`DelayedNoisySensors` applies them to exact :class:`~walker.interfaces.SensorRecord` values, deterministically
+for a seed.
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from walker.errors import ConfigError, check_range
+from walker.interfaces import SensorRecord
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """Delay and noise of the simulated sensors. All noise is zero-mean Gaussian, seeded per run."""
+
+    delay_frames: int = 3  # [control frames] age of the data the controller sees (Nao: 3 frames)
+    joint_noise: float = 0.0  # [rad] std of the encoder noise
+    joint_resolution: float = np.deg2rad(0.1)  # [rad] encoder quantisation step (0 = none)
+    gyro_noise: float = 0.005  # [rad/s] std
+    acc_noise: float = 0.02  # [m/s^2] std
+    orientation_noise: float = 0.002  # [rad] std of a small random rotation applied to the IMU orientation
+    fsr_noise: float = 0.05  # [N] std per FSR; readings are clipped at 0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.delay_frames, bool) or not isinstance(self.delay_frames, int | np.integer):
+            raise ConfigError(f"sensors.delay_frames = {self.delay_frames!r} must be an integer in [0, 50] frames")
+        check_range("sensors.delay_frames", self.delay_frames, 0, 50, unit="frames")
+        for name in ("joint_noise", "joint_resolution", "gyro_noise", "acc_noise", "orientation_noise", "fsr_noise"):
+            check_range(f"sensors.{name}", getattr(self, name), 0.0, 1.0)
+
+    @classmethod
+    def ideal(cls, delay_frames: int = 0) -> SensorModel:
+        """Exact sensors, optionally delayed."""
+        return cls(delay_frames=delay_frames, joint_noise=0.0, joint_resolution=0.0, gyro_noise=0.0,
+                   acc_noise=0.0, orientation_noise=0.0, fsr_noise=0.0)
+
+
+def _small_rotation_quat(rng: np.random.Generator, std: float) -> np.ndarray:
+    v = rng.normal(0.0, std, 3)
+    angle = float(np.linalg.norm(v))
+    if angle == 0.0:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    axis = v / angle
+    return np.concatenate(([np.cos(angle / 2)], np.sin(angle / 2) * axis))
+
+
+def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of (w, x, y, z) quaternions."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return np.array([
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    ])
+
+
+class DelayedNoisySensors:
+    """Applies a :class:`SensorModel` to a stream of exact records, one per control frame.
+
+    ``push(exact)`` returns the record the controller sees at this frame: the noisy version of the record from
+    ``delay_frames`` frames ago (the oldest one available during the first frames). Noise is drawn when a record
+    enters the buffer, so the sequence depends only on the seed and the records.
+    """
+
+    def __init__(self, model: SensorModel, seed: int) -> None:
+        self.model = model
+        self._rng = np.random.default_rng(seed)
+        self._buffer: collections.deque[SensorRecord] = collections.deque(maxlen=int(model.delay_frames) + 1)
+
+    def push(self, exact: SensorRecord) -> SensorRecord:
+        self._buffer.append(self._corrupt(exact))
+        return self._buffer[0]
+
+    def _corrupt(self, r: SensorRecord) -> SensorRecord:
+        m, rng = self.model, self._rng
+        q = r.q + rng.normal(0.0, m.joint_noise, r.q.shape) if m.joint_noise else r.q.copy()
+        if m.joint_resolution:
+            q = np.round(q / m.joint_resolution) * m.joint_resolution
+        quat = r.imu_quat
+        if m.orientation_noise:
+            quat = quat_mul(quat, _small_rotation_quat(rng, m.orientation_noise))
+        return dataclasses.replace(
+            r,
+            q=q,
+            imu_quat=quat,
+            imu_gyro=r.imu_gyro + rng.normal(0.0, m.gyro_noise, 3),
+            imu_acc=r.imu_acc + rng.normal(0.0, m.acc_noise, 3),
+            fsr_left=np.maximum(r.fsr_left + rng.normal(0.0, m.fsr_noise, 4), 0.0),
+            fsr_right=np.maximum(r.fsr_right + rng.normal(0.0, m.fsr_noise, 4), 0.0),
+        )
