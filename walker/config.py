@@ -1,0 +1,135 @@
+"""Nested frozen dataclasses <-> plain tables (TOML, JSON, sweep parameters), validated.
+
+A scenario is a tree of frozen dataclasses, each validating its own fields in ``__post_init__``. This module
+builds such a tree from nested mappings (rejecting unknown keys and listing the valid ones), flattens it to dotted
+names (``push.force``) for sweeps and logs, and applies dotted overrides. Values are coerced to the field's
+declared scalar type only where that is lossless (an int given for a float field); anything else is passed to the
+dataclass, whose validation names the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from walker.errors import ConfigError, check_keys
+
+T = TypeVar("T")
+
+
+def _is_dataclass_type(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _field_types(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _coerce(where: str, tp: Any, value: Any) -> Any:
+    if _is_dataclass_type(tp):
+        if isinstance(value, tp):
+            return value
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{where} must be a table of {', '.join(f.name for f in dataclasses.fields(tp))}, "
+                              f"got {value!r}")
+        return from_dict(tp, value, where=where)
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None:
+            return None
+        if len(args) == 1:
+            return _coerce(where, args[0], value)
+        return value
+    if tp is float and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if origin is tuple and isinstance(value, list | tuple):
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(f"{where}[{i}]", args[0], v) for i, v in enumerate(value))
+        if len(args) == len(value):
+            return tuple(_coerce(f"{where}[{i}]", a, v) for i, (a, v) in enumerate(zip(args, value, strict=True)))
+        raise ConfigError(f"{where} must have {len(args)} entries, got {len(value)}: {value!r}")
+    return value
+
+
+def from_dict(cls: type[T], table: Mapping[str, Any], *, where: str = "") -> T:
+    """Build dataclass ``cls`` from ``table``; unknown keys are rejected naming the valid ones."""
+    name = where or cls.__name__
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    check_keys(f"[{name}]", table.keys(), fields.keys())
+    hints = _field_types(cls)
+    kwargs = {k: _coerce(f"{where + '.' if where else ''}{k}", hints[k], v) for k, v in table.items()}
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:  # e.g. a required field missing
+        raise ConfigError(f"[{name}]: {exc}") from None
+
+
+def to_dict(obj: Any) -> dict[str, Any]:
+    """Plain nested dict of a dataclass tree (tuples become lists)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            out[f.name] = to_dict(v)
+        elif isinstance(v, tuple):
+            out[f.name] = list(v)
+        else:
+            out[f.name] = v
+    return out
+
+
+def flatten(obj: Any, prefix: str = "") -> dict[str, Any]:
+    """Dotted names to leaf values, e.g. ``{"push.force": 1000.0, ...}``."""
+    flat: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        key = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            flat.update(flatten(v, key + "."))
+        else:
+            flat[key] = list(v) if isinstance(v, tuple) else v
+    return flat
+
+
+def parameter_names(cls: type) -> list[str]:
+    """Every dotted leaf name a dataclass tree accepts (what a sweep may vary)."""
+    names: list[str] = []
+    hints = _field_types(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        if _is_dataclass_type(tp):
+            names.extend(f"{f.name}.{n}" for n in parameter_names(tp))
+        else:
+            names.append(f.name)
+    return names
+
+
+def override(obj: T, changes: Mapping[str, Any]) -> T:
+    """A copy of ``obj`` with dotted-name ``changes`` applied, each validated by its dataclass."""
+    valid = set(parameter_names(type(obj)))
+    unknown = sorted(set(changes) - valid)
+    if unknown:
+        raise ConfigError(f"unknown parameter(s): {', '.join(unknown)}; valid parameters: {', '.join(sorted(valid))}")
+    nested: dict[str, Any] = {}
+    for key, value in changes.items():
+        head, _, rest = key.partition(".")
+        if rest:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            nested[head] = value
+    table = to_dict(obj)
+    _merge(table, nested)
+    return from_dict(type(obj), table)
+
+
+def _merge(base: dict[str, Any], changes: Mapping[str, Any]) -> None:
+    for k, v in changes.items():
+        if isinstance(v, Mapping) and isinstance(base.get(k), dict):
+            _merge(base[k], v)
+        else:
+            base[k] = v
