@@ -1,0 +1,142 @@
+"""The sweep runner on the synthetic target: specs, resume, parallel == serial, errors, kills, Dask."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from walker.errors import ConfigError
+from walker.sweep import ResultStore, load_spec, read_summary, run_sweep, spec_from_table
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _spec(**extra):
+    table = {
+        "sweep": {"name": "t", "target": "synthetic", "scenario": "oscillator", "seeds": [0, 1]},
+        "fixed": {"work": 300},
+        "grid": {"impulse": [0.2, 0.6, 1.2], "direction": [0.0, 90.0]},
+    }
+    table.update(extra)
+    return spec_from_table(table)
+
+
+def test_expansion_is_deterministic_with_stable_ids():
+    spec = _spec(random={"samples": 2, "seed": 4, "damping": {"uniform": [0.1, 0.3]}})
+    runs = spec.runs()
+    assert len(runs) == 3 * 2 * 2 * 2
+    assert [r.run_id for r in runs] == [r.run_id for r in _spec(
+        random={"samples": 2, "seed": 4, "damping": {"uniform": [0.1, 0.3]}}).runs()]
+    assert len({r.run_id for r in runs}) == len(runs)
+    assert {r.params["work"] for r in runs} == {300}
+
+
+def test_unknown_parameters_are_rejected_before_running(tmp_path):
+    spec = _spec(grid={"impulsee": [1.0]})
+    with pytest.raises(ConfigError, match="unknown sweep parameter.*impulsee.*valid parameters: impulse, direction"):
+        run_sweep(spec, tmp_path / "s", workers=1, progress=False)
+    assert not (tmp_path / "s").exists()
+    with pytest.raises(ConfigError, match=r"impulse = -1.0 N s is out of range"):
+        run_sweep(_spec(grid={"impulse": [-1.0]}), tmp_path / "s2", workers=1, progress=False)
+    with pytest.raises(ConfigError, match="unknown key.*gird"):
+        spec_from_table({"sweep": {"name": "t", "target": "synthetic", "scenario": "x"}, "gird": {}})
+    with pytest.raises(ConfigError, match="neither a registered target"):
+        run_sweep(spec_from_table({"sweep": {"name": "t", "target": "nope", "scenario": "x"}}), tmp_path / "s3")
+
+
+def test_parallel_summary_equals_serial_bit_for_bit_and_resume_adds_nothing(tmp_path):
+    spec = _spec()
+    serial = run_sweep(spec, tmp_path / "serial", workers=1, progress=False)
+    parallel = run_sweep(spec, tmp_path / "parallel", workers=2, progress=False)
+    assert serial.ran == parallel.ran == 12
+    a, b = read_summary(tmp_path / "serial"), read_summary(tmp_path / "parallel")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    assert set(a["status"]) == {"recovered", "fell"}  # the grid straddles the limit
+    again = run_sweep(spec, tmp_path / "parallel", workers=2, resume=True, progress=False)
+    assert again.ran == 0 and again.skipped == 12
+    pd.testing.assert_frame_equal(read_summary(tmp_path / "parallel"), b, check_exact=True)
+    with pytest.raises(ConfigError, match="already holds 12 finished run.*--resume"):
+        run_sweep(spec, tmp_path / "parallel", workers=1, progress=False)
+
+
+def test_a_failing_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    spec = _spec(grid={"impulse": [0.2, 0.4], "fail": [False, True]})
+    out = run_sweep(spec, tmp_path / "s", workers=2, progress=False)
+    df = read_summary(tmp_path / "s")
+    assert out.statuses == {"recovered": 4, "error": 4}
+    assert set(df.loc[df["fail"], "message"]) == {"RuntimeError: synthetic failure requested (fail = true)"}
+
+
+def test_resume_refuses_a_different_spec(tmp_path):
+    run_sweep(_spec(), tmp_path / "s", workers=1, progress=False)
+    with pytest.raises(ConfigError, match="holds results of a different sweep spec"):
+        run_sweep(_spec(fixed={"work": 301}), tmp_path / "s", workers=1, resume=True, progress=False)
+
+
+def test_sigkill_mid_sweep_then_resume_loses_and_duplicates_nothing(tmp_path):
+    spec_path = tmp_path / "slow.toml"
+    spec_path.write_text(textwrap.dedent("""
+        [sweep]
+        name = "slow"
+        target = "synthetic"
+        scenario = "oscillator"
+        seeds = [0]
+        [fixed]
+        work = 100
+        sleep_s = 0.15
+        [grid]
+        impulse = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4]
+    """))
+    out = tmp_path / "out"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "walker", "sweep", str(spec_path), "--workers", "2",
+                             "--out", str(out), "--no-progress"], cwd=ROOT, env=env, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    store = ResultStore(out)
+    deadline = time.monotonic() + 60
+    while len(store.finished_ids()) < 4 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    assert proc.poll() is None, proc.communicate()[1].decode()
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p.name: p.read_bytes() for p in store.runs_dir.glob("*.json")}
+    assert 4 <= len(before) < 14, "the kill should land mid-sweep"
+    done = subprocess.run([sys.executable, "-m", "walker", "sweep", str(spec_path), "--workers", "2", "--out",
+                           str(out), "--resume", "--no-progress"], cwd=ROOT, env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f"({len(before)} already done, {14 - len(before)} ran)" in done.stdout
+    df = read_summary(out)
+    assert len(df) == 14 and df["run_id"].is_unique and list(df["index"]) == list(range(14))
+    for name, blob in before.items():  # records finished before the kill are untouched
+        assert (store.runs_dir / name).read_bytes() == blob
+
+
+def test_dask_local_cluster_matches_the_local_pool(tmp_path):
+    from distributed import LocalCluster
+
+    spec = _spec(grid={"impulse": [0.2, 1.2]})
+    run_sweep(spec, tmp_path / "pool", workers=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
+                      processes=True) as cluster:
+        run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1")
+    pd.testing.assert_frame_equal(read_summary(tmp_path / "pool"), read_summary(tmp_path / "dask"),
+                                  check_exact=True)
+
+
+def test_load_spec_errors(tmp_path):
+    with pytest.raises(ConfigError, match="sweep spec not found"):
+        load_spec(tmp_path / "missing.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[sweep\n")
+    with pytest.raises(ConfigError, match="is not valid TOML"):
+        load_spec(bad)

@@ -1,0 +1,55 @@
+"""What a sweep runs: targets that turn (scenario, parameters, seed) into a status and metrics.
+
+A target is any object with ``parameter_names(scenario)``, ``validate(scenario, params)`` and
+``run(scenario, params, seed, log_path) -> {"status": ..., "metrics": {...}, "message": ...}``. Statuses are
+``recovered``, ``fell`` and ``diverged``; the runner adds ``error`` for a run that raised. Targets are named in a spec
+either by a registered short name or as ``package.module:attribute``, so users can sweep their own experiments.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any, Protocol
+
+from walker.errors import ConfigError
+
+STATUSES = ("recovered", "fell", "diverged", "error")
+
+REGISTRY: dict[str, str] = {
+    "synthetic": "walker.sweep.synthetic:TARGET",
+}
+
+
+class SweepTarget(Protocol):
+    def parameter_names(self, scenario: str) -> list[str]: ...
+
+    def validate(self, scenario: str, params: dict[str, Any]) -> None: ...
+
+    def run(self, scenario: str, params: dict[str, Any], seed: int, log_path: Path | None) -> dict[str, Any]: ...
+
+
+def resolve_target(ref: str) -> SweepTarget:
+    """The target named ``ref`` (registered name or ``module:attribute``)."""
+    path = REGISTRY.get(ref, ref)
+    module_name, sep, attr = path.partition(":")
+    if not sep:
+        raise ConfigError(f"[sweep].target = {ref!r} is neither a registered target ({', '.join(sorted(REGISTRY))}) "
+                          f"nor of the form 'package.module:attribute'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ConfigError(f"[sweep].target = {ref!r}: cannot import {module_name!r} ({exc})") from None
+    try:
+        return getattr(module, attr)  # type: ignore[no-any-return]
+    except AttributeError:
+        raise ConfigError(f"[sweep].target = {ref!r}: module {module_name!r} has no attribute {attr!r}") from None
+
+
+def check_parameters(target: SweepTarget, scenario: str, names: list[str]) -> None:
+    """Reject unknown parameter names before anything runs, listing the valid ones."""
+    valid = target.parameter_names(scenario)
+    unknown = [n for n in names if n not in valid]
+    if unknown:
+        raise ConfigError(f"unknown sweep parameter(s) {', '.join(unknown)} for scenario {scenario!r}; "
+                          f"valid parameters: {', '.join(valid)}")
