@@ -140,3 +140,25 @@ def test_load_spec_errors(tmp_path):
     bad.write_text("[sweep\n")
     with pytest.raises(ConfigError, match="is not valid TOML"):
         load_spec(bad)
+
+
+def test_report_maps_survival_and_finds_the_largest_survived_impulse(tmp_path):
+    from walker.cli.main import main
+    from walker.sweep.report import make_report
+
+    spec = spec_from_table({
+        "sweep": {"name": "r", "target": "synthetic", "scenario": "oscillator", "seeds": [0]},
+        "fixed": {"work": 400, "noise": 0.0},
+        "grid": {"impulse": [0.2, 0.4, 0.6, 0.8, 1.0], "direction": [0.0, 90.0], "limit": [0.05, 0.09]},
+    })
+    run_sweep(spec, tmp_path / "s", workers=2, progress=False)
+    files = make_report(tmp_path / "s", x="impulse", y="direction", facet="limit")
+    table = files.table
+    # undamped peak ~ impulse / omega; with damping 0.2 the peak is ~0.75 of that; omega = 6
+    for limit, expect in ((0.05, 0.2), (0.09, 0.6)):
+        got = table[(table["facet"] == limit)]["all_survived_up_to"]
+        assert set(got) == {expect}
+    assert files.survival_map.stat().st_size > 5000
+    assert "| direction | 0.05 | 0.09 |" in files.markdown.read_text()
+    assert main(["report", str(tmp_path / "s"), "--x", "impulse", "--y", "direction", "--facet", "limit"]) == 0
+    assert main(["report", str(tmp_path / "s"), "--x", "nope"]) == 2

@@ -16,6 +16,7 @@ from walker.errors import WalkerError
 
 SUBCOMMANDS: tuple[str, ...] = (
     "walker.cli.sweep",
+    "walker.cli.report",
 )
 
 

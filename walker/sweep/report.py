@@ -1,0 +1,123 @@
+"""Sweep reports: survival maps, the largest survived impulse per direction, a Markdown table.
+
+A cell's survival is the fraction of its runs whose status is ``recovered`` (seeds and random samples landing in
+the same cell are pooled). The "largest survived" impulse of a direction is reported two ways, because a survival
+region need not be contiguous: ``max survived`` (the largest impulse any run survived) and ``all survived up to``
+(the largest impulse below which every run survived).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from walker.errors import ConfigError
+from walker.sweep.store import read_summary
+
+MAX_CATEGORIES = 40  # more distinct x values than this are binned
+
+
+@dataclass(frozen=True)
+class ReportFiles:
+    survival_map: Path
+    markdown: Path
+    table: Any  # pandas DataFrame of the largest survived impulse per facet and direction
+
+
+def _pick(df: Any, wanted: str | None, candidates: tuple[str, ...], role: str) -> str | None:
+    if wanted:
+        if wanted not in df.columns:
+            raise ConfigError(f"--{role} {wanted!r} is not a column of the summary; columns: {', '.join(df.columns)}")
+        return wanted
+    for c in candidates:
+        if c in df.columns:
+            return c
+    return None
+
+
+def largest_survived(df: Any, x: str, y: str, facet: str | None) -> Any:
+    import pandas as pd
+
+    rows = []
+    groups = df.groupby([facet, y]) if facet else df.groupby([y])
+    for key, g in groups:
+        facet_value, y_value = (key if facet else (None, key[0]))
+        g = g.sort_values(x)
+        ok = g["status"] == "recovered"
+        max_ok = float(g.loc[ok, x].max()) if ok.any() else 0.0
+        failed = g.loc[~ok, x]
+        first_fail = float(failed.min()) if len(failed) else float("inf")
+        below = g.loc[ok & (g[x] < first_fail), x]
+        rows.append({"facet": facet_value, y: y_value, "max_survived": max_ok,
+                     "all_survived_up_to": float(below.max()) if len(below) else 0.0,
+                     "first_failure": first_fail, "runs": len(g)})
+    return pd.DataFrame(rows)
+
+
+def make_report(sweep_dir: str | Path, *, x: str | None = None, y: str | None = None,
+                facet: str | None = None) -> ReportFiles:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweep_dir = Path(sweep_dir)
+    df = read_summary(sweep_dir)
+    x_col = _pick(df, x, ("impulse_Ns", "push.force", "impulse"), "x")
+    y_col = _pick(df, y, ("push.direction", "direction"), "y")
+    facet_col = _pick(df, facet, ("balance.strategy",), "facet")
+    if x_col is None or y_col is None:
+        raise ConfigError(f"cannot tell which columns to map; pass --x and --y (columns: {', '.join(df.columns)})")
+    df = df[df["status"] != "error"].copy()
+    if df.empty:
+        raise ConfigError(f"{sweep_dir}: every run ended in an error; nothing to map")
+    xs = np.sort(df[x_col].unique())
+    if len(xs) > MAX_CATEGORIES:
+        edges = np.linspace(xs[0], xs[-1], 21)
+        df["_x"] = np.clip(np.digitize(df[x_col], edges) - 1, 0, 19)
+        x_labels = [f"{0.5 * (edges[i] + edges[i + 1]):.2g}" for i in range(20)]
+    else:
+        df["_x"] = np.searchsorted(xs, df[x_col])
+        x_labels = [f"{v:g}" for v in xs]
+    ys = np.sort(df[y_col].unique())
+    facets = list(dict.fromkeys(df[facet_col])) if facet_col else [None]
+    fig, axes = plt.subplots(1, len(facets), figsize=(4.2 * len(facets) + 1, 3.6), squeeze=False, sharey=True)
+    image = None
+    for ax, fv in zip(axes[0], facets, strict=True):
+        sub = df if fv is None else df[df[facet_col] == fv]
+        grid = np.full((len(ys), len(x_labels)), np.nan)
+        for (xi, yv), g in sub.groupby(["_x", y_col]):
+            grid[int(np.searchsorted(ys, yv)), int(xi)] = float((g["status"] == "recovered").mean())
+        image = ax.imshow(grid, origin="lower", aspect="auto", cmap="RdYlGn", vmin=0, vmax=1)
+        ax.set_xticks(range(len(x_labels)), x_labels, rotation=90, fontsize=7)
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys], fontsize=8)
+        ax.set_xlabel(x_col)
+        ax.set_title(f"{facet_col} = {fv}" if fv is not None else "survival")
+    axes[0][0].set_ylabel(y_col)
+    fig.colorbar(image, ax=axes[0].tolist(), label="fraction recovered")
+    map_path = sweep_dir / "survival_map.png"
+    fig.savefig(map_path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+    table = largest_survived(df, x_col, y_col, facet_col)
+    md = [f"# Sweep report: {sweep_dir.name}", "",
+          f"{len(df)} runs (errors excluded); survival = status `recovered`. x = `{x_col}`, y = `{y_col}`"
+          + (f", facet = `{facet_col}`." if facet_col else "."), "",
+          "![survival map](survival_map.png)", "",
+          f"Largest survived `{x_col}` per `{y_col}` (max survived / all survived up to):", ""]
+    header = [y_col] + [str(f) for f in facets]
+    md.append("| " + " | ".join(header) + " |")
+    md.append("|" + "---|" * len(header))
+    for yv in ys:
+        cells = [f"{yv:g}"]
+        for fv in facets:
+            r = table[(table[y_col] == yv) & ((table["facet"] == fv) if fv is not None else True)]
+            cells.append(f"{r['max_survived'].iloc[0]:.3g} / {r['all_survived_up_to'].iloc[0]:.3g}"
+                         if len(r) else "-")
+        md.append("| " + " | ".join(cells) + " |")
+    md_path = sweep_dir / "report.md"
+    md_path.write_text("\n".join(md) + "\n")
+    return ReportFiles(survival_map=map_path, markdown=md_path, table=table)
