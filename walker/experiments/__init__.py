@@ -1,0 +1,1 @@
+"""Experiments: scenarios (TOML), walking and push runs, metrics, figures."""

@@ -1,0 +1,131 @@
+"""Metrics of a walking or push log, and the precise meaning of "stabilized".
+
+A log has one row per control frame with at least ``t``, ``zmp_ref_x/y`` (the reference after all
+modifications), ``zmp_x/y`` (measured), ``com_x/y`` (estimated), ``com_ref_x/y``, ``step_index`` (the support
+footstep) and ``push_fx/fy``; ``step_mod_x/y`` (the modification applied to the footsteps so far) where a balance
+strategy moved footsteps.
+
+**Stabilized.** A support phase (one footstep's ``step_index``) is *stable* when, at every frame in it,
+the ZMP tracking error ``|zmp - zmp_ref|`` (both planes, Euclidean) is at most
+``StabilityCriteria.zmp_error`` and the CoM velocity error ``|d/dt com - d/dt com_ref|`` (finite differences of
+the logged positions over ``velocity_window`` frames) is at most ``StabilityCriteria.com_velocity_error``. The
+robot has *stabilized* at the start of the first stable support phase that begins after the push ends, provided
+it did not fall. ``steps_to_stabilize`` counts support phases from the one in which the push started (0) to that
+stable one: 1 means "stable in the next step", the paper's result with a lunge. ``time_to_stabilize_s`` is the
+time from the push start to the start of that phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from walker.errors import ConfigError, check_range
+
+
+@dataclass(frozen=True)
+class StabilityCriteria:
+    zmp_error: float = 0.015  # [m] ZMP tracking error bound over a whole step
+    com_velocity_error: float = 0.05  # [m/s] CoM velocity error bound over a whole step
+    velocity_window: int = 5  # [frames] span of the finite difference for velocities
+
+    def __post_init__(self) -> None:
+        check_range("metrics.zmp_error", self.zmp_error, 0.0, 1.0, lo_open=True, unit="m")
+        check_range("metrics.com_velocity_error", self.com_velocity_error, 0.0, 10.0, lo_open=True, unit="m/s")
+        check_range("metrics.velocity_window", self.velocity_window, 1, 100, unit="frames")
+
+
+REQUIRED = ("t", "zmp_ref_x", "zmp_ref_y", "zmp_x", "zmp_y", "com_x", "com_y", "com_ref_x", "com_ref_y",
+            "step_index", "push_fx", "push_fy")
+
+
+def _col(log: Any, name: str) -> np.ndarray:
+    return np.asarray(log[name], dtype=float)
+
+
+def _velocity(x: np.ndarray, dt: float, window: int) -> np.ndarray:
+    v = np.full_like(x, np.nan)
+    if len(x) > window:
+        v[window:] = (x[window:] - x[:-window]) / (window * dt)
+    return v
+
+
+def check_columns(log: Any) -> None:
+    missing = [c for c in REQUIRED if c not in log]
+    if missing:
+        raise ConfigError(f"log lacks column(s) {', '.join(missing)} needed for metrics; "
+                          f"required: {', '.join(REQUIRED)}")
+
+
+def zmp_error(log: Any) -> np.ndarray:
+    """[m] per frame, Euclidean distance between measured and reference ZMP."""
+    return np.hypot(_col(log, "zmp_x") - _col(log, "zmp_ref_x"), _col(log, "zmp_y") - _col(log, "zmp_ref_y"))
+
+
+def push_window(log: Any) -> tuple[float, float] | None:
+    """(start, end) [s] of the frames with a non-zero push force, or None."""
+    t = _col(log, "t")
+    active = np.hypot(_col(log, "push_fx"), _col(log, "push_fy")) > 0
+    if not active.any():
+        return None
+    idx = np.flatnonzero(active)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return float(t[idx[0]]), float(t[idx[-1]] + dt)
+
+
+def walk_metrics(log: Any) -> dict[str, float]:
+    """Tracking metrics of a whole log."""
+    check_columns(log)
+    err = zmp_error(log)
+    finite = err[np.isfinite(err)]
+    return {
+        "max_zmp_error_m": float(finite.max()) if finite.size else float("nan"),
+        "median_zmp_error_m": float(np.median(finite)) if finite.size else float("nan"),
+        "p99_zmp_error_m": float(np.percentile(finite, 99)) if finite.size else float("nan"),
+        "steps": int(np.nanmax(_col(log, "step_index")) - np.nanmin(_col(log, "step_index"))),
+    }
+
+
+def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
+                 criteria: StabilityCriteria = StabilityCriteria()) -> dict[str, float]:
+    """Metrics after the push; NaN where undefined (no push, or never stabilized)."""
+    check_columns(log)
+    t = _col(log, "t")
+    dt = float(np.median(np.diff(t)))
+    err = zmp_error(log)
+    window = push_window(log)
+    out: dict[str, float] = {"impulse_Ns": float(impulse_Ns), "fell": float(fell)}
+    mods = [np.abs(_col(log, c)) for c in ("step_mod_x", "step_mod_y") if c in log]
+    out["max_step_modification_m"] = float(np.nanmax(np.hypot(*mods))) if len(mods) == 2 and len(t) else 0.0
+    out["max_zmp_error_m"] = float(np.nanmax(err)) if len(err) else float("nan")
+    if window is None:
+        out.update(steps_to_stabilize=float("nan"), time_to_stabilize_s=float("nan"),
+                   zmp_error_integral_after_push=float("nan"), max_zmp_error_after_push_m=float("nan"))
+        return out
+    t0, t1 = window
+    after = t >= t0
+    out["zmp_error_integral_after_push"] = float(np.nansum(err[after]) * dt)
+    out["max_zmp_error_after_push_m"] = float(np.nanmax(err[after])) if after.any() else float("nan")
+    w = criteria.velocity_window
+    vel_err = np.hypot(_velocity(_col(log, "com_x"), dt, w) - _velocity(_col(log, "com_ref_x"), dt, w),
+                       _velocity(_col(log, "com_y"), dt, w) - _velocity(_col(log, "com_ref_y"), dt, w))
+    steps = _col(log, "step_index")
+    push_step = steps[np.searchsorted(t, t0)]
+    out["steps_to_stabilize"] = float("nan")
+    out["time_to_stabilize_s"] = float("nan")
+    if not fell:
+        for s in np.unique(steps[steps > push_step]):
+            in_step = steps == s
+            t_begin = float(t[in_step][0])
+            if t_begin < t1:
+                continue
+            complete = bool(np.flatnonzero(in_step)[-1] < len(t) - 1)  # the log saw this step end
+            ok = (np.all(err[in_step] <= criteria.zmp_error)
+                  and np.all(np.nan_to_num(vel_err[in_step], nan=0.0) <= criteria.com_velocity_error))
+            if ok and complete:
+                out["steps_to_stabilize"] = float(s - push_step)
+                out["time_to_stabilize_s"] = t_begin - t0
+                break
+    return out
