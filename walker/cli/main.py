@@ -17,6 +17,7 @@ from walker.errors import WalkerError
 SUBCOMMANDS: tuple[str, ...] = (
     "walker.cli.sweep",
     "walker.cli.report",
+    "walker.cli.compare",
 )
 
 

@@ -1,0 +1,52 @@
+"""``walker compare A.parquet B.parquet [--out PNG]``: plot and tabulate any two (or more) run logs."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("compare", help="plot and tabulate run logs side by side",
+                       description="Overlays ZMP and reference of the logs (Fig. 4 style) and prints a metrics "
+                                   "table in Markdown.")
+    p.add_argument("logs", nargs="+", help="two or more log.parquet files")
+    p.add_argument("--out", default="compare.png", help="figure to write (default: compare.png)")
+    p.add_argument("--plane", choices=("x", "y"), default=None, help="one plane only")
+    p.set_defaults(func=_run)
+
+
+def compare_table(logs: dict[str, object]) -> str:
+    from walker.experiments.metrics import push_metrics, walk_metrics
+
+    keys = ("max_zmp_error_m", "median_zmp_error_m", "zmp_error_integral_after_push", "steps_to_stabilize",
+            "time_to_stabilize_s", "max_step_modification_m")
+    lines = ["| metric | " + " | ".join(logs) + " |", "|---|" + "---|" * len(logs)]
+    rows = {}
+    for name, log in logs.items():
+        m = walk_metrics(log)
+        m.update(push_metrics(log, fell=False, impulse_Ns=float("nan")))
+        rows[name] = m
+    for k in keys:
+        lines.append(f"| {k} | " + " | ".join(f"{rows[n].get(k, float('nan')):.4g}" for n in logs) + " |")
+    return "\n".join(lines)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from walker.errors import ConfigError
+    from walker.experiments.figures import plot_compare
+    from walker.logs import read_log
+
+    if len(args.logs) < 2:
+        raise ConfigError("walker compare needs at least two logs")
+    logs = {}
+    for path in args.logs:
+        df, _ = read_log(path)
+        name = Path(path).stem
+        if name in logs:
+            name = str(Path(path).parent.name) + "/" + name
+        logs[name] = df
+    out = plot_compare(logs, args.out, plane=args.plane)
+    print(compare_table(logs))
+    print(f"\nwrote {out}")
+    return 0
