@@ -1,0 +1,191 @@
+"""Closed-form lunges: the foot-placement modification of paper section 3 (eqs. 15-32).
+
+An error e(T) = L delta(T) measured at frame T enters the observed state at T + 1 (eq. 14); the controller's
+first reaction u(T + 1) sets the ZMP at T + 2. Eq. 15 asks that this ZMP deviate from the undisturbed run by
+-C e(T) (the ZMP error that decelerates the CoM at once), and eq. 31 solves it for the size m of a constant
+shift of the reference ZMP (eqs. 17-19):
+
+    m = G_e(t) e(T),  G_e(t) = (C b sum G_d)^{-1} C (A0 + I - b G_I C - b G_x),  t in {3..N},
+
+the sum running over the preview gains that act on the shifted frames.
+
+Frame convention. ``Lunge.frame`` F is the first reference frame the shift applies to, and t = F - T
+(eqs. 16-18: t counts from the frame where e is measured). The first reaction u(T + 1) previews frames
+T + 2 .. T + 2 + N with G_d(0..N) (see walker.lipm.preview on the preview timing), so the shift enters it
+through the gains on frames >= T + t, i.e. G_d(t - 2 .. N); that is the sum eq. 25 means, and eq. 31 becomes
+
+    G_e(t) = (C b sum_{i=t-2}^{N} G_d(i))^{-1} C (A0 + I - b G_I C - b G_x),  t in {3..N}.
+
+Read as printed (sum from t), eq. 15 is missed unless the shift starts two frames later;
+tests/lipm/test_lunge.py shows that too. t >= 3 keeps the integral term of u(T + 1) and the frame T + 2 (in
+eq. 15 itself) unmodified, as the paper argues for t_0 = 3; t <= N keeps the shift inside the preview.
+
+The variant ``"no_identity"`` drops the identity from eq. 31 and asks for zero ZMP deviation at T + 2 instead.
+
+Splitting (end of section 3): the error is split over several lunges with weights alpha summing to 1; because
+the preview term D of eq. 24 is linear, the shares m_j = G_e(t_j) alpha_j e add up. :class:`LungePlanner`
+applies that to a list of lunges and, for objective 3 (a solution must always exist), moves a lunge that is
+too soon, beyond the preview or at an ill-conditioned frame (|sum G_d(t..N)| small, near the end of the
+horizon) to the nearest usable frame, and records every such fallback.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from walker.errors import ConfigError, check_choice, check_range
+from walker.lipm.preview import PreviewGains
+
+Variant = Literal["paper", "no_identity"]
+VARIANTS: tuple[Variant, Variant] = ("paper", "no_identity")
+T_MIN = 3  # first usable preview index (paper: t_0 = 3)
+
+
+def _check_frame_int(field: str, value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise ConfigError(f"{field} must be an integer frame index, got {value!r}")
+    return int(value)
+
+
+def lunge_gain(gains: PreviewGains, t: int, variant: Variant = "paper") -> np.ndarray:
+    """G_e(t) of eq. 31, shape (3,): the shift of the reference ZMP is m = G_e(t) @ e.
+
+    Args:
+        gains: preview gains (eqs. 8-9).
+        t: first shifted frame relative to the frame T the error is measured at (the shift starts at T + t).
+            Valid range 3..N.
+        variant: ``"paper"`` (eq. 31, ZMP deviation -C e at T + 2) or ``"no_identity"`` (deviation 0 at T +
+        2).
+    """
+    check_choice("lunge_gain.variant", variant, VARIANTS)
+    t = _check_frame_int("lunge_gain.t", t)
+    check_range("lunge_gain.t", t, lo=T_MIN, hi=gains.horizon, unit="frames")
+    return lunge_gain_table(gains, variant)[t].copy()
+
+
+def lunge_gain_table(gains: PreviewGains, variant: Variant = "paper") -> np.ndarray:
+    """G_e(t) for every t as rows of a (N + 1, 3) array; rows 0..2 are NaN (not usable)."""
+    check_choice("lunge_gain_table.variant", variant, VARIANTS)
+    m = gains.model
+    dt = float(m.C @ m.b)
+    identity = 1.0 if variant == "paper" else 0.0
+    row = m.C @ m.A0 + identity * m.C - dt * gains.GI * m.C - dt * gains.Gx  # C (A0 + I - b G_I C - b G_x)
+    table = np.full((gains.horizon + 1, 3), np.nan)
+    table[T_MIN:] = row[None, :] / (dt * preview_tail_sums(gains)[T_MIN:, None])
+    table.setflags(write=False)
+    return table
+
+
+def preview_tail_sums(gains: PreviewGains) -> np.ndarray:
+    """For t = 0..N, sum_{i=max(t-2, 0)}^{N} G_d(i): the preview gains of u(T + 1) acting on frames >= T + t.
+
+    This is the denominator of eq. 31 without C b; it tends to zero towards the end of the horizon.
+    """
+    tail = np.cumsum(gains.Gd[::-1])[::-1]  # tail[i] = sum_{j=i}^{N} G_d(j)
+    return tail[np.maximum(np.arange(gains.horizon + 1) - 2, 0)]
+
+
+@dataclass(frozen=True)
+class Lunge:
+    """A planned lunge: the reference (and footsteps) shift from ``frame`` on, taking ``weight`` of each
+    error."""
+
+    frame: int  # [frames] first reference frame the modification applies to
+    weight: float  # [-] alpha in [0, 1]; the weights of a plan sum to 1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "frame", _check_frame_int("Lunge.frame", self.frame))
+        check_range("Lunge.frame", self.frame, lo=0, unit="frames")
+        object.__setattr__(self, "weight", check_range("Lunge.weight", self.weight, lo=0.0, hi=1.0))
+
+
+@dataclass(frozen=True)
+class LungeShare:
+    """What the planner did with one lunge's share of one error."""
+
+    error_frame: int  # T, the frame the error was measured at
+    lunge_index: int  # index into the planner's lunges; -1 if no lunge was left (objective-3 fallback)
+    requested_frame: int  # the lunge's frame (or T + t_min for the fallback)
+    frame: int  # the frame the shift was applied from (= T + t)
+    t: int  # preview index used in G_e(t)
+    alpha: float  # share of the error
+    m: np.ndarray  # (P,) shift of the reference ZMP [m], one entry per plane
+    fallback: str  # "" if the requested frame was used, else why it was moved
+
+
+class LungePlanner:
+    """Splits each measured error over the lunges still reachable, in order (paper end of section 3).
+
+    An error measured at T is shared by the lunges with frame > T, in order: each takes its weight, the last
+    one the remainder (so a lunge that is already under way hands its share to the later ones). A lunge with t
+    < 3 (frame < T + 3), t > N, or an ill-conditioned G_e(t) (|sum G_d(t..N)| < ``conditioning`` times its
+    largest value over t = 3..N) is moved to the nearest usable t (ties to the earlier). If no lunge is left,
+    the whole error goes to the earliest usable frame. Every move is reported in :attr:`LungeShare.fallback`.
+    """
+
+    def __init__(self, gains: PreviewGains, lunges: Sequence[Lunge], variant: Variant = "paper",
+                 conditioning: float = 1e-2) -> None:
+        check_choice("LungePlanner.variant", variant, VARIANTS)
+        check_range("LungePlanner.conditioning", conditioning, lo=0.0, hi=1.0, hi_open=True)
+        lunges = tuple(lunges)
+        for i, lunge in enumerate(lunges):
+            if not isinstance(lunge, Lunge):
+                raise ConfigError(f"lunges[{i}] must be a Lunge, got {type(lunge).__name__}")
+        frames = [lg.frame for lg in lunges]
+        if frames != sorted(frames) or len(set(frames)) != len(frames):
+            raise ConfigError(f"lunges must have strictly increasing frames, got {frames}")
+        if lunges and abs(sum(lg.weight for lg in lunges) - 1.0) > 1e-9:
+            raise ConfigError(f"lunge weights must sum to 1, got {[lg.weight for lg in lunges]} "
+                              f"(sum {sum(lg.weight for lg in lunges):g})")
+        self.gains = gains
+        self.lunges = lunges
+        self.variant = variant
+        self.conditioning = float(conditioning)
+        self.table = lunge_gain_table(gains, variant)
+        tail = np.abs(preview_tail_sums(gains)[T_MIN:])
+        usable = np.flatnonzero(tail >= self.conditioning * tail.max()) + T_MIN
+        self.usable_t = usable  # never empty: the best-conditioned t is always in it
+        # nearest usable t for every requested t in 0..N (ties to the earlier one)
+        req = np.arange(gains.horizon + 1)
+        self._nearest = usable[np.argmin(np.abs(req[:, None] - usable[None, :]), axis=1)]
+        self._frames = np.array(frames, dtype=np.int64)
+        self._weights = [lg.weight for lg in lunges]
+
+    def _resolve(self, t: int) -> tuple[int, str]:
+        N = self.gains.horizon
+        if t < T_MIN:
+            tt = int(self._nearest[0])
+            return tt, f"t = {t} < {T_MIN} (too soon); moved to t = {tt}"
+        if t > N:
+            tt = int(self._nearest[N])
+            return tt, f"t = {t} > N = {N} (beyond the preview); moved to t = {tt}"
+        tt = int(self._nearest[t])
+        if tt != t:
+            return tt, (f"t = {t} ill-conditioned (|sum G_d| below {self.conditioning:g} of its maximum); "
+                        f"moved to t = {tt}")
+        return t, ""
+
+    def plan(self, T: int, e: np.ndarray) -> list[LungeShare]:
+        """Shares of the error ``e`` (3, P) measured at frame ``T``; each shifts the reference from its frame
+        on."""
+        shares = []
+        reachable = [i for i, f in enumerate(self._frames) if f > T]
+        if not reachable:
+            if not self.lunges:
+                return []
+            t, _ = self._resolve(T_MIN)
+            reason = f"no lunge left after frame {T}; whole error moved to t = {t}"
+            return [LungeShare(T, -1, T + T_MIN, T + t, t, 1.0, self.table[t] @ e, reason)]
+        remaining = 1.0
+        for n, i in enumerate(reachable):
+            alpha = remaining if n == len(reachable) - 1 else self._weights[i]
+            remaining -= alpha
+            frame = int(self._frames[i])
+            t, reason = self._resolve(frame - T)
+            m = self.table[t] @ (alpha * e)
+            shares.append(LungeShare(T, i, frame, T + t, t, alpha, m, reason))
+        return shares

@@ -1,0 +1,95 @@
+"""The inputs of the paper's model-only examples (Figures 2 and 3, section 4), shared by the CLI and the
+tests.
+
+Timing. The paper gives the double supports of its Fig. 3 walk at 1.95 s and 2.3 s, which fixes a step period
+of 0.35 s (the 1 s steps of its Fig. 4 belong to the multibody experiment). The plan below starts standing,
+shifts the weight onto the right foot from 1.02 s to 1.25 s (after more than one preview length of standing,
+so that the controller sees the whole walk enter its window and the start needs no ZMP excursion), then
+walks with 0.35 s steps (0.1 s double support, 4 cm forward, feet 10 cm apart): double supports start at 1.25,
+1.6, 1.95, 2.3, 2.65, ... s. After six steps the robot stands again (3.85 s); the run lasts 4.5 s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from walker.gait.footsteps import Footstep, FootstepPlan
+from walker.lipm.lunge import Lunge
+from walker.lipm.params import LipmParams, ObserverWeights, PreviewWeights
+from walker.lipm.reference import ZmpShape, reference_zmp
+
+LIPM = LipmParams(dt=0.01, com_height=0.26, gravity=9.81)
+PREVIEW = PreviewWeights(horizon=100, Qe=1.0, Qx=0.0, R=1e-6)
+OBSERVER = ObserverWeights(Ql=np.eye(3), Ro=np.eye(2))
+SHAPE = ZmpShape(((-0.01, 0.0), (0.02, 0.0)))
+DURATION = 4.5  # [s] simulated
+STEP_PERIOD = 0.35  # [s]
+DOUBLE_SUPPORT = 0.1  # [s]
+FOOT_SEPARATION = 0.10  # [m] lateral distance between the feet
+STEP_LENGTH = 0.04  # [m]
+
+# (time [s], CoM error [m], ZMP error [m]): delta(t) = y - Cm x_hat
+FIG2_ERRORS = {"com": ((1.77, 0.005, 0.0),), "zmp": ((1.77, 0.0, -0.05),)}
+FIG3_ERRORS = ((1.70, -0.005, 0.0), (1.77, 0.0, 0.05), (1.85, 0.0, -0.02),
+               (2.00, 0.003, 0.0), (2.05, -0.003, 0.0))
+FIG3_LUNGES = ((1.95, 0.8), (2.30, 0.2))  # (time [s], weight)
+
+
+def walk_plan(n_steps: int = 6) -> FootstepPlan:
+    """Standing start, weight onto the right foot, then ``n_steps`` alternating steps, standing end."""
+    half = FOOT_SEPARATION / 2
+    start, first = 1.02, 1.25
+    steps = [Footstep("right", 0.0, -half, 0.0, start, first, first - start),
+             Footstep("left", 0.0, half, 0.0, first, first + STEP_PERIOD, DOUBLE_SUPPORT)]
+    t = first + STEP_PERIOD
+    for i in range(n_steps):
+        side = "right" if i % 2 == 0 else "left"
+        y = -half if side == "right" else half
+        steps.append(Footstep(side, (i + 1) * STEP_LENGTH, y, 0.0, t, t + STEP_PERIOD, DOUBLE_SUPPORT))
+        t += STEP_PERIOD
+    return FootstepPlan.of(steps)
+
+
+def frame(t: float, dt: float = LIPM.dt) -> int:
+    return round(t / dt)
+
+
+@dataclass(frozen=True)
+class Example:
+    """One run's inputs: lateral reference, measured errors, lunges."""
+
+    name: str
+    zmp_ref: np.ndarray  # [m] (frames,), lateral (y)
+    com_err: np.ndarray  # [m]
+    zmp_err: np.ndarray  # [m]
+    lunges: tuple[Lunge, ...]
+
+
+def _errors(n: int, errors: tuple[tuple[float, float, float], ...]) -> tuple[np.ndarray, np.ndarray]:
+    com_err, zmp_err = np.zeros(n), np.zeros(n)
+    for t, dc, dp in errors:
+        com_err[frame(t)] += dc
+        zmp_err[frame(t)] += dp
+    return com_err, zmp_err
+
+
+def lateral_reference() -> np.ndarray:
+    return reference_zmp(walk_plan(), LIPM.dt, SHAPE, t_end=DURATION)[:, 1]
+
+
+def fig2_examples() -> list[Example]:
+    ref = lateral_reference()
+    out = []
+    for name, errs in FIG2_ERRORS.items():
+        c, z = _errors(len(ref), errs)
+        out.append(Example(f"{name}_error", ref, c, z, ()))
+    return out
+
+
+def fig3_examples(errors: tuple[tuple[float, float, float], ...] = FIG3_ERRORS) -> list[Example]:
+    ref = lateral_reference()
+    c, z = _errors(len(ref), errors)
+    lunges = tuple(Lunge(frame(t), w) for t, w in FIG3_LUNGES)
+    return [Example("without_lunges", ref, c, z, ()), Example("with_lunges", ref, c, z, lunges)]
