@@ -111,6 +111,14 @@ class PreviewController:
         self.Gd = gains.Gd
         self.horizon = gains.horizon
 
+    def rest_integral(self, x: np.ndarray, p_ref: np.ndarray) -> np.ndarray:
+        """The integral that makes u = 0 for state ``x`` under a constant reference ``p_ref`` (P,).
+
+        Eq. 6 is the sum of the incremental LQR law from an all-zero past; a walk that starts at rest
+        somewhere else needs the integral such a past would have left, or the first frame kicks the ZMP.
+        """
+        return -(self.Gx @ x + self.Gd.sum() * p_ref) / self.GI
+
     def step(self, x: np.ndarray, integral: np.ndarray, window: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return (u(k), sum_{i<=k} [C x(i) - p_ref(i)]) for frame k; nothing is modified in place."""
         integral = integral + (x[2] - window[0])

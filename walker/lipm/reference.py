@@ -64,8 +64,13 @@ def zmp_waypoints(plan: FootstepPlan, shape: ZmpShape = ZmpShape()) -> tuple[np.
     times = [steps[0].t_begin]
     points = [0.5 * (np.array([steps[0].x, steps[0].y]) + np.array([steps[1].x, steps[1].y]))]
     frac = shape.fractions()
+    single_point = len(frac) == 1
+    if single_point:  # a fixed ZMP per foot: hold it for the whole single support
+        frac = np.array([0.0, 1.0])
     for step in steps[:-1]:
         world = shape.world(step)
+        if single_point:
+            world = np.vstack([world, world])
         t_single = step.t_single
         times.extend(t_single + frac * (step.t_end - t_single))
         points.extend(world)

@@ -15,7 +15,7 @@ from walker.errors import ConfigError, check_finite
 from walker.lipm.controller import ObservedPreviewController, apply_shares
 from walker.lipm.lunge import Lunge, LungePlanner, LungeShare, Variant
 from walker.lipm.params import LipmParams
-from walker.lipm.preview import PreviewGains
+from walker.lipm.preview import PreviewController, PreviewGains
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,9 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
         com_err, zmp_err: measured errors delta(k) = y(k) - Cm x_hat(k) [m], same shape as zmp_ref.
         lunges: planned lunges (empty: the controller balances alone and the reference is never changed).
         variant, conditioning: see :func:`walker.lipm.lunge.lunge_gain` and :class:`LungePlanner`.
-        x0: initial observed state (3,) or (3, P); default at rest over the first reference value.
+        x0: initial observed state (3,) or (3, P); default at rest over the first reference value. The
+            integral of eq. 6 starts where a long rest at ``x0`` under the first reference value leaves it
+            (:meth:`PreviewController.rest_integral`), so a walk from rest starts without a kick.
     """
     if gains.lipm != lipm:
         raise ConfigError(f"gains were built for {gains.lipm}, not for {lipm}")
@@ -102,7 +104,7 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
     ctrl = ObservedPreviewController(gains, L, planner)
     states = np.empty((n, 3, P))
     us = np.empty((n, P))
-    integral = np.zeros(P)
+    integral = PreviewController(gains).rest_integral(x, ref2[0])
     shares: list[LungeShare] = []
     offsets = np.zeros((len(lunges), P))
     for k in range(n):
