@@ -83,7 +83,7 @@ class ReferenceTick:
         sums = {t: sum(Gd[t - 2:]) for t in range(3, N + 1)}
         best = max(abs(v) for v in sums.values())
         usable = [t for t in range(3, N + 1) if abs(sums[t]) >= planner.conditioning * best]
-        self.nearest = [min(usable, key=lambda s, r=r: (abs(s - r), s)) for r in range(N + 1)]
+        self.nearest = [_nearest(usable, r) for r in range(N + 1)]
         self.Ge = {t: [r / (dt * sums[t]) for r in row] for t in range(3, N + 1)}
         self.frames = [lg.frame for lg in planner.lunges]
         self.weights = [lg.weight for lg in planner.lunges]
@@ -124,3 +124,12 @@ class ReferenceTick:
                 shares.append((frame + t, [alpha * (g[0] * e[0][p] + g[1] * e[1][p] + g[2] * e[2][p])
                                            for p in range(P)]))
         return u, x_next, new_integral, e, shares
+
+
+def _nearest(usable: list[int], t: int) -> int:
+    """The usable t closest to ``t``, ties to the earlier one."""
+    best = usable[0]
+    for s in usable:
+        if abs(s - t) < abs(best - t):
+            best = s
+    return best

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -103,9 +103,8 @@ class Lunge:
         object.__setattr__(self, "weight", check_range("Lunge.weight", self.weight, lo=0.0, hi=1.0))
 
 
-@dataclass(frozen=True)
-class LungeShare:
-    """What the planner did with one lunge's share of one error."""
+class LungeShare(NamedTuple):
+    """What the planner did with one lunge's share of one error (a tuple: cheap to make every tick)."""
 
     error_frame: int  # T, the frame the error was measured at
     lunge_index: int  # index into the planner's lunges; -1 if no lunge was left (objective-3 fallback)

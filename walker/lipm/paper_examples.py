@@ -15,10 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walker.gait.footsteps import Footstep, FootstepPlan
+from walker.gait.footsteps import Footstep, FootstepPlan, Side
 from walker.lipm.lunge import Lunge
+from walker.lipm.observer import observer_gain
 from walker.lipm.params import LipmParams, ObserverWeights, PreviewWeights
+from walker.lipm.preview import preview_gains
 from walker.lipm.reference import ZmpShape, reference_zmp
+from walker.lipm.simulate import ObservedWalkLog, simulate_observed_walk
 
 LIPM = LipmParams(dt=0.01, com_height=0.26, gravity=9.81)
 PREVIEW = PreviewWeights(horizon=100, Qe=1.0, Qx=0.0, R=1e-6)
@@ -45,7 +48,7 @@ def walk_plan(n_steps: int = 6) -> FootstepPlan:
              Footstep("left", 0.0, half, 0.0, first, first + STEP_PERIOD, DOUBLE_SUPPORT)]
     t = first + STEP_PERIOD
     for i in range(n_steps):
-        side = "right" if i % 2 == 0 else "left"
+        side: Side = "right" if i % 2 == 0 else "left"
         y = -half if side == "right" else half
         steps.append(Footstep(side, (i + 1) * STEP_LENGTH, y, 0.0, t, t + STEP_PERIOD, DOUBLE_SUPPORT))
         t += STEP_PERIOD
@@ -93,3 +96,53 @@ def fig3_examples(errors: tuple[tuple[float, float, float], ...] = FIG3_ERRORS) 
     c, z = _errors(len(ref), errors)
     lunges = tuple(Lunge(frame(t), w) for t, w in FIG3_LUNGES)
     return [Example("without_lunges", ref, c, z, ()), Example("with_lunges", ref, c, z, lunges)]
+
+
+@dataclass(frozen=True)
+class ExampleRun:
+    """An example's log with its undisturbed counterpart on the same (final) reference and on the original
+    one."""
+
+    example: Example
+    log: ObservedWalkLog
+    undisturbed_same_ref: ObservedWalkLog  # no error, the reference after all lunges known from the start
+    undisturbed_original: ObservedWalkLog  # no error, no lunge
+
+
+def run_example(example: Example) -> ExampleRun:
+    gains = preview_gains(LIPM, PREVIEW)
+    L = observer_gain(LIPM, OBSERVER)
+    log = simulate_observed_walk(LIPM, gains, L, example.zmp_ref, example.com_err, example.zmp_err,
+                                 example.lunges)
+    z = np.zeros_like(example.zmp_ref)
+    same = simulate_observed_walk(LIPM, gains, L, log.zmp_ref, z, z)
+    orig = simulate_observed_walk(LIPM, gains, L, example.zmp_ref, z, z)
+    return ExampleRun(example, log, same, orig)
+
+
+def error_frames(example: Example) -> np.ndarray:
+    return np.flatnonzero((example.com_err != 0) | (example.zmp_err != 0))
+
+
+def summary(run: ExampleRun) -> dict[str, float]:
+    """Numbers of one run [m]: deviations of the observed ZMP after the first error's T + 2."""
+    T = int(error_frames(run.example)[0])
+    base = run.undisturbed_same_ref if run.example.lunges else run.undisturbed_original
+    dev = np.abs(run.log.zmp - base.zmp)
+    return {
+        "first_error_frame": T,
+        "max_zmp_deviation": float(dev.max()),  # vs the undisturbed run on the same reference
+        "max_zmp_deviation_after_T2": float(dev[T + 3:].max()),
+        "max_zmp_tracking_error": float(np.abs(run.log.zmp - run.log.zmp_ref)[T:].max()),
+        "final_modification": float(run.log.modification[-1]),
+    }
+
+
+def section4_ratio(errors: tuple[tuple[float, float, float], ...]) -> float:
+    """Max ZMP deviation after T + 2 with lunges (vs undisturbed, same modified reference) over the same
+    without lunges (vs undisturbed, original reference), for the given errors and the Fig. 3 lunges."""
+    without, with_ = (run_example(ex) for ex in fig3_examples(errors))
+    T = int(error_frames(without.example)[0])
+    first = np.abs(with_.log.zmp - with_.undisturbed_same_ref.zmp)[T + 3:].max()
+    second = np.abs(without.log.zmp - without.undisturbed_original.zmp)[T + 3:].max()
+    return float(first / second)
