@@ -20,6 +20,14 @@ Read as printed (sum from t), eq. 15 is missed unless the shift starts two frame
 tests/lipm/test_lunge.py shows that too. t >= 3 keeps the integral term of u(T + 1) and the frame T + 2 (in
 eq. 15 itself) unmodified, as the paper argues for t_0 = 3; t <= N keeps the shift inside the preview.
 
+Which undisturbed run. In eqs. 29-30 every term without e or m cancels, so x(T + 2) in eq. 15 is the run with
+neither the error nor the modification: the undisturbed run on the *original* reference. (An undisturbed run
+on the modified reference would know the shift in advance and already differ before T.) The section-4 claim is
+the other comparison: after T + 2 the disturbed run with lunges should follow the undisturbed run on the
+modified reference. It does so to 0.9 % of the deviation without lunges for a 5 mm CoM error 25 frames before
+its lunge (tests/lipm/test_lunge.py); what remains is mostly that baseline's foreknowledge, present before T
+as well, and it grows with the distance to the lunge (2.2 % when 20 % of the correction waits 60 frames).
+
 The variant ``"no_identity"`` drops the identity from eq. 31 and asks for zero ZMP deviation at T + 2 instead.
 
 Splitting (end of section 3): the error is split over several lunges with weights alpha summing to 1; because

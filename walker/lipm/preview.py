@@ -7,15 +7,15 @@ paper's signs,
 
     u(k) = -G_I sum_{i=0}^{k} [C x(i) - p_ref(i)] - G_x x(k) - sum_{j=0}^{N} G_d(j) p_ref(k + 1 + j).
 
-Preview timing. Eq. 6 as printed multiplies G_d(j) with p_ref(k + j). The controller that minimises J (eq. 5),
-the incremental LQR of eqs. 7-11, has the first preview gain -G_I on p_ref(k + 1): u(k) first moves the ZMP at
-k + 1, so the preview starts there (in 1-based Matlab, which the paper's scripts use, G_d(1) = -G_I multiplies
-p_ref(k + 1), and the printed index is the 0-based transcription with the offset lost). walker implements the
-minimiser. Read literally, eq. 6 lags the reference by one frame: on the walk of the paper's Fig. 3 it tracks
-the ZMP to 2.1 cm instead of 0.4 mm, and a 5 cm reference step leaves a 5 mm error decaying with the
-pendulum's stable pole (tests/lipm/test_preview.py shows both). The window passed to
-:meth:`PreviewController.step` therefore holds N + 2 values, p_ref(k .. k + 1 + N): the first for the integral
-term, the rest for the preview term.
+Preview timing. Eq. 6 as printed multiplies G_d(j) with p_ref(k + j). The controller that minimises J
+(eq. 5), the incremental LQR of eqs. 7-11, has its first preview gain, -G_I, on p_ref(k + 1): u(k) first moves
+the ZMP at k + 1, so the preview starts there. The printed index looks like a transcription that lost this
+offset (a 1-based array, G_d(1) = -G_I on p_ref(k + 1), would explain it). walker implements the minimiser.
+Read literally, eq. 6 lags the reference by one frame: on the walk of the paper's Fig. 3 it tracks the ZMP to
+2.2 cm instead of 0.35 mm, and three frames after a 5 cm reference step the ZMP is still 5.7 mm off (3 um for
+the minimiser), decaying only with the pendulum's stable pole (tests/lipm/test_preview.py runs the literal
+form). The window passed to :meth:`PreviewController.step` therefore holds N + 2 values, p_ref(k .. k + 1 +
+N): the first for the integral term, the rest for the preview term.
 """
 
 from __future__ import annotations
@@ -36,9 +36,9 @@ class PreviewGains:
 
     lipm: LipmParams
     weights: PreviewWeights
-    GI: float  # [1/(m s)... ] integral gain (eq. 8)
-    Gx: np.ndarray  # (3,) state gain (eq. 8)
-    Gd: np.ndarray  # (N + 1,) preview gains (eq. 9), Gd[0] == -GI
+    GI: float  # [1/s] integral gain (eq. 8), on sum [C x(i) - p_ref(i)] in [m]
+    Gx: np.ndarray  # (3,) [1/s, 1, 1/s] state gain (eq. 8) on (c, dc/dt, p)
+    Gd: np.ndarray  # (N + 1,) [1/s] preview gains (eq. 9), Gd[0] == -GI
     P: np.ndarray  # (4, 4) solution of eq. 11
     Ac: np.ndarray  # (4, 4) closed-loop matrix of the augmented system (eq. 10)
     A: np.ndarray  # (4, 4) augmented system matrix [I, F] (eq. 7)
