@@ -37,7 +37,8 @@ def _setup(with_error: bool):
     ref = reference_zmp(walk_plan(), LIPM.dt, t_end=4.5)  # (451, 2): x and y
     N = gains.horizon
     buf = np.concatenate([ref, np.repeat(ref[-1:], N + 1, axis=0)])
-    planner = LungePlanner(gains, [Lunge(10_000, 0.8), Lunge(10_040, 0.2)])  # always ahead: both get a share
+    # the error is always measured at frame 9 900: both lunges are 25 and 60 frames ahead, as in Fig. 3
+    planner = LungePlanner(gains, [Lunge(9_925, 0.8), Lunge(9_960, 0.2)])
     rng = np.random.default_rng(0)
     deltas = rng.normal(scale=1e-3, size=(64, 2, 2)) * (1.0 if with_error else 0.0)
     return gains, L, planner, ref, buf, deltas

@@ -158,19 +158,21 @@ class LungePlanner:
         self.usable_t = usable  # never empty: the best-conditioned t is always in it
         # nearest usable t for every requested t in 0..N (ties to the earlier one)
         req = np.arange(gains.horizon + 1)
-        self._nearest = usable[np.argmin(np.abs(req[:, None] - usable[None, :]), axis=1)]
-        self._frames = np.array(frames, dtype=np.int64)
+        # plain lists: indexing them per tick is cheaper than indexing numpy arrays
+        self._nearest = usable[np.argmin(np.abs(req[:, None] - usable[None, :]), axis=1)].tolist()
+        self._frames = frames
         self._weights = [lg.weight for lg in lunges]
+        self._rows = list(self.table)  # G_e(t) as separate (3,) arrays
 
     def _resolve(self, t: int) -> tuple[int, str]:
         N = self.gains.horizon
         if t < T_MIN:
-            tt = int(self._nearest[0])
+            tt = self._nearest[0]
             return tt, f"t = {t} < {T_MIN} (too soon); moved to t = {tt}"
         if t > N:
-            tt = int(self._nearest[N])
+            tt = self._nearest[N]
             return tt, f"t = {t} > N = {N} (beyond the preview); moved to t = {tt}"
-        tt = int(self._nearest[t])
+        tt = self._nearest[t]
         if tt != t:
             return tt, (f"t = {t} ill-conditioned (|sum G_d| below {self.conditioning:g} of its maximum); "
                         f"moved to t = {tt}")
@@ -186,13 +188,13 @@ class LungePlanner:
                 return []
             t, _ = self._resolve(T_MIN)
             reason = f"no lunge left after frame {T}; whole error moved to t = {t}"
-            return [LungeShare(T, -1, T + T_MIN, T + t, t, 1.0, self.table[t] @ e, reason)]
+            return [LungeShare(T, -1, T + T_MIN, T + t, t, 1.0, self._rows[t] @ e, reason)]
         remaining = 1.0
         for n, i in enumerate(reachable):
             alpha = remaining if n == len(reachable) - 1 else self._weights[i]
             remaining -= alpha
-            frame = int(self._frames[i])
+            frame = self._frames[i]
             t, reason = self._resolve(frame - T)
-            m = self.table[t] @ (alpha * e)
+            m = alpha * (self._rows[t] @ e)
             shares.append(LungeShare(T, i, frame, T + t, t, alpha, m, reason))
         return shares
