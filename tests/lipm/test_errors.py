@@ -158,3 +158,9 @@ def test_simulation_inputs(lipm, gains, L):
         simulate_observed_walk(lipm, gains, L, ref, np.zeros((50, 2)), z)
     with pytest.raises(ConfigError, match=r"preview_gains: weights must be a PreviewWeights, got dict"):
         preview_gains(lipm, {"horizon": 10})
+
+
+def test_simulation_variant(lipm, gains, L):
+    z = np.zeros(20)
+    with pytest.raises(ConfigError, match=r"simulate_observed_walk.variant = 'x' is not a valid choice"):
+        simulate_observed_walk(lipm, gains, L, z, z, z, variant="x")

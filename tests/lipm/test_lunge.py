@@ -167,3 +167,18 @@ def test_lunge_gain_table_matches_eq31(gains):
         )
         assert np.allclose(lunge_gain(gains, t, variant="no_identity"), no_i, rtol=1e-12)
     assert np.all(np.isnan(lunge_gain_table(gains)[:3]))
+
+
+def test_two_planes_with_lunges_equal_two_single_plane_runs(lipm, gains, L, walk_ref):
+    n = len(walk_ref)
+    sagittal = 0.02 * np.clip(np.arange(n) - 100, 0, None) * lipm.dt  # walking forward at 2 cm/s
+    c, z = np.zeros((n, 2)), np.zeros((n, 2))
+    c[170] = (0.004, -0.005)
+    z[177] = (0.01, 0.05)
+    lunges = [Lunge(195, 0.8), Lunge(230, 0.2)]
+    both = simulate_observed_walk(lipm, gains, L, np.column_stack([sagittal, walk_ref]), c, z, lunges)
+    for p, ref in enumerate((sagittal, walk_ref)):
+        one = simulate_observed_walk(lipm, gains, L, ref, c[:, p], z[:, p], lunges)
+        assert np.allclose(both.zmp[:, p], one.zmp, rtol=0, atol=1e-13)
+        assert np.allclose(both.modification[:, p], one.modification, rtol=0, atol=1e-15)
+        assert np.allclose(both.lunge_offsets[:, p], one.lunge_offsets[:, 0], rtol=1e-13)

@@ -33,8 +33,9 @@ The variant ``"no_identity"`` drops the identity from eq. 31 and asks for zero Z
 Splitting (end of section 3): the error is split over several lunges with weights alpha summing to 1; because
 the preview term D of eq. 24 is linear, the shares m_j = G_e(t_j) alpha_j e add up. :class:`LungePlanner`
 applies that to a list of lunges and, for objective 3 (a solution must always exist), moves a lunge that is
-too soon, beyond the preview or at an ill-conditioned frame (|sum G_d(t..N)| small, near the end of the
-horizon) to the nearest usable frame, and records every such fallback.
+too soon, beyond the preview or at an ill-conditioned frame (the sum of the preview gains on the shifted
+frames tends to zero near the end of the horizon) to the nearest usable frame, and records every such
+fallback.
 """
 
 from __future__ import annotations
@@ -66,8 +67,7 @@ def lunge_gain(gains: PreviewGains, t: int, variant: Variant = "paper") -> np.nd
         gains: preview gains (eqs. 8-9).
         t: first shifted frame relative to the frame T the error is measured at (the shift starts at T + t).
             Valid range 3..N.
-        variant: ``"paper"`` (eq. 31, ZMP deviation -C e at T + 2) or ``"no_identity"`` (deviation 0 at T +
-        2).
+        variant: ``"paper"`` (eq. 31, ZMP deviation -C e at T + 2) or ``"no_identity"`` (deviation 0 there).
     """
     check_choice("lunge_gain.variant", variant, VARIANTS)
     t = _check_frame_int("lunge_gain.t", t)
@@ -99,8 +99,7 @@ def preview_tail_sums(gains: PreviewGains) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Lunge:
-    """A planned lunge: the reference (and footsteps) shift from ``frame`` on, taking ``weight`` of each
-    error."""
+    """A planned lunge: reference and footsteps shift from ``frame`` on, by ``weight`` of each error's fix."""
 
     frame: int  # [frames] first reference frame the modification applies to
     weight: float  # [-] alpha in [0, 1]; the weights of a plan sum to 1
@@ -118,7 +117,7 @@ class LungeShare(NamedTuple):
     lunge_index: int  # index into the planner's lunges; -1 if no lunge was left (objective-3 fallback)
     requested_frame: int  # the lunge's frame (or T + t_min for the fallback)
     frame: int  # the frame the shift was applied from (= T + t)
-    t: int  # preview index used in G_e(t)
+    t: int  # frame - error_frame, the t of G_e(t)
     alpha: float  # share of the error
     m: np.ndarray  # (P,) shift of the reference ZMP [m], one entry per plane
     fallback: str  # "" if the requested frame was used, else why it was moved
@@ -128,10 +127,11 @@ class LungePlanner:
     """Splits each measured error over the lunges still reachable, in order (paper end of section 3).
 
     An error measured at T is shared by the lunges with frame > T, in order: each takes its weight, the last
-    one the remainder (so a lunge that is already under way hands its share to the later ones). A lunge with t
-    < 3 (frame < T + 3), t > N, or an ill-conditioned G_e(t) (|sum G_d(t..N)| < ``conditioning`` times its
-    largest value over t = 3..N) is moved to the nearest usable t (ties to the earlier). If no lunge is left,
-    the whole error goes to the earliest usable frame. Every move is reported in :attr:`LungeShare.fallback`.
+    one the remainder (so a lunge that is already under way hands its share to the later ones). A lunge with
+    t < 3 (frame < T + 3), t > N, or an ill-conditioned G_e(t) (:func:`preview_tail_sums` below
+    ``conditioning`` times its largest magnitude over t = 3..N) is moved to the nearest usable t (ties to the
+    earlier). If no lunge is left, the whole error goes to the earliest usable frame. Every move is reported
+    in :attr:`LungeShare.fallback`.
     """
 
     def __init__(self, gains: PreviewGains, lunges: Sequence[Lunge], variant: Variant = "paper",
@@ -179,8 +179,8 @@ class LungePlanner:
         return t, ""
 
     def plan(self, T: int, e: np.ndarray) -> list[LungeShare]:
-        """Shares of the error ``e`` (3, P) measured at frame ``T``; each shifts the reference from its frame
-        on."""
+        """Shares of the error ``e`` (3, P) measured at frame ``T``; each shifts the reference from its
+        frame on."""
         shares = []
         reachable = [i for i, f in enumerate(self._frames) if f > T]
         if not reachable:

@@ -14,8 +14,8 @@ offset (a 1-based array, G_d(1) = -G_I on p_ref(k + 1), would explain it). walke
 Read literally, eq. 6 lags the reference by one frame: on the walk of the paper's Fig. 3 it tracks the ZMP to
 2.2 cm instead of 0.35 mm, and three frames after a 5 cm reference step the ZMP is still 5.7 mm off (3 um for
 the minimiser), decaying only with the pendulum's stable pole (tests/lipm/test_preview.py runs the literal
-form). The window passed to :meth:`PreviewController.step` therefore holds N + 2 values, p_ref(k .. k + 1 +
-N): the first for the integral term, the rest for the preview term.
+form). The window passed to :meth:`PreviewController.step` therefore holds N + 2 values,
+p_ref(k .. k + 1 + N): the first for the integral term, the rest for the preview term.
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from walker.errors import ConfigError, check_finite
+from walker.errors import ConfigError, check_choice, check_finite
 from walker.lipm.controller import ObservedPreviewController, apply_shares
-from walker.lipm.lunge import Lunge, LungePlanner, LungeShare, Variant
+from walker.lipm.lunge import VARIANTS, Lunge, LungePlanner, LungeShare, Variant
 from walker.lipm.params import LipmParams
 from walker.lipm.preview import PreviewController, PreviewGains
 
@@ -76,6 +76,7 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
             integral of eq. 6 starts where a long rest at ``x0`` under the first reference value leaves it
             (:meth:`PreviewController.rest_integral`), so a walk from rest starts without a kick.
     """
+    check_choice("simulate_observed_walk.variant", variant, VARIANTS)
     if gains.lipm != lipm:
         raise ConfigError(f"gains were built for {gains.lipm}, not for {lipm}")
     ref = _as_frames("zmp_ref", zmp_ref, None)
@@ -117,11 +118,10 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
             for s in new:
                 if s.lunge_index >= 0:
                     offsets[s.lunge_index] += s.m
-    out = ref2 if not one_plane else ref2[:, :1]
     squeeze = (lambda a: a[:, 0]) if one_plane else (lambda a: a)
     final_ref = buf[:n]
     return ObservedWalkLog(
         dt=lipm.dt, zmp_ref=squeeze(final_ref.copy()), com=squeeze(states[:, 0]),
         com_vel=squeeze(states[:, 1]), zmp=squeeze(states[:, 2]), u=squeeze(us),
-        modification=squeeze(final_ref - out),
+        modification=squeeze(final_ref - ref2),
         shares=tuple(shares), lunge_offsets=offsets)
