@@ -27,7 +27,7 @@ def test_fig3_writes_png_and_log_with_metadata(tmp_path, capsys):
     assert np.allclose(df["with_lunges.zmp_ref"] - df["with_lunges.zmp_ref_unmodified"], mod, atol=1e-15)
     nums = meta["numbers"]
     assert nums["with_lunges.max_zmp_deviation_m"] < 0.25 * nums["without_lunges.max_zmp_deviation_m"]
-    assert "section4_ratio.single_com_error_1.7s_80_20" in capsys.readouterr().out
+    assert "section4_ratio.com_error_1.7s_80_20" in capsys.readouterr().out
 
 
 def test_fig2_log_shows_the_first_reaction(tmp_path):

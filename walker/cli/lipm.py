@@ -68,9 +68,9 @@ def _numbers(figure: str, runs: list) -> dict[str, Any]:
                 nums[f"{name}.lunge{i}_frame{r.example.lunges[i].frame}_shift_m"] = float(m)
             nums[f"{name}.fallbacks"] = len(r.log.fallbacks)
     if figure == "fig3":
-        com_only = tuple(e for e in px.FIG3_ERRORS if e[2] == 0.0)
-        nums["section4_ratio.single_com_error_1.7s_80_20"] = px.section4_ratio(px.FIG3_ERRORS[:1])
-        nums["section4_ratio.fig3_com_errors_only"] = px.section4_ratio(com_only)
+        first = px.FIG3_ERRORS[:1]  # the 5 mm CoM error at 1.7 s alone
+        nums["section4_ratio.com_error_1.7s_one_lunge_1.95s"] = px.section4_ratio(first, ((1.95, 1.0),))
+        nums["section4_ratio.com_error_1.7s_80_20"] = px.section4_ratio(first)
         nums["max_zmp_deviation_ratio.with_over_without"] = (
             nums["with_lunges.max_zmp_deviation_m"] / nums["without_lunges.max_zmp_deviation_m"])
     return nums

@@ -91,10 +91,11 @@ def fig2_examples() -> list[Example]:
     return out
 
 
-def fig3_examples(errors: tuple[tuple[float, float, float], ...] = FIG3_ERRORS) -> list[Example]:
+def fig3_examples(errors: tuple[tuple[float, float, float], ...] = FIG3_ERRORS,
+                  lunge_plan: tuple[tuple[float, float], ...] = FIG3_LUNGES) -> list[Example]:
     ref = lateral_reference()
     c, z = _errors(len(ref), errors)
-    lunges = tuple(Lunge(frame(t), w) for t, w in FIG3_LUNGES)
+    lunges = tuple(Lunge(frame(t), w) for t, w in lunge_plan)
     return [Example("without_lunges", ref, c, z, ()), Example("with_lunges", ref, c, z, lunges)]
 
 
@@ -138,10 +139,14 @@ def summary(run: ExampleRun) -> dict[str, float]:
     }
 
 
-def section4_ratio(errors: tuple[tuple[float, float, float], ...]) -> float:
-    """Max ZMP deviation after T + 2 with lunges (vs undisturbed, same modified reference) over the same
-    without lunges (vs undisturbed, original reference), for the given errors and the Fig. 3 lunges."""
-    without, with_ = (run_example(ex) for ex in fig3_examples(errors))
+def section4_ratio(errors: tuple[tuple[float, float, float], ...],
+                   lunge_plan: tuple[tuple[float, float], ...] = FIG3_LUNGES) -> float:
+    """The section-4 measure for ``errors`` and lunges ``lunge_plan`` ((time [s], weight), ...).
+
+    Max |ZMP deviation| after the first error's T + 2, with lunges against the undisturbed run on the same
+    modified reference, over the same without lunges against the undisturbed run on the original reference.
+    """
+    without, with_ = (run_example(ex) for ex in fig3_examples(errors, lunge_plan))
     T = int(error_frames(without.example)[0])
     first = np.abs(with_.log.zmp - with_.undisturbed_same_ref.zmp)[T + 3:].max()
     second = np.abs(without.log.zmp - without.undisturbed_original.zmp)[T + 3:].max()
