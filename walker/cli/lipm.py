@@ -102,10 +102,13 @@ def _plot(runs: list, titles: list[str], layout: tuple[int, int], path: Path) ->
     for ax in axes[:, 0]:
         ax.set_ylabel("lateral position y [m]")
     handles, labels = axes.ravel()[-1].get_legend_handles_labels()
-    extra = [plt.Line2D([], [], color="tab:orange", ls="--", lw=0.8),
-             plt.Line2D([], [], color="tab:green", ls="-.", lw=0.8)]
-    fig.legend(handles + extra, [*labels, "measured error", "lunge"], loc="lower center",
-               ncol=len(labels) + 2 if cols > 1 else 3, frameon=False, fontsize=9)
+    handles.append(plt.Line2D([], [], color="tab:orange", ls="--", lw=0.8))
+    labels.append("measured error")
+    if any(r.example.lunges for r in runs):
+        handles.append(plt.Line2D([], [], color="tab:green", ls="-.", lw=0.8))
+        labels.append("lunge")
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels) if cols > 1 else 3, frameon=False,
+               fontsize=9)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=130)
     plt.close(fig)
