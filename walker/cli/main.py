@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from walker.errors import WalkerError
 
 SUBCOMMANDS: tuple[str, ...] = (
-    "walker.cli.lipm",
+    "walker.cli.model",
 )
 
 
