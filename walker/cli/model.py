@@ -26,6 +26,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     info = subparsers.add_parser("model-info", help="print a model's mass, stand CoM and sole frames "
                                                     "(MuJoCo and Pinocchio)")
     info.add_argument("--model", default="nao_like", help="model name or folder (default: %(default)s)")
+    info.add_argument("--stand-seconds", type=float, default=10.0,
+                      help="then hold the stand keyframe this long under the servos and report (default: %(default)s)")
     info.set_defaults(func=_info)
 
 
@@ -79,4 +81,30 @@ def _info(args: argparse.Namespace) -> int:
     for site in ("l_sole", "r_sole"):
         print(f"stand {site} [m]: MuJoCo {data.site(site).xpos}, "
               f"Pinocchio {pin_data.oMf[frame_id(pin_model, site)].translation}")
+    if args.stand_seconds > 0:
+        _hold_stand(model, data, args.stand_seconds)
     return 0
+
+
+def _hold_stand(model, data, seconds: float) -> None:
+    import mujoco
+    import numpy as np
+
+    from walker.model import FSR_SITES
+    from walker.sim.mujoco_model import sensor_value
+
+    torso = model.body("torso").id
+    com0 = data.subtree_com[torso].copy()
+    drift = 0.0
+    for _ in range(round(seconds / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        drift = max(drift, float(np.linalg.norm(data.subtree_com[torso] - com0)))
+    mujoco.mj_forward(model, data)
+    weight = float(model.body_subtreemass[torso]) * -model.opt.gravity[2]
+    fsr = np.array([sensor_value(model, data, name)[0] for name in FSR_SITES])
+    feet = [-sensor_value(model, data, f"{side}_foot_contact")[3] for side in "lr"]
+    print(f"after {seconds:g} s held by the servos: CoM {data.subtree_com[torso]}, max CoM drift "
+          f"{1000 * drift:.2f} mm")
+    print(f"FSRs [N] {dict(zip(FSR_SITES, fsr.round(2).tolist(), strict=True))}")
+    print(f"FSR sum {fsr.sum():.3f} N = {100 * fsr.sum() / weight:.2f} % of m g ({weight:.3f} N); "
+          f"foot contact sensors {feet[0]:.3f} N + {feet[1]:.3f} N")

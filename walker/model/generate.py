@@ -9,6 +9,7 @@ the soles on the floor in the ``stand`` keyframe) is the small forward-kinematic
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -266,6 +267,42 @@ def robot_urdf() -> ET.Element:
     return root
 
 
+# --- model card table -----------------------------------------------------------------------------------------
+
+def motor_of(joint_name: str) -> str:
+    """The motor class (key of ``MOTORS``) of a joint or of the actuator named like it."""
+    return spec.JOINTS[joint_name].motor
+
+
+def joint_table_markdown() -> str:
+    """The joint table of the model card (checked against README.md by the tests)."""
+    rows = ["| Joint | Body | Axis (torso frame, q = 0) | Range [rad] | Range [deg] | Motor class | "
+            "forcerange [N m] | kp [N m/rad] | kv [N m s/rad] | Actuator |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
+    body_of = {link.joint.name: link.name for link in spec.LINKS if link.joint is not None}
+    for j in spec.JOINTS.values():
+        s = servo_parameters(j.motor)
+        axis = "(" + ", ".join(format(a, ".4g") for a in j.axis) + ")"
+        deg = f"{math.degrees(j.lower):.2f} … {math.degrees(j.upper):.2f}"
+        actuator = f"`{j.name}`" if j.actuated else "none (equality to LHipYawPitch)"
+        rows.append(f"| {j.name} | `{body_of[j.name]}` | {axis} | {_f(j.lower)} … {_f(j.upper)} | {deg} | "
+                    f"{j.motor} | ±{s['force']:.4g} | {s['kp']:.4g} | {s['kv']:.3g} | {actuator} |")
+    return "\n".join(rows) + "\n"
+
+
+def body_table_markdown() -> str:
+    """The body table of the model card: mass, CoM and collision shapes per body (checked like the joint table)."""
+    rows = ["| Body | Moved by | Mass [kg] | CoM in body frame [m] | Shapes (MuJoCo half-sizes / radius) [m] |",
+            "|---|---|---|---|---|"]
+    for link in spec.LINKS:
+        shapes = "; ".join(f"`{g.name}` {g.kind} {_v(g.size)} at ({_v(g.pos)}), {g.group}" for g in link.geoms)
+        moved = "free joint `root`" if link.joint is None else link.joint.name
+        rows.append(f"| `{link.name}` | {moved} | {_f(link.inertial.mass)} | ({_v(link.inertial.com)}) | "
+                    f"{shapes or '-'} |")
+    rows.append(f"| **total** | | **{_f(sum(link.inertial.mass for link in spec.LINKS))}** | | |")
+    return "\n".join(rows) + "\n"
+
+
 # --- writing ------------------------------------------------------------------------------------------------------
 
 def _to_text(root: ET.Element, xml_declaration: bool) -> str:
@@ -301,7 +338,11 @@ def default_out_dir() -> Path:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m walker.model.generate", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=default_out_dir(), help="output folder (default: %(default)s)")
+    parser.add_argument("--table", action="store_true", help="print the model card's joint and body tables instead")
     args = parser.parse_args(argv)
+    if args.table:
+        print(joint_table_markdown() + "\n" + body_table_markdown(), end="")
+        return 0
     for path in write(args.out):
         print(path)
     return 0
