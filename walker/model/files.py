@@ -25,7 +25,7 @@ def model_search_paths() -> tuple[Path, ...]:
 
 def available_models() -> list[str]:
     """Names of the model folders found on the search paths (folders that contain a ``scene.xml``)."""
-    names = set()
+    names: set[str] = set()
     for base in model_search_paths():
         if base.is_dir():
             names.update(p.parent.name for p in base.glob(f"*/{SCENE_FILE}"))
