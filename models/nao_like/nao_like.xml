@@ -16,12 +16,12 @@
         <joint damping="0.122155475902" armature="0.00171217225" />
         <position kp="85.0525" kv="1.22155475902" forcerange="-8.50525 8.50525" />
       </default>
-      <default class="arm_yaw">
+      <default class="head_arm_150">
         <!-- 16GT83210E (type 3), gear 150.27: stall 2.149 N m, no-load 7.457 rad/s -->
         <joint damping="0.0288182904811" armature="0.000677432187" />
         <position kp="21.48861" kv="0.288182904811" forcerange="-2.148861 2.148861" />
       </default>
-      <default class="arm_roll">
+      <default class="head_arm_173">
         <!-- 16GT83210E (type 3), gear 173.22: stall 2.477 N m, no-load 6.469 rad/s -->
         <joint damping="0.0382930280911" armature="0.000900155052" />
         <position kp="24.77046" kv="0.382930280911" forcerange="-2.477046 2.477046" />
@@ -54,10 +54,10 @@
       <geom name="torso" class="body" type="box" size="0.05 0.06 0.095" pos="0 0 0.02" rgba="0.85 0.85 0.88 1" />
       <site name="imu" type="box" pos="-0.008 0.00606 0.027" size="0.005 0.005 0.005" />
       <body name="neck" pos="0 0 0.1265">
-        <joint name="HeadYaw" class="arm_yaw" axis="0 0 1" range="-2.08567 2.08567" />
+        <joint name="HeadYaw" class="head_arm_150" axis="0 0 1" range="-2.08567 2.08567" />
         <inertial pos="-1e-05 0 -0.02742" mass="0.07842" fullinertia="1.60324e-05 1.70394e-05 5.53372e-06 1.57e-09 3.16276e-09 -5.295e-08" />
         <body name="head" pos="0 0 0">
-          <joint name="HeadPitch" class="arm_roll" axis="0 1 0" range="-0.67195 0.51487" />
+          <joint name="HeadPitch" class="head_arm_173" axis="0 1 0" range="-0.67195 0.51487" />
           <inertial pos="-0.00112 0 0.05258" mass="0.60533" fullinertia="0.000957766 0.000816836 0.000984976 8.78814e-06 5.33702e-06 -2.99579e-05" />
           <geom name="head" class="body" type="sphere" size="0.062" pos="0 0 0.055" rgba="0.85 0.85 0.88 1" />
         </body>
@@ -66,14 +66,14 @@
         <joint name="LShoulderPitch" class="shoulder_pitch" axis="0 1 0" range="-2.08567 2.08567" />
         <inertial pos="-0.00165 -0.02663 0.00014" mass="0.09304" fullinertia="1.83025e-05 1.39005e-05 2.01862e-05 2.06011e-06 1.88776e-09 -3.66592e-07" />
         <body name="l_bicep" pos="0 0 0">
-          <joint name="LShoulderRoll" class="arm_roll" axis="0 0 1" range="-0.31416 1.32645" />
+          <joint name="LShoulderRoll" class="head_arm_173" axis="0 0 1" range="-0.31416 1.32645" />
           <inertial pos="0.02455 0.00563 0.0033" mass="0.15777" fullinertia="8.7181e-05 0.000274712 0.000241812 -2.53381e-05 -1.4213e-05 4.71439e-07" />
           <geom name="l_upper_arm" class="body" type="box" size="0.06 0.025 0.025" pos="0.045 0.0075 0" rgba="0.85 0.85 0.88 1" />
           <body name="l_elbow" pos="0.105 0.015 0">
-            <joint name="LElbowYaw" class="arm_yaw" axis="1 0 0" range="-2.08567 2.08567" />
+            <joint name="LElbowYaw" class="head_arm_150" axis="1 0 0" range="-2.08567 2.08567" />
             <inertial pos="-0.02744 0 -0.00014" mass="0.06483" fullinertia="5.59588e-06 2.66179e-05 2.76294e-05 4.21e-09 2.92241e-07 -1.84e-09" />
             <body name="l_forearm" pos="0 0 0">
-              <joint name="LElbowRoll" class="arm_roll" axis="0 0 1" range="-1.54462 -0.03491" />
+              <joint name="LElbowRoll" class="head_arm_173" axis="0 0 1" range="-1.54462 -0.03491" />
               <inertial pos="0.02556 0.00281 0.00076" mass="0.07761" fullinertia="2.46746e-05 3.83837e-05 3.59708e-05 3.23152e-06 1.58221e-06 1.39194e-07" />
               <geom name="l_lower_arm" class="body" type="box" size="0.0275 0.0235 0.0235" pos="0.03 0 0" rgba="0.85 0.85 0.88 1" />
               <body name="l_wrist" pos="0.05595 0 0">
@@ -89,14 +89,14 @@
         <joint name="RShoulderPitch" class="shoulder_pitch" axis="0 1 0" range="-2.08567 2.08567" />
         <inertial pos="-0.00165 0.02663 0.00014" mass="0.09304" fullinertia="1.8302e-05 1.3901e-05 2.0186e-05 -2.0601e-06 1.8878e-09 3.6659e-07" />
         <body name="r_bicep" pos="0 0 0">
-          <joint name="RShoulderRoll" class="arm_roll" axis="0 0 1" range="-1.32645 0.31416" />
+          <joint name="RShoulderRoll" class="head_arm_173" axis="0 0 1" range="-1.32645 0.31416" />
           <inertial pos="0.02455 -0.00563 0.0033" mass="0.15777" fullinertia="0.0001034 0.00027077 0.00025453 5.4885e-05 -1.3264e-05 9.1671e-06" />
           <geom name="r_upper_arm" class="body" type="box" size="0.06 0.025 0.025" pos="0.045 -0.0075 0" rgba="0.85 0.85 0.88 1" />
           <body name="r_elbow" pos="0.105 -0.015 0">
-            <joint name="RElbowYaw" class="arm_yaw" axis="1 0 0" range="-2.08567 2.08567" />
+            <joint name="RElbowYaw" class="head_arm_150" axis="1 0 0" range="-2.08567 2.08567" />
             <inertial pos="-0.02744 0 -0.00014" mass="0.06483" fullinertia="5.59588e-06 2.66179e-05 2.76294e-05 4.21e-09 2.92241e-07 -1.84e-09" />
             <body name="r_forearm" pos="0 0 0">
-              <joint name="RElbowRoll" class="arm_roll" axis="0 0 1" range="0.03491 1.54462" />
+              <joint name="RElbowRoll" class="head_arm_173" axis="0 0 1" range="0.03491 1.54462" />
               <inertial pos="0.02556 -0.00281 0.00076" mass="0.07761" fullinertia="2.4733e-05 3.8472e-05 3.5932e-05 -3.2418e-06 9.0645e-07 -1.388e-07" />
               <geom name="r_lower_arm" class="body" type="box" size="0.0275 0.0235 0.0235" pos="0.03 0 0" rgba="0.85 0.85 0.88 1" />
               <body name="r_wrist" pos="0.05595 0 0">
@@ -181,17 +181,17 @@
     <joint name="hip_yaw_pitch_coupling" joint1="RHipYawPitch" joint2="LHipYawPitch" polycoef="0 1 0 0 0" solref="0.004 1" />
   </equality>
   <actuator>
-    <position name="HeadYaw" class="arm_yaw" joint="HeadYaw" ctrlrange="-2.08567 2.08567" />
-    <position name="HeadPitch" class="arm_roll" joint="HeadPitch" ctrlrange="-0.67195 0.51487" />
+    <position name="HeadYaw" class="head_arm_150" joint="HeadYaw" ctrlrange="-2.08567 2.08567" />
+    <position name="HeadPitch" class="head_arm_173" joint="HeadPitch" ctrlrange="-0.67195 0.51487" />
     <position name="LShoulderPitch" class="shoulder_pitch" joint="LShoulderPitch" ctrlrange="-2.08567 2.08567" />
-    <position name="LShoulderRoll" class="arm_roll" joint="LShoulderRoll" ctrlrange="-0.31416 1.32645" />
-    <position name="LElbowYaw" class="arm_yaw" joint="LElbowYaw" ctrlrange="-2.08567 2.08567" />
-    <position name="LElbowRoll" class="arm_roll" joint="LElbowRoll" ctrlrange="-1.54462 -0.03491" />
+    <position name="LShoulderRoll" class="head_arm_173" joint="LShoulderRoll" ctrlrange="-0.31416 1.32645" />
+    <position name="LElbowYaw" class="head_arm_150" joint="LElbowYaw" ctrlrange="-2.08567 2.08567" />
+    <position name="LElbowRoll" class="head_arm_173" joint="LElbowRoll" ctrlrange="-1.54462 -0.03491" />
     <position name="LWristYaw" class="wrist" joint="LWristYaw" ctrlrange="-1.82387 1.82387" />
     <position name="RShoulderPitch" class="shoulder_pitch" joint="RShoulderPitch" ctrlrange="-2.08567 2.08567" />
-    <position name="RShoulderRoll" class="arm_roll" joint="RShoulderRoll" ctrlrange="-1.32645 0.31416" />
-    <position name="RElbowYaw" class="arm_yaw" joint="RElbowYaw" ctrlrange="-2.08567 2.08567" />
-    <position name="RElbowRoll" class="arm_roll" joint="RElbowRoll" ctrlrange="0.03491 1.54462" />
+    <position name="RShoulderRoll" class="head_arm_173" joint="RShoulderRoll" ctrlrange="-1.32645 0.31416" />
+    <position name="RElbowYaw" class="head_arm_150" joint="RElbowYaw" ctrlrange="-2.08567 2.08567" />
+    <position name="RElbowRoll" class="head_arm_173" joint="RElbowRoll" ctrlrange="0.03491 1.54462" />
     <position name="RWristYaw" class="wrist" joint="RWristYaw" ctrlrange="-1.82387 1.82387" />
     <position name="LHipYawPitch" class="leg_roll" joint="LHipYawPitch" ctrlrange="-1.14529 0.74072" />
     <position name="LHipRoll" class="leg_roll" joint="LHipRoll" ctrlrange="-0.37944 0.79046" />

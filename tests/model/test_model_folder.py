@@ -30,6 +30,7 @@ def test_model_card_joint_table_is_the_generated_one(files):
     hint = "paste the output of `python -m walker.model.generate --table` into the card"
     assert gen.joint_table_markdown() in card, hint
     assert gen.body_table_markdown() in card, hint
+    assert gen.motor_table_markdown() in card, hint
 
 
 def test_every_joint_has_an_actuator_or_a_documented_reason(mj_model, files):

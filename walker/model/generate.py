@@ -290,6 +290,21 @@ def joint_table_markdown() -> str:
     return "\n".join(rows) + "\n"
 
 
+def motor_table_markdown() -> str:
+    """The servo-class table of the model card: motor data and the servo parameters derived from it."""
+    rows = ["| Class | Joints | Motor (DS6) | Motor stall [mN m] | Motor no-load [rpm] | Gear | Stall torque [N m] | "
+            "No-load speed [rad/s] | kp [N m/rad] | kv [N m s/rad] | Armature [kg m²] | Joint damping [N m s/rad] |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, m in spec.MOTORS.items():
+        joints = sorted({j.name[1:] if j.name[0] in "LR" else j.name
+                         for j in spec.JOINTS.values() if j.motor == name})
+        s = servo_parameters(name)
+        rows.append(f"| {name} | {', '.join(joints)} | {m.motor_type} | {1000 * m.stall_torque_motor:g} | "
+                    f"{m.no_load_rpm:g} | {m.gear_ratio:g} | {m.stall_torque:.5g} | {m.no_load_speed:.3g} | "
+                    f"{s['kp']:.4g} | {s['kv']:.3g} | {s['armature']:.3g} | {s['damping']:.3g} |")
+    return "\n".join(rows) + "\n"
+
+
 def body_table_markdown() -> str:
     """The body table of the model card: mass, CoM and collision shapes per body (checked like the joint table)."""
     rows = ["| Body | Moved by | Mass [kg] | CoM in body frame [m] | Shapes (MuJoCo half-sizes / radius) [m] |",
@@ -338,10 +353,10 @@ def default_out_dir() -> Path:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m walker.model.generate", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=default_out_dir(), help="output folder (default: %(default)s)")
-    parser.add_argument("--table", action="store_true", help="print the model card's joint and body tables instead")
+    parser.add_argument("--table", action="store_true", help="print the model card's tables instead")
     args = parser.parse_args(argv)
     if args.table:
-        print(joint_table_markdown() + "\n" + body_table_markdown(), end="")
+        print(joint_table_markdown() + "\n" + body_table_markdown() + "\n" + motor_table_markdown(), end="")
         return 0
     for path in write(args.out):
         print(path)

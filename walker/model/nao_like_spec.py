@@ -71,8 +71,8 @@ class Motor:
 MOTORS: dict[str, Motor] = {m.name: m for m in (
     Motor("leg_roll", "22NT82213P (type 1)", 0.065, 8700.0, 201.3, 1.0e-7),
     Motor("leg_pitch", "22NT Z20 (type 5)", 0.065, 8700.0, 130.85, 1.0e-7),
-    Motor("arm_yaw", "16GT83210E (type 3)", 0.0143, 10700.0, 150.27, 0.3e-7),
-    Motor("arm_roll", "16GT83210E (type 3)", 0.0143, 10700.0, 173.22, 0.3e-7),
+    Motor("head_arm_150", "16GT83210E (type 3)", 0.0143, 10700.0, 150.27, 0.3e-7),
+    Motor("head_arm_173", "16GT83210E (type 3)", 0.0143, 10700.0, 173.22, 0.3e-7),
     Motor("shoulder_pitch", "DCX 16S (type 4)", 0.0224, 11400.0, 150.27, 0.4e-7),
     Motor("wrist", "17N88208E (type 2)", 0.0094, 8400.0, 50.61, 0.3e-7),
 )}
@@ -139,17 +139,17 @@ Z_AXIS: Vec3 = (0.0, 0.0, 1.0)
 # URDF5 joint limits [rad] (both sides as written in URDF5; the Aldebaran docs give slightly different right-leg
 # limits, see the model card). Axes: URDF5 (HipYawPitch exactly 1/sqrt(2) instead of URDF5's 0.707106).
 _JOINTS = [
-    Joint("HeadYaw", Z_AXIS, -2.08567, 2.08567, "arm_yaw"),
-    Joint("HeadPitch", Y_AXIS, -0.67195, 0.51487, "arm_roll"),
+    Joint("HeadYaw", Z_AXIS, -2.08567, 2.08567, "head_arm_150"),
+    Joint("HeadPitch", Y_AXIS, -0.67195, 0.51487, "head_arm_173"),
     Joint("LShoulderPitch", Y_AXIS, -2.08567, 2.08567, "shoulder_pitch"),
-    Joint("LShoulderRoll", Z_AXIS, -0.31416, 1.32645, "arm_roll"),
-    Joint("LElbowYaw", X_AXIS, -2.08567, 2.08567, "arm_yaw"),
-    Joint("LElbowRoll", Z_AXIS, -1.54462, -0.03491, "arm_roll"),
+    Joint("LShoulderRoll", Z_AXIS, -0.31416, 1.32645, "head_arm_173"),
+    Joint("LElbowYaw", X_AXIS, -2.08567, 2.08567, "head_arm_150"),
+    Joint("LElbowRoll", Z_AXIS, -1.54462, -0.03491, "head_arm_173"),
     Joint("LWristYaw", X_AXIS, -1.82387, 1.82387, "wrist"),
     Joint("RShoulderPitch", Y_AXIS, -2.08567, 2.08567, "shoulder_pitch"),
-    Joint("RShoulderRoll", Z_AXIS, -1.32645, 0.31416, "arm_roll"),
-    Joint("RElbowYaw", X_AXIS, -2.08567, 2.08567, "arm_yaw"),
-    Joint("RElbowRoll", Z_AXIS, 0.03491, 1.54462, "arm_roll"),
+    Joint("RShoulderRoll", Z_AXIS, -1.32645, 0.31416, "head_arm_173"),
+    Joint("RElbowYaw", X_AXIS, -2.08567, 2.08567, "head_arm_150"),
+    Joint("RElbowRoll", Z_AXIS, 0.03491, 1.54462, "head_arm_173"),
     Joint("RWristYaw", X_AXIS, -1.82387, 1.82387, "wrist"),
     Joint("LHipYawPitch", (0.0, SQRT1_2, -SQRT1_2), -1.14529, 0.74072, "leg_roll"),
     Joint("LHipRoll", X_AXIS, -0.37944, 0.79046, "leg_roll"),
