@@ -151,3 +151,22 @@ def test_a_pushed_over_robot_lands_on_non_foot_geoms(mj_model, direction):
     assert floor in touched and body_geoms, body_geoms
     assert data.xpos[torso][2] < 0.15  # torso origin near the floor: fallen
     assert sum(int(w.number) for w in data.warning) == 0
+
+
+@pytest.mark.parametrize("timestep", [0.001, 0.005])
+def test_stand_holds_at_other_physics_timesteps(files, timestep):
+    """The walker runs physics at 1-2 ms; the model (implicitfast) also stands at 1 ms and 5 ms."""
+    from walker.sim.mujoco_model import load_mujoco
+
+    model = load_mujoco(files)
+    model.opt.timestep = timestep
+    data = keyframe_data(model, "stand")
+    torso = model.body("torso").id
+    com0 = data.subtree_com[torso].copy()
+    for _ in range(round(1.0 / timestep)):
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    assert np.linalg.norm(data.subtree_com[torso] - com0) < 0.005
+    fsr = sum(_sensor(model, data, s)[0] for s in FSR_SITES)
+    assert fsr == pytest.approx(float(model.body_subtreemass[torso]) * G, rel=0.02)
+    assert sum(int(w.number) for w in data.warning) == 0
