@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from walker.errors import WalkerError
 
 SUBCOMMANDS: tuple[str, ...] = (
+    "walker.cli.lipm",
+    "walker.cli.model",
     "walker.cli.sweep",
     "walker.cli.report",
     "walker.cli.compare",
