@@ -11,8 +11,9 @@ from walker.lipm import Lunge, LungePlanner, ObservedPreviewController, Referenc
 @pytest.mark.parametrize(
     "lunges", [(), (Lunge(120, 0.8), Lunge(190, 0.2)), (Lunge(101, 0.3), Lunge(400, 0.7))]
 )
-def test_fast_tick_equals_reference_tick(gains, L, lunges):
-    planner = LungePlanner(gains, lunges) if lunges else None
+@pytest.mark.parametrize("variant", ["paper", "no_identity"])
+def test_fast_tick_equals_reference_tick(gains, L, lunges, variant):
+    planner = LungePlanner(gains, lunges, variant) if lunges else None
     fast = ObservedPreviewController(gains, L, planner)
     slow = ReferenceTick(gains, L, planner)
     rng = np.random.default_rng(11)

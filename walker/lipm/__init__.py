@@ -11,6 +11,7 @@ from walker.lipm.lunge import Lunge, LungePlanner, LungeShare, lunge_gain, lunge
 from walker.lipm.observer import observer_error_matrix, observer_gain, observer_update
 from walker.lipm.params import LipmParams, ObserverWeights, PreviewWeights
 from walker.lipm.preview import PreviewController, PreviewGains, preview_gains
+from walker.lipm.reference import ZmpShape, reference_zmp, shifted_plan
 from walker.lipm.simulate import ObservedWalkLog, simulate_observed_walk
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "PreviewGains",
     "PreviewWeights",
     "ReferenceTick",
+    "ZmpShape",
     "apply_shares",
     "cart_table",
     "lunge_gain",
@@ -35,5 +37,7 @@ __all__ = [
     "observer_update",
     "preview_gains",
     "preview_tail_sums",
+    "reference_zmp",
+    "shifted_plan",
     "simulate_observed_walk",
 ]
