@@ -1,0 +1,351 @@
+"""Whole-body inverse kinematics for walking: CoM, both soles, torso orientation, held posture, limits, couplings.
+
+Each iteration linearises the tasks at q and solves the damped, weighted, box-constrained least-squares problem
+
+    min_u   sum_i w_i |J_i M u - e_i|^2 + lambda |u|^2      s.t.   lb <= u_joint <= ub
+    lambda = lambda_0 + lambda_LM * sum_i w_i |e_i|^2        (Levenberg-Marquardt damping: vanishes at the solution)
+
+then moves q <- integrate(q, M u). The tasks and their errors e_i (all world-frame differences, matched to the
+LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
+
+* CoM position: e = c* - c (3).
+* each sole pose: e = (p* - p, log3(R* R^T)) (6).
+* torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw (default: the mean yaw of the sole targets,
+  the only torso yaw a robot with a coupled hip-yaw joint, like the Nao, can hold whatever the feet do).
+* posture: e = q*_j - q_j for held joints (arms, head).
+
+**Couplings** (pairs of joints that are one motor, e.g. the Nao's two HipYawPitch joints) are exact by
+construction: u holds one velocity per coupled group and M copies it to every joint of the group, so q_a == q_b
+bit for bit at every iterate.
+
+**Why a QP-in-disguise rather than plain DLS with clamping:** clamping after the step breaks the descent direction
+whenever a limit is active, and the iteration then stalls or chatters at the limit. The joint-limit (and
+trust-region) bounds are therefore constraints of the step problem. Bounds are rarely active in walking, so the
+unconstrained solution (one Cholesky solve) is used whenever it satisfies them; only otherwise the bounded QP is
+solved by DAQP (a dense active-set solver; with bounds only, it needs a handful of iterations). Both give the same
+step when no bound is active.
+
+Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over posture (0.1). On a robot that
+can meet all tasks at once (the usual case) the weights do not change the solution, only the path to it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg.lapack import dposv as _dposv
+
+from walker.errors import ConfigError, check_range
+from walker.kinematics.robot import RobotKinematics
+
+_INF = 1e30  # DAQP's infinity
+
+
+@dataclass(frozen=True)
+class IKConfig:
+    """Names and weights of a whole-body IK; robot-specific parts come from here only."""
+
+    left_sole: str  # frame name
+    right_sole: str  # frame name
+    torso: str  # frame whose orientation is held upright
+    coupled_joints: tuple[tuple[str, str], ...] = ()  # pairs driven by one motor: q_a == q_b
+    posture: tuple[tuple[str, float], ...] = ()  # [rad] held joints (arms, head) and their angles
+    weight_com: float = 10.0  # [-]
+    weight_sole: float = 10.0  # [-] on both position [m] and orientation [rad] errors
+    weight_torso: float = 1.0  # [-]
+    weight_posture: float = 0.1  # [-]
+    damping: float = 1e-9  # [-] lambda_0, constant Tikhonov damping
+    lm_damping: float = 1e-3  # [-] lambda_LM, scales the squared weighted error
+    max_iterations: int = 3  # [-] per solve() call (per control tick)
+    tolerance_position: float = 1e-6  # [m] CoM and sole positions
+    tolerance_orientation: float = 1e-6  # [rad] sole orientations
+    limit_margin: float = 0.0  # [rad] kept free inside each joint limit
+    max_joint_step: float = 0.5  # [rad] trust region of one iteration, per joint
+
+    def __post_init__(self) -> None:
+        if isinstance(self.posture, Mapping):
+            object.__setattr__(self, "posture", tuple((str(k), float(v)) for k, v in self.posture.items()))
+        object.__setattr__(self, "coupled_joints", tuple((str(a), str(b)) for a, b in self.coupled_joints))
+        for name in ("weight_com", "weight_sole", "weight_torso", "weight_posture"):
+            check_range(f"IKConfig.{name}", getattr(self, name), 0.0)
+        check_range("IKConfig.damping", self.damping, 0.0)
+        check_range("IKConfig.lm_damping", self.lm_damping, 0.0)
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
+                or self.max_iterations < 1:
+            raise ConfigError(f"IKConfig.max_iterations = {self.max_iterations!r}; valid range is integers >= 1")
+        check_range("IKConfig.tolerance_position", self.tolerance_position, 0.0, lo_open=True, unit="m")
+        check_range("IKConfig.tolerance_orientation", self.tolerance_orientation, 0.0, lo_open=True, unit="rad")
+        check_range("IKConfig.limit_margin", self.limit_margin, 0.0, unit="rad")
+        check_range("IKConfig.max_joint_step", self.max_joint_step, 0.0, lo_open=True, unit="rad")
+        for a, b in self.coupled_joints:
+            if a == b:
+                raise ConfigError(f"IKConfig.coupled_joints: joint {a!r} is coupled to itself")
+
+
+def _norm(v: np.ndarray) -> float:
+    return math.sqrt(float(v @ v))
+
+
+def upright(yaw: float) -> np.ndarray:
+    """Rotation about world z by ``yaw``."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _yaw_of(R: np.ndarray) -> float:
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+@dataclass(frozen=True)
+class IKTarget:
+    """What the IK should reach at one tick (world frame)."""
+
+    com: np.ndarray  # [m] (3,)
+    left_sole: pin.SE3
+    right_sole: pin.SE3
+    torso_rotation: np.ndarray | None = None  # (3, 3); default upright(torso_yaw)
+    torso_yaw: float | None = None  # [rad]; default the mean yaw of the two sole targets
+
+    def torso(self) -> np.ndarray:
+        if self.torso_rotation is not None:
+            return np.asarray(self.torso_rotation, dtype=float)
+        if self.torso_yaw is not None:
+            return upright(self.torso_yaw)
+        yl, yr = _yaw_of(self.left_sole.rotation), _yaw_of(self.right_sole.rotation)
+        return upright(yl + 0.5 * math.remainder(yr - yl, 2.0 * math.pi))
+
+
+@dataclass(frozen=True)
+class IKReport:
+    """How far the returned configuration is from the targets (errors after the last iteration)."""
+
+    iterations: int  # steps taken in this call
+    converged: bool  # CoM and sole errors within the tolerances
+    com_error: float  # [m] |c* - c|
+    left_position_error: float  # [m]
+    left_orientation_error: float  # [rad]
+    right_position_error: float  # [m]
+    right_orientation_error: float  # [rad]
+    torso_error: float  # [rad]
+    posture_error: float  # [rad] largest held-joint error
+    constrained_steps: int  # iterations in which a joint-limit or step bound was active
+    at_limits: tuple[str, ...] = field(default=())  # joints within 1e-9 rad of a limit
+
+
+@dataclass(frozen=True)
+class IKResult:
+    q: np.ndarray  # full configuration (base pose + joints), the warm start of the next call
+    joint_names: tuple[str, ...]
+    joint_targets: np.ndarray  # [rad] in joint_names order: the servo targets
+    report: IKReport
+
+    def targets_by_name(self) -> dict[str, float]:
+        return dict(zip(self.joint_names, (float(v) for v in self.joint_targets), strict=True))
+
+
+class WholeBodyIK:
+    """Warm-started whole-body IK (module docstring); :meth:`solve` runs at most ``max_iterations`` steps."""
+
+    def __init__(self, robot: RobotKinematics, config: IKConfig, q_init: np.ndarray) -> None:
+        self.robot = robot
+        self.config = config
+        self._fid_l = robot.frame_id(config.left_sole)
+        self._fid_r = robot.frame_id(config.right_sole)
+        self._fid_t = robot.frame_id(config.torso)
+        n = robot.n_joints
+        # Union-find over coupled joints: each group is represented by its first joint in model order.
+        parent = list(range(n))
+
+        def find(i: int) -> int:
+            while parent[i] != i:
+                i = parent[i]
+            return i
+
+        for a, b in config.coupled_joints:
+            ra, rb = find(robot.joint_index(a)), find(robot.joint_index(b))
+            parent[max(ra, rb)] = min(ra, rb)
+        reps = sorted({find(i) for i in range(n)})
+        red_of_rep = {r: 6 + k for k, r in enumerate(reps)}
+        self._red_of_joint = np.array([red_of_rep[find(i)] for i in range(n)])
+        self._cols = np.array(list(range(6)) + [6 + r for r in reps])  # v-index of each reduced variable
+        self._dependents = np.array([i for i in range(n) if find(i) != i], dtype=int)
+        self._dep_red = self._red_of_joint[self._dependents] if len(self._dependents) else np.zeros(0, int)
+        self.n_reduced = 6 + len(reps)
+        lo = np.full(len(reps), -np.inf)
+        hi = np.full(len(reps), np.inf)
+        for i in range(n):
+            k = self._red_of_joint[i] - 6
+            lo[k] = max(lo[k], robot.lower_limits[i] + config.limit_margin)
+            hi[k] = min(hi[k], robot.upper_limits[i] - config.limit_margin)
+        bad = [robot.joint_names[reps[k]] for k in range(len(reps)) if lo[k] > hi[k]]
+        if bad:
+            raise ConfigError(f"empty joint range (coupled limits or limit_margin) for: {', '.join(bad)}")
+        self._lo, self._hi, self._reps = lo, hi, np.array(reps)
+        self._posture_red = np.array([self._red_of_joint[robot.joint_index(j)] for j, _ in config.posture], int)
+        self._posture_q = np.array([7 + robot.joint_index(j) for j, _ in config.posture], int)
+        self._posture_target = np.array([v for _, v in config.posture], dtype=float)
+        # Buffers of the task stack: rows CoM (3), left sole (6), right sole (6), torso orientation (3).
+        self._e = np.zeros(18)
+        self._A = np.zeros((18, robot.model.nv))
+        self._row_scale = np.sqrt(np.repeat(
+            [config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3]))
+        self._H_posture = np.zeros((self.n_reduced, self.n_reduced))
+        np.add.at(self._H_posture, (self._posture_red, self._posture_red), config.weight_posture)
+        self._diag = np.diag_indices(self.n_reduced)
+        self._q_reps = 7 + self._reps
+        self._lb = np.full(self.n_reduced, -_INF)
+        self._ub = np.full(self.n_reduced, _INF)
+        self.reset(q_init)
+
+    # ------------------------------------------------------------------------------------------- state
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._q.copy()
+
+    def reset(self, q: np.ndarray) -> None:
+        """Set the warm start: couplings are imposed (each group takes its first joint's angle), limits clamped."""
+        q = self.robot.check_configuration(q).copy()
+        q[3:7] /= np.linalg.norm(q[3:7])
+        joints = q[7:]
+        joints[self._dependents] = joints[self._reps[self._red_of_joint[self._dependents] - 6]]
+        joints[self._reps] = np.clip(joints[self._reps], self._lo, self._hi)
+        joints[self._dependents] = joints[self._reps[self._red_of_joint[self._dependents] - 6]]
+        self._q = q
+
+    # ------------------------------------------------------------------------------------------- maps
+
+    def reduce(self, J: np.ndarray) -> np.ndarray:
+        """J M: columns of a (., nv) Jacobian mapped to the reduced variables (coupled columns summed)."""
+        Jr = J[:, self._cols]
+        if len(self._dependents):
+            np.add.at(Jr.T, self._dep_red, J[:, 6 + self._dependents].T)
+        return Jr
+
+    def expand(self, u: np.ndarray) -> np.ndarray:
+        """M u: a reduced velocity as a full velocity (every coupled joint moves with its group)."""
+        v = np.zeros(self.robot.model.nv)
+        v[self._cols] = u
+        v[6 + self._dependents] = u[self._dep_red]
+        return v
+
+    # ------------------------------------------------------------------------------------------- solving
+
+    def _residuals(self, goal: tuple[np.ndarray, ...], with_jacobians: bool):
+        """Task errors at the current iterate and, if asked, the normal equations (H, g) of the step problem."""
+        rb, d = self.robot, self.robot.data
+        rb.update(self._q, jacobians=with_jacobians)
+        c, pl, Rl, pr, Rr, Rt = goal
+        e = self._e
+        e[0:3] = c - d.com[0]
+        Ml, Mr = d.oMf[self._fid_l], d.oMf[self._fid_r]
+        e[3:6] = pl - Ml.translation
+        e[6:9] = pin.log3(Rl @ Ml.rotation.T)
+        e[9:12] = pr - Mr.translation
+        e[12:15] = pin.log3(Rr @ Mr.rotation.T)
+        e[15:18] = pin.log3(Rt @ d.oMf[self._fid_t].rotation.T)
+        e_p = self._posture_target - self._q[self._posture_q]
+        if not with_jacobians:
+            return e.copy(), e_p, None, None
+        A = self._A
+        A[0:3] = d.Jcom
+        A[3:9] = pin.getFrameJacobian(rb.model, d, self._fid_l, pin.LOCAL_WORLD_ALIGNED)
+        A[9:15] = pin.getFrameJacobian(rb.model, d, self._fid_r, pin.LOCAL_WORLD_ALIGNED)
+        A[15:18] = pin.getFrameJacobian(rb.model, d, self._fid_t, pin.LOCAL_WORLD_ALIGNED)[3:]
+        Ar = self.reduce(A)
+        Ar *= self._row_scale[:, None]
+        b = e * self._row_scale
+        H = Ar.T @ Ar
+        H += self._H_posture
+        g = Ar.T @ b
+        wp = self.config.weight_posture
+        np.add.at(g, self._posture_red, wp * e_p)
+        cost = float(b @ b) + wp * float(e_p @ e_p)
+        return e.copy(), e_p, (H, g), cost
+
+    def _converged(self, e: np.ndarray) -> bool:
+        cfg = self.config
+        tp, tr = cfg.tolerance_position, cfg.tolerance_orientation
+        return bool(_norm(e[0:3]) < tp and _norm(e[3:6]) < tp and _norm(e[9:12]) < tp
+                    and _norm(e[6:9]) < tr and _norm(e[12:15]) < tr)
+
+    def step_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the reduced step u at the current iterate (base unbounded)."""
+        qj = self._q[self._q_reps]
+        s = self.config.max_joint_step
+        lb, ub = self._lb.copy(), self._ub.copy()
+        np.maximum(self._lo - qj, -s, out=lb[6:])
+        np.minimum(self._hi - qj, s, out=ub[6:])
+        return lb, ub
+
+    def solve_step(self, H: np.ndarray, g: np.ndarray, cost: float) -> tuple[np.ndarray, bool]:
+        """The reduced step from the normal equations H u = g of the weighted tasks; True if a bound was active.
+
+        ``cost`` is the weighted squared error sum_i w_i |e_i|^2, which scales the Levenberg-Marquardt damping.
+        """
+        cfg = self.config
+        H[self._diag] += cfg.damping + cfg.lm_damping * cost
+        lb, ub = self.step_bounds()
+        _, u, info = _dposv(H, g)  # Cholesky solve; H is symmetric positive definite (damped)
+        if info == 0 and np.all(u >= lb) and np.all(u <= ub):
+            return u, False
+        return self.bounded_step(H, g, lb, ub), True
+
+    @staticmethod
+    def bounded_step(H: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        """argmin 1/2 u^T H u - g^T u  s.t.  lb <= u <= ub (DAQP)."""
+        import daqp
+
+        n = len(g)
+        u, _, flag, _ = daqp.solve(H, -g, np.zeros((0, n)), ub.copy(), lb.copy(), np.zeros(n, dtype=np.int32))
+        if flag < 1:  # DAQP failed (should not happen for a positive definite H): fall back to a safe clip
+            u = np.clip(np.linalg.lstsq(H, g, rcond=None)[0], lb, ub)
+        return np.clip(u, lb, ub)
+
+    def solve(self, target: IKTarget, max_iterations: int | None = None) -> IKResult:
+        """Up to ``max_iterations`` (default ``config.max_iterations``) steps from the warm start."""
+        iters = self.config.max_iterations if max_iterations is None else max_iterations
+        if isinstance(iters, bool) or not isinstance(iters, int) or iters < 0:
+            raise ConfigError(f"max_iterations = {iters!r}; valid range is integers >= 0")
+        goal = (np.asarray(target.com, dtype=float), target.left_sole.translation, target.left_sole.rotation,
+                target.right_sole.translation, target.right_sole.rotation, target.torso())
+        model = self.robot.model
+        taken = constrained = 0
+        while True:
+            last = taken >= iters
+            e, e_p, normal, cost = self._residuals(goal, with_jacobians=not last)
+            if last or self._converged(e):
+                break
+            u, active = self.solve_step(*normal, cost)
+            constrained += active
+            q = pin.integrate(model, self._q, self.expand(u))
+            joints = q[7:]
+            # Exact by construction; re-imposed so that rounding in integrate can never split a group, and the
+            # clip removes the solver's feasibility tolerance.
+            joints[self._reps] = np.clip(joints[self._reps], self._lo, self._hi)
+            joints[self._dependents] = joints[self._reps[self._red_of_joint[self._dependents] - 6]]
+            self._q = q
+            taken += 1
+        return self._result(e, e_p, taken, constrained)
+
+    def _result(self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int) -> IKResult:
+        joints = self._q[7:].copy()
+        rb = self.robot
+        near = np.flatnonzero((joints - rb.lower_limits < 1e-9) | (rb.upper_limits - joints < 1e-9))
+        report = IKReport(
+            iterations=taken, converged=self._converged(e), com_error=_norm(e[0:3]),
+            left_position_error=_norm(e[3:6]), left_orientation_error=_norm(e[6:9]),
+            right_position_error=_norm(e[9:12]), right_orientation_error=_norm(e[12:15]),
+            torso_error=_norm(e[15:18]),
+            posture_error=float(np.max(np.abs(e_p))) if len(e_p) else 0.0, constrained_steps=constrained,
+            at_limits=tuple(rb.joint_names[i] for i in near))
+        return IKResult(self._q.copy(), rb.joint_names, joints, report)
+
+
+def posture_of(robot: RobotKinematics, q: np.ndarray, joints: Sequence[str]) -> tuple[tuple[str, float], ...]:
+    """The (joint, angle) pairs of ``joints`` at configuration ``q``: a posture to hold."""
+    return tuple((j, float(q[7 + robot.joint_index(j)])) for j in joints)
