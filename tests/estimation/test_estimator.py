@@ -1,0 +1,193 @@
+"""Estimation on talos with synthetic FSR frames: exact recovery of CoM and ZMP from synthetic sensor records."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from walker.errors import ConfigError
+from walker.estimation import (
+    EstimatorConfig,
+    FilteredDifference,
+    SensorFrames,
+    StateEstimator,
+    quat_wxyz_to_matrix,
+)
+from walker.interfaces import FSR_ORDER, SensorRecord
+from walker.kinematics import RobotKinematics, example_robot
+
+# FSRs on a rectangle of the sole (sole frame): centre X0 ahead of the ankle, half-sizes A (x), B (y)
+X0, A, B = 0.02, 0.09, 0.05
+FSR_XY = {"FL": (X0 + A, B), "FR": (X0 + A, -B), "RL": (X0 - A, B), "RR": (X0 - A, -B)}
+
+
+@pytest.fixture(scope="module")
+def talos():
+    ex = example_robot("talos")
+    model = ex.kinematics.model.copy()
+    for side, sole in (("left", ex.left_sole), ("right", ex.right_sole)):
+        f = model.frames[model.getFrameId(sole)]
+        for name in FSR_ORDER:
+            x, y = FSR_XY[name]
+            M = f.placement * pin.SE3(np.eye(3), np.array([x, y, 0.0]))
+            model.addFrame(pin.Frame(f"{side}_fsr_{name}", f.parentJoint, model.getFrameId(sole), M,
+                                     pin.FrameType.OP_FRAME))
+    # an IMU mounted at an angle on the torso: the base orientation must undo the mounting rotation
+    imu = model.frames[model.getFrameId("imu_link")]
+    mount = pin.SE3(pin.utils.rpyToMatrix(0.3, -0.2, 1.0), np.array([0.01, -0.02, 0.03]))
+    model.addFrame(pin.Frame("imu_mounted", imu.parentJoint, model.getFrameId("imu_link"), imu.placement * mount,
+                             pin.FrameType.OP_FRAME))
+    return ex, RobotKinematics(model)
+
+
+def frames(ex):
+    return SensorFrames("imu_mounted", ex.left_sole, ex.right_sole,
+                        tuple(f"left_fsr_{n}" for n in FSR_ORDER), tuple(f"right_fsr_{n}" for n in FSR_ORDER))
+
+
+def true_configuration(ex, rb, rng):
+    """A stance configuration with a tilted, turned, displaced base and perturbed joints."""
+    v = np.concatenate([rng.normal(scale=0.05, size=3), rng.normal(scale=0.05, size=2), [rng.uniform(-3, 3)],
+                        rng.normal(scale=0.1, size=rb.n_joints)])
+    q = pin.integrate(rb.model, ex.q_stand, v)
+    return np.clip(q, rb.model.lowerPositionLimit, rb.model.upperPositionLimit)
+
+
+def forces_for_cop(F, u, v):
+    """FSR forces (FSR_ORDER) of total F whose CoP is (u, v) from the rectangle centre (bilinear split)."""
+    wf, wr = 0.5 * (1 + u / A), 0.5 * (1 - u / A)
+    wl, wri = 0.5 * (1 + v / B), 0.5 * (1 - v / B)
+    return F * np.array([wf * wl, wf * wri, wr * wl, wr * wri])
+
+
+def record(rb, q, t=0.0, fl=(0, 0, 0, 0), fr=(0, 0, 0, 0), order=None):
+    rb.update(q, jacobians=False)
+    R = rb.placement("imu_mounted").rotation
+    quat = pin.Quaternion(R)
+    names = rb.joint_names if order is None else tuple(rb.joint_names[i] for i in order)
+    qj = q[7:] if order is None else q[7:][order]
+    return SensorRecord(t, names, qj.copy(), np.zeros(len(names)), np.array([quat.w, quat.x, quat.y, quat.z]),
+                        np.zeros(3), np.zeros(3), np.asarray(fl, float), np.asarray(fr, float))
+
+
+def world_point(rb, q, frame, local):
+    rb.update(q, jacobians=False)
+    return rb.placement(frame).act(np.asarray(local, float))
+
+
+@pytest.mark.parametrize("support", ["left", "right"])
+def test_com_and_zmp_are_recovered_exactly_from_synthetic_sensors(talos, support):
+    ex, rb = talos
+    rng = np.random.default_rng(1 if support == "left" else 2)
+    for _ in range(5):
+        q = true_configuration(ex, rb, rng)
+        rb.update(q, jacobians=False)
+        com_true = rb.com()
+        p_l, p_r = rb.placement(ex.left_sole).translation, rb.placement(ex.right_sole).translation
+        # known CoPs in each sole (relative to the FSR rectangle centre) and known loads
+        (ul, vl), (ur, vr) = rng.uniform(-0.8, 0.8, size=(2, 2)) * [A, B]
+        F_l, F_r = (300.0, 500.0) if support == "right" else (600.0, 150.0)
+        rec = record(rb, q, fl=forces_for_cop(F_l, ul, vl), fr=forces_for_cop(F_r, ur, vr),
+                     order=rng.permutation(rb.n_joints))
+        est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r).update(rec)
+        assert est.support == support
+        assert np.max(np.abs(est.com - com_true)) < 1e-9
+        assert np.max(np.abs(est.q[:3] - q[:3])) < 1e-9
+        cop_l = world_point(rb, q, ex.left_sole, (X0 + ul, vl, 0.0))
+        cop_r = world_point(rb, q, ex.right_sole, (X0 + ur, vr, 0.0))
+        zmp_true = (F_l * cop_l + F_r * cop_r)[:2] / (F_l + F_r)
+        assert np.max(np.abs(est.zmp.left.cop - cop_l)) < 1e-9
+        assert np.max(np.abs(est.zmp.right.cop - cop_r)) < 1e-9
+        assert np.max(np.abs(est.zmp.zmp - zmp_true)) < 1e-9
+        assert est.zmp.total_force == pytest.approx(F_l + F_r)
+        assert np.array_equal(est.y_x, [est.com[0], est.zmp.zmp[0]])
+        assert np.array_equal(est.plane("y"), [est.com[1], est.zmp.zmp[1]])
+        assert np.allclose(est.soles["left"][:3, 3], p_l, atol=1e-9)
+
+
+def test_airborne_robot_has_no_zmp_and_one_loaded_foot_gives_its_cop(talos):
+    ex, rb = talos
+    q = ex.q_stand
+    rb.update(q, jacobians=False)
+    p_l, p_r = rb.placement(ex.left_sole).translation, rb.placement(ex.right_sole).translation
+    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r, initial_support="right")
+    e = est.update(record(rb, q, fl=np.zeros(4), fr=[0.1, 0.1, 0.1, 0.1]))
+    assert e.zmp.zmp is None and not e.zmp.in_contact and e.plane("x") is None and e.y_y is None
+    assert e.support == "right" and not e.zmp.left.in_contact
+    assert np.max(np.abs(e.com - rb.com_at(q))) < 1e-9  # the CoM is still measured
+    # negative (noise) readings are clipped; the left foot carries everything
+    e = est.update(record(rb, q, t=0.01, fl=forces_for_cop(400.0, 0.01, -0.02) + [0, 0, 0, -0.0],
+                          fr=[-0.3, 0.0, 0.0, 0.0]))
+    cop = world_point(rb, q, ex.left_sole, (X0 + 0.01, -0.02, 0.0))
+    assert e.zmp.right.force == 0.0 and e.zmp.right.cop is None
+    assert np.max(np.abs(e.zmp.zmp - cop[:2])) < 1e-9
+    with pytest.raises(ConfigError, match="axis = 'z' is not a valid choice"):
+        e.plane("z")
+
+
+def test_support_switch_keeps_the_estimate_continuous_and_anchors_the_new_foot(talos):
+    ex, rb = talos
+    q = ex.q_stand
+    rb.update(q, jacobians=False)
+    p_l, p_r = rb.placement(ex.left_sole).translation, rb.placement(ex.right_sole).translation
+    # the left anchor is off by 5 mm: everything is shifted by it, and the right anchor inherits the shift
+    off = np.array([0.005, -0.002, 0.0])
+    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l + off, p_r)
+    shares = [0.9, 0.7, 0.55, 0.45, 0.41, 0.39, 0.3, 0.45, 0.55, 0.61]
+    sup, coms = [], []
+    for k, s in enumerate(shares):
+        e = est.update(record(rb, q, t=0.01 * k, fl=forces_for_cop(800 * s, 0, 0),
+                              fr=forces_for_cop(800 * (1 - s), 0, 0)))
+        sup.append(e.support)
+        coms.append(e.com)
+    # hysteresis: switches to the right below 0.4, back to the left above 0.6 only
+    assert sup == ["left"] * 5 + ["right"] * 4 + ["left"]
+    assert np.allclose(est.anchors["right"], p_r + off, atol=1e-9)
+    assert np.max(np.abs(np.array(coms) - (rb.com_at(q) + off))) < 1e-9
+    assert np.max(np.abs(e.com_velocity)) < 1e-9  # standing still, the switch did not create a velocity
+    # an explicit support position (from the plan) overrides the anchor
+    e = est.update(record(rb, q, t=0.2, fl=forces_for_cop(800, 0, 0), fr=np.zeros(4)), p_world_support=p_l)
+    assert np.max(np.abs(e.com - rb.com_at(q))) < 1e-9 and np.array_equal(est.anchors["left"], p_l)
+
+
+def test_com_velocity_is_the_filtered_difference_of_the_measured_com(talos):
+    ex, rb = talos
+    rb.update(ex.q_stand, jacobians=False)
+    M_l = rb.placement(ex.left_sole)
+    est = StateEstimator(rb, EstimatorConfig(frames(ex), com_velocity_cutoff=8.0), M_l.translation,
+                         rb.placement(ex.right_sole).translation, initial_support="left")
+    ref = FilteredDifference(8.0)
+    knee = 7 + rb.joint_index("leg_left_4_joint")
+    for k in range(30):
+        t = 0.01 * k
+        q = ex.q_stand.copy()
+        q[knee] += 0.3 * np.sin(2 * t)  # the body moves over the fixed left foot
+        # place the base so that the left sole keeps its pose
+        q[:7] = ex.q_stand[:7]
+        rb.update(q, jacobians=False)
+        M_b = M_l * rb.placement(ex.left_sole).inverse() * rb.placement("base_link")
+        q[:3], q[3:7] = M_b.translation, pin.Quaternion(M_b.rotation).coeffs()
+        com_true = rb.com_at(q)
+        e = est.update(record(rb, q, t=t, fl=forces_for_cop(800, 0, 0)))
+        assert np.max(np.abs(e.com - com_true)) < 1e-9
+        assert np.allclose(e.com_velocity, ref.update(t, com_true), atol=1e-7)
+
+
+def test_configuration_errors_name_what_is_wrong(talos):
+    ex, rb = talos
+    with pytest.raises(ConfigError, match=r"left_fsr needs 4 frame names in the order FL, FR, RL, RR; got 3"):
+        SensorFrames("imu_link", "a", "b", ("x", "y", "z"), ("1", "2", "3", "4"))  # type: ignore[arg-type]
+    bad = SensorFrames("imu", ex.left_sole, ex.right_sole, frames(ex).left_fsr, frames(ex).right_fsr)
+    with pytest.raises(ConfigError, match=r"unknown frame 'imu'; valid frames: universe"):
+        StateEstimator(rb, EstimatorConfig(bad), np.zeros(3), np.zeros(3))
+    est = StateEstimator(rb, EstimatorConfig(frames(ex)), np.zeros(3), np.zeros(3))
+    rec = record(rb, ex.q_stand)
+    short = SensorRecord(0.0, rec.joint_names[:-2], rec.q[:-2], rec.dq[:-2], rec.imu_quat, rec.imu_gyro,
+                         rec.imu_acc, rec.fsr_left, rec.fsr_right)
+    with pytest.raises(ConfigError, match=r"lacks 2 joint\(s\) of the model: head_1_joint, head_2_joint"):
+        est.update(short)
+    with pytest.raises(ConfigError, match=r"support_hysteresis = 0.5 is out of range"):
+        EstimatorConfig(frames(ex), support_hysteresis=0.5)
+    with pytest.raises(ConfigError, match="cannot be normalised"):
+        quat_wxyz_to_matrix([0, 0, 0, 0])

@@ -1,0 +1,68 @@
+"""The estimation building blocks on their own: ZMP from FSRs, support hysteresis, filtered velocity."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from walker.errors import ConfigError
+from walker.estimation import FilteredDifference, SupportTracker, measure_zmp
+
+SQUARE = np.array([[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.1, 0.05, 0.0], [-0.1, -0.05, 0.0]])
+
+
+def test_zmp_is_the_force_weighted_mean_of_all_fsr_points():
+    rng = np.random.default_rng(0)
+    fl, fr = rng.uniform(0, 20, 4), rng.uniform(0, 20, 4)
+    pl, pr = SQUARE + [0.3, 0.1, 0.0], SQUARE + [0.35, -0.1, 0.01]
+    m = measure_zmp(fl, fr, pl, pr)
+    naive = sum(f * p for f, p in zip(np.r_[fl, fr], np.r_[pl, pr], strict=True)) / (fl.sum() + fr.sum())
+    assert np.allclose(m.zmp, naive[:2], atol=1e-15)
+    assert np.allclose(m.left.cop, fl @ pl / fl.sum()) and np.allclose(m.right.cop, fr @ pr / fr.sum())
+    # the ZMP lies on the segment between the feet's CoPs, at the load ratio
+    lam = fr.sum() / (fl.sum() + fr.sum())
+    assert np.allclose(m.zmp, ((1 - lam) * m.left.cop + lam * m.right.cop)[:2])
+    # equal forces on the four corners put the CoP at the centre
+    assert np.allclose(measure_zmp(np.ones(4), np.zeros(4), SQUARE, SQUARE).left.cop, 0.0)
+
+
+def test_zmp_thresholds_and_errors():
+    m = measure_zmp(np.zeros(4), np.full(4, 0.2), SQUARE, SQUARE, min_force=1.0)
+    assert m.zmp is None and not m.in_contact and m.total_force == pytest.approx(0.8)
+    m = measure_zmp([0.1, 0, 0, 0], [5, 5, 5, 5], SQUARE + [0, 0.2, 0], SQUARE, min_force=1.0)
+    assert m.left.cop is None and m.right.in_contact
+    # a foot below threshold has no CoP of its own but its small load still counts in the ZMP
+    assert m.zmp == pytest.approx((np.array([0.1, 0.25]) * 0.1 / 20.1))
+    with pytest.raises(ConfigError, match="got 3 FSR readings for 4 FSR positions"):
+        measure_zmp(np.ones(3), np.ones(4), SQUARE, SQUARE)
+
+
+def test_support_tracker_switches_only_outside_the_hysteresis_band():
+    tr = SupportTracker(hysteresis=0.15)
+    seq = [(70, 30), (40, 60), (36, 64), (34, 66), (50, 50), (64, 36), (66, 34), (0, 0), (0.1, 0.2)]
+    out = [tr.update(a, b) for a, b in seq]
+    assert [s for s, _ in out] == ["left", "left", "left", "right", "right", "right", "left", "left", "left"]
+    assert [c for _, c in out] == [False, False, False, True, False, False, True, False, False]
+    assert SupportTracker(initial="right").update(0, 0) == ("right", False)
+    with pytest.raises(ConfigError, match=r"SupportTracker.hysteresis = 0.5 is out of range; valid range is \(0, 0.5\)"):
+        SupportTracker(hysteresis=0.5)
+
+
+def test_filtered_difference_follows_a_ramp_with_the_first_order_step_response():
+    fc, dt, v = 5.0, 0.01, np.array([0.2, -0.1])
+    f = FilteredDifference(fc)
+    a = dt / (dt + 1 / (2 * math.pi * fc))
+    assert np.array_equal(f.update(0.0, [1.0, 2.0]), [0.0, 0.0])
+    for k in range(1, 40):
+        out = f.update(k * dt, np.array([1.0, 2.0]) + v * k * dt)
+        assert np.allclose(out, v * (1 - (1 - a) ** k), atol=1e-12)
+    # a held sample (a reference jump) does not disturb the velocity
+    before = f.velocity.copy()
+    assert np.array_equal(f.update(40 * dt, [50.0, 50.0], hold=True), before)
+    assert np.allclose(f.update(41 * dt, np.array([50.0, 50.0]) + v * dt), before + a * (v - before))
+    with pytest.raises(ConfigError, match="time must increase"):
+        f.update(41 * dt, [0.0, 0.0])
+    with pytest.raises(ConfigError, match="cutoff_hz = 0 Hz is out of range"):
+        FilteredDifference(0)

@@ -1,0 +1,23 @@
+"""Estimation from sensors only: floating base, measured CoM and CoM velocity, FSR ZMP, support foot."""
+
+from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, JointMap, quat_wxyz_to_matrix
+from walker.estimation.estimator import Estimate, EstimatorConfig, SensorFrames, StateEstimator
+from walker.estimation.support import SupportTracker
+from walker.estimation.velocity import FilteredDifference
+from walker.estimation.zmp import FootPressure, ZMPMeasurement, measure_zmp
+
+__all__ = [
+    "BaseEstimate",
+    "Estimate",
+    "EstimatorConfig",
+    "FilteredDifference",
+    "FloatingBaseEstimator",
+    "FootPressure",
+    "JointMap",
+    "SensorFrames",
+    "StateEstimator",
+    "SupportTracker",
+    "ZMPMeasurement",
+    "measure_zmp",
+    "quat_wxyz_to_matrix",
+]

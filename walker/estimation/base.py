@@ -1,0 +1,129 @@
+"""Floating-base reconstruction and measured CoM from joint encoders, the IMU and the support foot.
+
+A humanoid's base pose is not measured. It is rebuilt from three things the robot does know:
+
+* the joint angles (encoders), which give every frame relative to the base: ``base_T_frame(q_joints)``;
+* the IMU orientation ``R_world_imu`` (torso attitude), which fixes the base orientation through the IMU's mounting,
+  ``R_world_base = R_world_imu base_R_imu^T``;
+* the support sole's world position ``p_world_sole`` (where the foot was planned, or where it touched down), which
+  fixes the base position: ``p_world_base = p_world_sole - R_world_base base_p_sole``.
+
+Then every world position is ``p_world_x = p_world_base + R_world_base base_p_x``; in particular the measured CoM
+``c = p_world_base + R_world_base base_c(q_joints)``. One forward pass with the base at the origin gives all of it,
+so the reconstruction costs a single kinematics update.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from walker.errors import ConfigError, check_finite
+from walker.gait.footsteps import Side
+from walker.kinematics.robot import RobotKinematics
+
+
+def quat_wxyz_to_matrix(quat_wxyz: Sequence[float]) -> np.ndarray:
+    """Rotation matrix of a (w, x, y, z) quaternion (the convention of :class:`walker.interfaces.SensorRecord`)."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    if q.shape != (4,):
+        raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got shape {q.shape}")
+    n = float(np.linalg.norm(q))
+    if not np.isfinite(n) or n < 1e-9:
+        raise ConfigError(f"quaternion {q.tolist()} cannot be normalised")
+    w, x, y, z = q / n
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
+
+
+class JointMap:
+    """Maps a sensor record's joint order onto a robot's (missing joints are an error, extra ones are ignored)."""
+
+    def __init__(self, robot: RobotKinematics, names: Sequence[str]) -> None:
+        names = tuple(names)
+        index = {n: i for i, n in enumerate(names)}
+        missing = [j for j in robot.joint_names if j not in index]
+        if missing:
+            raise ConfigError(f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}")
+        self.names = names
+        self.take = np.array([index[j] for j in robot.joint_names], dtype=int)
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        v = np.asarray(values, dtype=float)
+        if v.shape != (len(self.names),):
+            raise ConfigError(f"joint vector has shape {v.shape}; the record names {len(self.names)} joints")
+        return v[self.take]
+
+
+@dataclass(frozen=True)
+class BaseEstimate:
+    """The reconstructed floating base and what follows from it, world frame."""
+
+    q: np.ndarray  # full configuration (Pinocchio order: base position, quaternion (x, y, z, w), joints)
+    R_world_base: np.ndarray  # (3, 3)
+    p_world_base: np.ndarray  # [m] (3,)
+    com: np.ndarray  # [m] (3,) measured CoM
+
+    def to_world(self, p_base: np.ndarray) -> np.ndarray:
+        """World position(s) of point(s) given in the base frame, shape (3,) or (n, 3)."""
+        return self.p_world_base + np.asarray(p_base) @ self.R_world_base.T
+
+
+class FloatingBaseEstimator:
+    """Rebuilds the base from encoders, IMU and a support sole (module docstring).
+
+    Args:
+        robot: the robot's kinematics; extra frames (FSRs) must already be in its model.
+        imu_frame, left_sole, right_sole: frame names.
+        points: names of further frames whose world positions every update should return (e.g. FSRs).
+    """
+
+    def __init__(self, robot: RobotKinematics, imu_frame: str, left_sole: str, right_sole: str,
+                 points: Sequence[str] = ()) -> None:
+        self.robot = robot
+        self._imu = robot.frame_id(imu_frame)
+        self._sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
+        self._points = np.array([robot.frame_id(p) for p in points], dtype=int)
+        self.point_names = tuple(points)
+        self._q = robot.configuration()  # base at the origin, identity orientation
+
+    def update(self, joints: np.ndarray, imu_quat_wxyz: Sequence[float], support: Side,
+               p_world_sole: Sequence[float]) -> tuple[BaseEstimate, dict[str, np.ndarray], np.ndarray]:
+        """Reconstruct the base with ``support``'s sole at ``p_world_sole``.
+
+        Args:
+            joints: [rad] joint angles in the robot's joint order.
+            imu_quat_wxyz: IMU orientation in the world, (w, x, y, z).
+            support: the sole whose world position is known.
+            p_world_sole: [m] (3,) its world position.
+
+        Returns:
+            the base estimate; the world placements (4x4 homogeneous) of both soles, by side; and the world
+            positions of the extra points, shape (n_points, 3).
+        """
+        if support not in self._sole:
+            raise ConfigError(f"support = {support!r}; valid choices: 'left', 'right'")
+        p_sole = np.asarray(p_world_sole, dtype=float)
+        check_finite("p_world_sole", p_sole)
+        q = self._q
+        q[7:] = joints
+        rb, d = self.robot, self.robot.data
+        rb.update(q, jacobians=False)
+        R_world_imu = quat_wxyz_to_matrix(imu_quat_wxyz)
+        R = R_world_imu @ d.oMf[self._imu].rotation.T
+        p_base = p_sole - R @ d.oMf[self._sole[support]].translation
+        com = p_base + R @ d.com[0]
+        soles = {}
+        for side, fid in self._sole.items():
+            T = np.eye(4)
+            T[:3, :3] = R @ d.oMf[fid].rotation
+            T[:3, 3] = p_base + R @ d.oMf[fid].translation
+            soles[side] = T
+        pts = np.array([d.oMf[int(f)].translation for f in self._points]).reshape(-1, 3)
+        pts = p_base + pts @ R.T
+        q_full = q.copy()
+        q_full[:3] = p_base
+        q_full[3:7] = pin.Quaternion(R).coeffs()
+        return BaseEstimate(q_full, R, p_base, com), soles, pts

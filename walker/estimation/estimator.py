@@ -1,0 +1,166 @@
+"""State estimation from sensors only: measured CoM, CoM velocity and ZMP for the observers of both planes.
+
+Per control tick, from one :class:`walker.interfaces.SensorRecord`:
+
+1. the support foot, from the FSR load share with hysteresis (:mod:`walker.estimation.support`);
+2. the floating base from encoders, IMU orientation and the support sole's world position, then the CoM
+   (:mod:`walker.estimation.base`);
+3. the ZMP from the FSRs at their world positions (:mod:`walker.estimation.zmp`);
+4. the CoM velocity by a filtered finite difference (:mod:`walker.estimation.velocity`).
+
+Where the support sole is. Each sole has an *anchor*, its world position while it supports. At start the anchors
+are the standing feet. When the support passes to the other foot, that foot's anchor is taken where the
+kinematics (still referenced to the old support foot, at the same tick) puts it, with z set to the ground height
+(flat ground): the estimate is then continuous across the switch, and the anchors follow where the feet really
+landed, not where they were planned. A caller that prefers the plan can pass the sole position explicitly
+(``update(record, p_world_support=...)``) or call :meth:`StateEstimator.set_anchor`.
+
+The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With no load
+on the feet there is no ZMP and the measurement is ``None``; the observer should then predict without correcting.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from walker.errors import ConfigError, check_choice, check_finite, check_range
+from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, JointMap
+from walker.estimation.support import SupportTracker
+from walker.estimation.velocity import FilteredDifference
+from walker.estimation.zmp import ZMPMeasurement, measure_zmp
+from walker.gait.footsteps import Side
+from walker.interfaces import FSR_ORDER, SensorRecord
+from walker.kinematics.robot import RobotKinematics
+
+
+@dataclass(frozen=True)
+class SensorFrames:
+    """Names of the model frames the sensors sit at (robot-specific, everything else is generic)."""
+
+    imu: str
+    left_sole: str
+    right_sole: str
+    left_fsr: tuple[str, str, str, str]  # in walker.interfaces.FSR_ORDER (FL, FR, RL, RR)
+    right_fsr: tuple[str, str, str, str]
+
+    def __post_init__(self) -> None:
+        for name in ("left_fsr", "right_fsr"):
+            value = tuple(getattr(self, name))
+            if len(value) != len(FSR_ORDER):
+                raise ConfigError(f"SensorFrames.{name} needs {len(FSR_ORDER)} frame names in the order "
+                                  f"{', '.join(FSR_ORDER)}; got {len(value)}")
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    frames: SensorFrames
+    min_contact_force: float = 1.0  # [N] a foot (or the robot) with less load is in the air
+    support_hysteresis: float = 0.1  # [-] half-width of the load-share band around 1/2
+    com_velocity_cutoff: float = 10.0  # [Hz] low-pass of the CoM finite difference
+    ground_height: float = 0.0  # [m] z of the anchors taken at support changes (flat ground)
+
+    def __post_init__(self) -> None:
+        check_range("EstimatorConfig.min_contact_force", self.min_contact_force, 0.0, lo_open=True, unit="N")
+        check_range("EstimatorConfig.support_hysteresis", self.support_hysteresis, 0.0, 0.5, lo_open=True,
+                    hi_open=True)
+        check_range("EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz")
+        check_finite("EstimatorConfig.ground_height", self.ground_height)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Everything estimated at one tick (world frame)."""
+
+    t: float  # [s] time of the sensor record
+    support: Side
+    support_changed: bool
+    base: BaseEstimate
+    com: np.ndarray  # [m] (3,)
+    com_velocity: np.ndarray  # [m/s] (3,)
+    zmp: ZMPMeasurement
+    soles: dict[str, np.ndarray]  # side -> (4, 4) world placement of the sole frame
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.base.q
+
+    def plane(self, axis: str) -> np.ndarray | None:
+        """The observer measurement y = (c, p) of plane ``axis`` ('x' or 'y'), or None without a ZMP."""
+        check_choice("axis", axis, ("x", "y"))
+        if self.zmp.zmp is None:
+            return None
+        k = 0 if axis == "x" else 1
+        return np.array([self.com[k], self.zmp.zmp[k]])
+
+    @property
+    def y_x(self) -> np.ndarray | None:
+        return self.plane("x")
+
+    @property
+    def y_y(self) -> np.ndarray | None:
+        return self.plane("y")
+
+
+class StateEstimator:
+    """Sensor record in, :class:`Estimate` out (module docstring).
+
+    Args:
+        robot: kinematics whose model holds the frames named in ``config.frames``.
+        config: frame names and filter settings.
+        left_sole, right_sole: [m] world positions of the standing soles (the initial anchors).
+        initial_support: support foot at start; by default the more loaded one at the first record.
+    """
+
+    def __init__(self, robot: RobotKinematics, config: EstimatorConfig, left_sole: Sequence[float],
+                 right_sole: Sequence[float], initial_support: Side | None = None) -> None:
+        fr = config.frames
+        self.robot, self.config = robot, config
+        self._base = FloatingBaseEstimator(robot, fr.imu, fr.left_sole, fr.right_sole,
+                                           points=(*fr.left_fsr, *fr.right_fsr))
+        self.anchors: dict[str, np.ndarray] = {}
+        self.set_anchor("left", left_sole)
+        self.set_anchor("right", right_sole)
+        self._tracker = SupportTracker(config.support_hysteresis, config.min_contact_force, initial_support)
+        self._velocity = FilteredDifference(config.com_velocity_cutoff)
+        self._map: JointMap | None = None
+
+    def set_anchor(self, side: Side, p_world_sole: Sequence[float]) -> None:
+        """Set where sole ``side`` is in the world (e.g. its planned footstep at touch-down)."""
+        check_choice("side", side, ("left", "right"))
+        p = np.asarray(p_world_sole, dtype=float)
+        if p.shape != (3,):
+            raise ConfigError(f"sole position must be (x, y, z), got shape {p.shape}")
+        check_finite(f"{side} sole position", p)
+        self.anchors[side] = p.copy()
+
+    def _joints(self, record: SensorRecord) -> np.ndarray:
+        if self._map is None or self._map.names != tuple(record.joint_names):
+            self._map = JointMap(self.robot, record.joint_names)
+        return self._map(record.q)
+
+    def update(self, record: SensorRecord, p_world_support: Sequence[float] | None = None) -> Estimate:
+        """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor."""
+        joints = self._joints(record)
+        f_l = np.clip(np.asarray(record.fsr_left, dtype=float), 0.0, None)
+        f_r = np.clip(np.asarray(record.fsr_right, dtype=float), 0.0, None)
+        previous = self._tracker.support
+        support, changed = self._tracker.update(float(f_l.sum()), float(f_r.sum()))
+        if changed and p_world_support is None and previous is not None:
+            # Continuity across the switch: place the new support sole where the old reference puts it now.
+            _, soles, _ = self._base.update(joints, record.imu_quat, previous, self.anchors[previous])
+            p_new = soles[support][:3, 3].copy()
+            p_new[2] = self.config.ground_height
+            self.anchors[support] = p_new
+        hold = changed
+        if p_world_support is not None:
+            p = np.asarray(p_world_support, dtype=float)
+            hold = hold or not np.array_equal(p, self.anchors[support])
+            self.set_anchor(support, p)
+        base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
+        zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
+        v = self._velocity.update(record.t, base.com, hold=hold)
+        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles)
