@@ -54,13 +54,13 @@ def within_limits(rb, q):
     return np.all(q[7:] >= rb.lower_limits) and np.all(q[7:] <= rb.upper_limits)
 
 
-@pytest.mark.parametrize("name", ["talos", "romeo"])
-def test_converges_to_reachable_targets_from_a_nearby_start_in_a_few_ticks(name, request):
+@pytest.mark.parametrize(("name", "mode"), [("talos", "fixed"), ("talos", "task"), ("romeo", "fixed")])
+def test_converges_to_reachable_targets_from_a_nearby_start_in_a_few_ticks(name, mode, request):
     ex = request.getfixturevalue(name)
     rng = np.random.default_rng(11)
     for _ in range(3):
         target = target_of(ex, legs_moved(ex, rng))
-        ik = WholeBodyIK(ex.kinematics, config_for(ex), ex.q_stand)
+        ik = WholeBodyIK(ex.kinematics, config_for(ex, posture_mode=mode), ex.q_stand)
         total = 0
         for _tick in range(4):  # warm-started control ticks of at most 3 iterations each
             res = ik.solve(target)
@@ -80,6 +80,12 @@ def test_converges_to_reachable_targets_from_a_nearby_start_in_a_few_ticks(name,
         # converged: the next tick takes no step and keeps the solution
         again = ik.solve(target)
         assert again.report.iterations == 0 and np.array_equal(again.q, res.q)
+        held = [7 + rb.joint_index(j) for j in ex.held_joints]
+        if mode == "fixed":  # held joints are not variables: their targets are the posture, exactly
+            assert np.array_equal(res.q[held], ex.q_stand[held]) and r.posture_error == 0.0
+            assert ik.n_reduced == rb.model.nv - len(held)
+        else:
+            assert ik.n_reduced == rb.model.nv and r.posture_error < 1e-6
 
 
 def test_synthetic_coupling_is_exact_at_every_iterate(talos):
@@ -93,7 +99,7 @@ def test_synthetic_coupling_is_exact_at_every_iterate(talos):
     start[ib] += 0.05  # an inconsistent warm start: reset imposes the coupling
     ik = WholeBodyIK(rb, config_for(talos, coupled_joints=(HIP_YAWS,)), start)
     assert ik.q[ia] == ik.q[ib]
-    assert ik.n_reduced == rb.model.nv - 1
+    assert ik.n_reduced == rb.model.nv - len(talos.held_joints) - 1
     for _ in range(8):
         res = ik.solve(target, max_iterations=1)
         assert res.q[ia] == res.q[ib]  # bit for bit
@@ -196,6 +202,11 @@ def test_config_errors_name_the_bad_field(talos):
         config_for(talos, weight_com=-1)
     with pytest.raises(ConfigError, match="coupled to itself"):
         config_for(talos, coupled_joints=(("a", "a"),))
+    with pytest.raises(ConfigError, match=r"posture_mode = 'soft' is not a valid choice; valid choices: 'fixed', 'task'"):
+        config_for(talos, posture_mode="soft")
+    with pytest.raises(ConfigError, match="holds coupled joints at different angles"):
+        WholeBodyIK(rb, IKConfig(talos.left_sole, talos.right_sole, talos.torso, coupled_joints=(HIP_YAWS,),
+                                 posture=((HIP_YAWS[0], 0.0), (HIP_YAWS[1], 0.1))), talos.q_stand)
     with pytest.raises(ConfigError, match="empty joint range"):
         WholeBodyIK(rb, config_for(talos, limit_margin=2.0), talos.q_stand)
 

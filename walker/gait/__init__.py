@@ -2,6 +2,7 @@
 
 from walker.gait.body_path import BodyPath, Twist, integrate_twist
 from walker.gait.command import NAO_LIMITS, WalkCommand, WalkLimits
+from walker.gait.feet import FeetTrajectory
 from walker.gait.footsteps import SIDES, Footstep, FootstepPlan, Side, other_side
 from walker.gait.phases import GaitPhase, SwingPhase, phase_at, swing_of, swing_phases
 from walker.gait.planner import FootstepPlanner, WalkPlan, plan_walk
@@ -11,6 +12,7 @@ __all__ = [
     "NAO_LIMITS",
     "SIDES",
     "BodyPath",
+    "FeetTrajectory",
     "FootPose",
     "Footstep",
     "FootstepPlan",

@@ -47,6 +47,8 @@ class GaitPhase:
     swing: SwingPhase | None  # the swing in progress, if any
     left: Footstep  # where the left foot stands (or lifted off from, while it swings)
     right: Footstep
+    left_index: int  # index of ``left`` in the plan
+    right_index: int
 
     @property
     def double_support(self) -> bool:
@@ -71,10 +73,10 @@ def swing_phases(plan: FootstepPlan) -> tuple[SwingPhase, ...]:
     return tuple(s for s in (swing_of(plan, i) for i in range(len(plan))) if s is not None)
 
 
-def _standing_on(plan: FootstepPlan, side: Side, upto: int) -> Footstep:
+def _standing_on(plan: FootstepPlan, side: Side, upto: int) -> int:
     for j in range(upto, -1, -1):
         if plan[j].side == side:
-            return plan[j]
+            return j
     raise ConfigError(f"the plan has no {side} footstep among its first {upto + 1}")
 
 
@@ -88,4 +90,5 @@ def phase_at(plan: FootstepPlan, t: float) -> GaitPhase:
     support = step.side if swing is not None else None
     # While a foot swings, it is still reported at its lift-off footstep (i - 1), never at its target.
     upto = max(i, 1)  # footsteps 0 and 1 are both standing feet
-    return GaitPhase(t, i, support, swing, _standing_on(plan, "left", upto), _standing_on(plan, "right", upto))
+    il, ir = _standing_on(plan, "left", upto), _standing_on(plan, "right", upto)
+    return GaitPhase(t, i, support, swing, plan[il], plan[ir], il, ir)

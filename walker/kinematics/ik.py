@@ -12,7 +12,10 @@ LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
 * each sole pose: e = (p* - p, log3(R* R^T)) (6).
 * torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw (default: the mean yaw of the sole targets,
   the only torso yaw a robot with a coupled hip-yaw joint, like the Nao, can hold whatever the feet do).
-* posture: e = q*_j - q_j for held joints (arms, head).
+* posture of the held joints (arms, head): by default (``posture_mode="fixed"``) they are not variables at all, their
+  servo targets are the held angles exactly, and the step problem shrinks to the base and the legs (18 variables on
+  a humanoid, instead of 38 on talos); with ``posture_mode="task"`` they are variables with the soft task
+  e = q*_j - q_j, free to help the CoM.
 
 **Couplings** (pairs of joints that are one motor, e.g. the Nao's two HipYawPitch joints) are exact by
 construction: u holds one velocity per coupled group and M copies it to every joint of the group, so q_a == q_b
@@ -25,8 +28,8 @@ unconstrained solution (one Cholesky solve) is used whenever it satisfies them; 
 solved by DAQP (a dense active-set solver; with bounds only, it needs a handful of iterations). Both give the same
 step when no bound is active.
 
-Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over posture (0.1). On a robot that
-can meet all tasks at once (the usual case) the weights do not change the solution, only the path to it.
+Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over a posture task (0.1). On a robot
+that can meet all tasks at once (the usual case) the weights do not change the solution, only the path to it.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg.lapack import dposv as _dposv
 
-from walker.errors import ConfigError, check_range
+from walker.errors import ConfigError, check_choice, check_range
 from walker.kinematics.robot import RobotKinematics
 
 _INF = 1e30  # DAQP's infinity
@@ -54,6 +57,7 @@ class IKConfig:
     torso: str  # frame whose orientation is held upright
     coupled_joints: tuple[tuple[str, str], ...] = ()  # pairs driven by one motor: q_a == q_b
     posture: tuple[tuple[str, float], ...] = ()  # [rad] held joints (arms, head) and their angles
+    posture_mode: str = "fixed"  # "fixed": held joints are not IK variables; "task": a soft posture task
     weight_com: float = 10.0  # [-]
     weight_sole: float = 10.0  # [-] on both position [m] and orientation [rad] errors
     weight_torso: float = 1.0  # [-]
@@ -65,11 +69,13 @@ class IKConfig:
     tolerance_orientation: float = 1e-6  # [rad] sole orientations
     limit_margin: float = 0.0  # [rad] kept free inside each joint limit
     max_joint_step: float = 0.5  # [rad] trust region of one iteration, per joint
+    extrapolate: bool = True  # warm start from the last two converged solutions extrapolated, not the last one
 
     def __post_init__(self) -> None:
         if isinstance(self.posture, Mapping):
             object.__setattr__(self, "posture", tuple((str(k), float(v)) for k, v in self.posture.items()))
         object.__setattr__(self, "coupled_joints", tuple((str(a), str(b)) for a, b in self.coupled_joints))
+        check_choice("IKConfig.posture_mode", self.posture_mode, ("fixed", "task"))
         for name in ("weight_com", "weight_sole", "weight_torso", "weight_posture"):
             check_range(f"IKConfig.{name}", getattr(self, name), 0.0)
         check_range("IKConfig.damping", self.damping, 0.0)
@@ -86,8 +92,10 @@ class IKConfig:
                 raise ConfigError(f"IKConfig.coupled_joints: joint {a!r} is coupled to itself")
 
 
-def _norm(v: np.ndarray) -> float:
-    return math.sqrt(float(v @ v))
+def _block_norms(e: np.ndarray) -> list[float]:
+    """Norms of the consecutive 3-vectors of ``e`` (plain floats: cheaper than numpy for 18 numbers)."""
+    v = e.tolist()
+    return [math.sqrt(v[i] * v[i] + v[i + 1] * v[i + 1] + v[i + 2] * v[i + 2]) for i in range(0, len(v), 3)]
 
 
 def upright(yaw: float) -> np.ndarray:
@@ -168,26 +176,43 @@ class WholeBodyIK:
         for a, b in config.coupled_joints:
             ra, rb = find(robot.joint_index(a)), find(robot.joint_index(b))
             parent[max(ra, rb)] = min(ra, rb)
-        reps = sorted({find(i) for i in range(n)})
-        red_of_rep = {r: 6 + k for k, r in enumerate(reps)}
-        self._red_of_joint = np.array([red_of_rep[find(i)] for i in range(n)])
-        self._cols = np.array(list(range(6)) + [6 + r for r in reps])  # v-index of each reduced variable
-        self._dependents = np.array([i for i in range(n) if find(i) != i], dtype=int)
-        self._dep_red = self._red_of_joint[self._dependents] if len(self._dependents) else np.zeros(0, int)
-        self.n_reduced = 6 + len(reps)
-        lo = np.full(len(reps), -np.inf)
-        hi = np.full(len(reps), np.inf)
+        rep = [find(i) for i in range(n)]
+        posture = [(robot.joint_index(j), v) for j, v in config.posture]
+        # Held groups (posture_mode "fixed"): every joint of a group with a held joint takes the held angle.
+        held_value: dict[int, float] = {}
+        if config.posture_mode == "fixed":
+            for i, v in posture:
+                if rep[i] in held_value and held_value[rep[i]] != v:
+                    raise ConfigError(f"IKConfig.posture holds coupled joints at different angles "
+                                      f"({robot.joint_names[i]} = {v:g} rad)")
+                held_value[rep[i]] = v
+        free = sorted({r for r in rep if r not in held_value})
+        red_of_rep = {r: 6 + k for k, r in enumerate(free)}
+        self._red_of_joint = np.array([red_of_rep.get(rep[i], -1) for i in range(n)])
+        self._cols = np.array(list(range(6)) + [6 + r for r in free])  # v-index of each reduced variable
+        self._dependents = np.array([i for i in range(n) if rep[i] != i and rep[i] in red_of_rep], dtype=int)
+        self._dep_rep = np.array([rep[i] for i in self._dependents], dtype=int)
+        self._dep_red = self._red_of_joint[self._dependents]
+        self._held = np.array([i for i in range(n) if rep[i] in held_value], dtype=int)
+        self._held_value = np.array([held_value[rep[i]] for i in self._held], dtype=float)
+        self.n_reduced = 6 + len(free)
+        lo = np.full(len(free), -np.inf)
+        hi = np.full(len(free), np.inf)
         for i in range(n):
             k = self._red_of_joint[i] - 6
-            lo[k] = max(lo[k], robot.lower_limits[i] + config.limit_margin)
-            hi[k] = min(hi[k], robot.upper_limits[i] - config.limit_margin)
-        bad = [robot.joint_names[reps[k]] for k in range(len(reps)) if lo[k] > hi[k]]
+            if k >= 0:
+                lo[k] = max(lo[k], robot.lower_limits[i] + config.limit_margin)
+                hi[k] = min(hi[k], robot.upper_limits[i] - config.limit_margin)
+        bad = [robot.joint_names[free[k]] for k in range(len(free)) if lo[k] > hi[k]]
         if bad:
             raise ConfigError(f"empty joint range (coupled limits or limit_margin) for: {', '.join(bad)}")
-        self._lo, self._hi, self._reps = lo, hi, np.array(reps)
-        self._posture_red = np.array([self._red_of_joint[robot.joint_index(j)] for j, _ in config.posture], int)
-        self._posture_q = np.array([7 + robot.joint_index(j) for j, _ in config.posture], int)
-        self._posture_target = np.array([v for _, v in config.posture], dtype=float)
+        self._lo, self._hi, self._reps = lo, hi, np.array(free, dtype=int)
+        self._posture_q = np.array([7 + i for i, _ in posture], dtype=int)
+        self._posture_target = np.array([v for _, v in posture], dtype=float)
+        # posture rows of the step problem (posture_mode "task" only)
+        task = config.posture_mode == "task"
+        self._posture_red = np.array([self._red_of_joint[i] for i, _ in posture] if task else [], dtype=int)
+        self._posture_rows = np.arange(len(posture)) if task else np.zeros(0, dtype=int)
         # Buffers of the task stack: rows CoM (3), left sole (6), right sole (6), torso orientation (3).
         self._e = np.zeros(18)
         self._A = np.zeros((18, robot.model.nv))
@@ -208,14 +233,18 @@ class WholeBodyIK:
         return self._q.copy()
 
     def reset(self, q: np.ndarray) -> None:
-        """Set the warm start: couplings are imposed (each group takes its first joint's angle), limits clamped."""
+        """Set the warm start: held joints take their angle, couplings are imposed (each group takes its first
+        joint's angle), limits are clamped."""
         q = self.robot.check_configuration(q).copy()
         q[3:7] /= np.linalg.norm(q[3:7])
-        joints = q[7:]
-        joints[self._dependents] = joints[self._reps[self._red_of_joint[self._dependents] - 6]]
-        joints[self._reps] = np.clip(joints[self._reps], self._lo, self._hi)
-        joints[self._dependents] = joints[self._reps[self._red_of_joint[self._dependents] - 6]]
+        self._project(q[7:])
         self._q = q
+        self._history: list[np.ndarray] = []
+
+    def _project(self, joints: np.ndarray) -> None:
+        joints[self._held] = self._held_value
+        joints[self._reps] = np.clip(joints[self._reps], self._lo, self._hi)
+        joints[self._dependents] = joints[self._dep_rep]
 
     # ------------------------------------------------------------------------------------------- maps
 
@@ -260,18 +289,21 @@ class WholeBodyIK:
         Ar *= self._row_scale[:, None]
         b = e * self._row_scale
         H = Ar.T @ Ar
-        H += self._H_posture
         g = Ar.T @ b
-        wp = self.config.weight_posture
-        np.add.at(g, self._posture_red, wp * e_p)
-        cost = float(b @ b) + wp * float(e_p @ e_p)
+        cost = float(b @ b)
+        if len(self._posture_rows):
+            wp = self.config.weight_posture
+            e_task = e_p[self._posture_rows]
+            H += self._H_posture
+            np.add.at(g, self._posture_red, wp * e_task)
+            cost += wp * float(e_task @ e_task)
         return e.copy(), e_p, (H, g), cost
 
     def _converged(self, e: np.ndarray) -> bool:
-        cfg = self.config
-        tp, tr = cfg.tolerance_position, cfg.tolerance_orientation
-        return bool(_norm(e[0:3]) < tp and _norm(e[3:6]) < tp and _norm(e[9:12]) < tp
-                    and _norm(e[6:9]) < tr and _norm(e[12:15]) < tr)
+        """CoM and sole errors within the tolerances (e: the 18 task errors, in blocks of 3)."""
+        n = _block_norms(e)
+        tp, tr = self.config.tolerance_position, self.config.tolerance_orientation
+        return n[0] < tp and n[1] < tp and n[3] < tp and n[2] < tr and n[4] < tr
 
     def step_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the reduced step u at the current iterate (base unbounded)."""
@@ -314,6 +346,14 @@ class WholeBodyIK:
         goal = (np.asarray(target.com, dtype=float), target.left_sole.translation, target.left_sole.rotation,
                 target.right_sole.translation, target.right_sole.rotation, target.torso())
         model = self.robot.model
+        if self.config.extrapolate and len(self._history) == 2:
+            # Targets move smoothly tick to tick: start from the solution extrapolated at constant velocity, whose
+            # error is second order in the tick length, instead of the last solution, whose error is first order.
+            # Only converged solutions enter the history, so the extrapolated motion is the targets' motion, not
+            # the iteration's progress towards them.
+            q = pin.integrate(model, self._history[1], pin.difference(model, self._history[0], self._history[1]))
+            self._project(q[7:])
+            self._q = q
         taken = constrained = 0
         while True:
             last = taken >= iters
@@ -323,24 +363,24 @@ class WholeBodyIK:
             u, active = self.solve_step(*normal, cost)
             constrained += active
             q = pin.integrate(model, self._q, self.expand(u))
-            joints = q[7:]
             # Exact by construction; re-imposed so that rounding in integrate can never split a group, and the
             # clip removes the solver's feasibility tolerance.
-            joints[self._reps] = np.clip(joints[self._reps], self._lo, self._hi)
-            joints[self._dependents] = joints[self._reps[self._red_of_joint[self._dependents] - 6]]
+            self._project(q[7:])
             self._q = q
             taken += 1
-        return self._result(e, e_p, taken, constrained)
+        result = self._result(e, e_p, taken, constrained)
+        self._history = [*self._history[-1:], self._q.copy()] if result.report.converged else []
+        return result
 
     def _result(self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int) -> IKResult:
         joints = self._q[7:].copy()
         rb = self.robot
         near = np.flatnonzero((joints - rb.lower_limits < 1e-9) | (rb.upper_limits - joints < 1e-9))
+        n = _block_norms(e)
         report = IKReport(
-            iterations=taken, converged=self._converged(e), com_error=_norm(e[0:3]),
-            left_position_error=_norm(e[3:6]), left_orientation_error=_norm(e[6:9]),
-            right_position_error=_norm(e[9:12]), right_orientation_error=_norm(e[12:15]),
-            torso_error=_norm(e[15:18]),
+            iterations=taken, converged=self._converged(e), com_error=n[0],
+            left_position_error=n[1], left_orientation_error=n[2],
+            right_position_error=n[3], right_orientation_error=n[4], torso_error=n[5],
             posture_error=float(np.max(np.abs(e_p))) if len(e_p) else 0.0, constrained_steps=constrained,
             at_limits=tuple(rb.joint_names[i] for i in near))
         return IKResult(self._q.copy(), rb.joint_names, joints, report)

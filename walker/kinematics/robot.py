@@ -117,14 +117,15 @@ class RobotKinematics:
 
     def update(self, q: np.ndarray, jacobians: bool = True) -> None:
         """One forward pass at ``q``: placements of every frame, the CoM and, if asked, the Jacobians."""
-        q = self.check_configuration(q)
+        if not isinstance(q, np.ndarray) or q.shape != (self.model.nq,):
+            q = self.check_configuration(q)
         m, d = self.model, self.data
         if jacobians:
             pin.computeJointJacobians(m, d, q)
             pin.jacobianCenterOfMass(m, d, False)  # uses the joint Jacobians just computed; also sets d.com[0]
         else:
             pin.forwardKinematics(m, d, q)
-            pin.centerOfMass(m, d, q, False)
+            pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)  # from the kinematics just computed
         pin.updateFramePlacements(m, d)
         self._q = q
         self._jacobians = jacobians

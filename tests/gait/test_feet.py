@@ -1,0 +1,73 @@
+"""Both feet along a plan: continuity, lunges (replanning mid-swing) and early touch-downs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from walker.errors import ConfigError
+from walker.gait import FeetTrajectory, FootPose, WalkCommand, plan_walk, swing_phases
+
+
+@pytest.fixture()
+def plan():
+    return plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0, double_support=0.2), n_steps=4)
+
+
+def sample(feet, t0, t1, dt=1e-3):
+    ts = np.arange(t0, t1, dt)
+    return ts, {s: np.array([feet.poses(t)[s].array() for t in ts]) for s in ("left", "right")}
+
+
+def test_feet_stand_on_their_footsteps_and_swing_continuously(plan):
+    feet = FeetTrajectory(plan, height=0.02)
+    ts, P = sample(feet, -0.5, plan.t_final + 0.5)
+    for s in ("left", "right"):
+        # no jumps: per 1 ms step at most the peak min-jerk speed 1.875 stride / duration (0.1 m in 0.8 s)
+        assert np.max(np.abs(np.diff(P[s], axis=0))) < 1.875 * 0.1 / 0.8 * 1e-3 * 1.001
+        assert P[s][:, 2].min() >= 0.0 and P[s][:, 2].max() <= 0.02 + 1e-15
+    # outside the swings each foot is exactly on a footstep of its side
+    for sw in swing_phases(plan):
+        mid = 0.5 * (sw.t_liftoff + sw.t_touchdown)
+        assert feet.poses(mid)[sw.side].z == pytest.approx(0.02)
+        other = "right" if sw.side == "left" else "left"
+        st = feet.states(mid)[other]
+        assert np.all(st.velocity == 0) and st.pose.z == 0.0
+    final = feet.poses(plan.t_final + 1.0)
+    assert final["left"] == FootPose.of(plan[-1] if plan[-1].side == "left" else plan[-2])
+
+
+def test_a_lunge_mid_swing_retargets_smoothly_and_moves_later_steps(plan):
+    feet = FeetTrajectory(plan)
+    sw = swing_phases(plan)[1]
+    t = sw.t_liftoff + 0.3 * sw.duration
+    before = feet.states(t)[sw.side]
+    lunged = plan.shifted(sw.index, 0.03, -0.02)
+    feet.replan(lunged, t)
+    after = feet.states(t)[sw.side]
+    assert np.allclose(before.pose.array(), after.pose.array(), atol=1e-15)
+    assert np.allclose(before.velocity, after.velocity, atol=1e-15)
+    landed = feet.poses(sw.t_touchdown + 0.01)[sw.side]
+    assert landed.x == pytest.approx(plan[sw.index].x + 0.03) and landed.y == pytest.approx(plan[sw.index].y - 0.02)
+    # the next swing (other foot) goes to its shifted footstep too
+    nxt = swing_phases(lunged)[2]
+    assert feet.poses(nxt.t_touchdown + 0.01)[nxt.side].x == pytest.approx(plan[nxt.index].x + 0.03)
+    with pytest.raises(ConfigError, match="changes the timing of the swing in progress"):
+        feet.replan(plan_walk(WalkCommand(speed_x=0.05, step_duration=0.8), n_steps=4), t)
+
+
+def test_early_touch_down_freezes_the_foot_and_the_next_swing_starts_there(plan):
+    feet = FeetTrajectory(plan, height=0.03)
+    sw = swing_phases(plan)[0]
+    t_c = sw.t_liftoff + 0.8 * sw.duration
+    z_c = feet.poses(t_c)[sw.side].z
+    assert z_c > 0.0
+    assert feet.touch_down("right" if sw.side == "left" else "left", t_c) is None  # not the swinging foot
+    pose = feet.touch_down(sw.side, t_c)
+    assert pose is not None and pose.z == pytest.approx(z_c)
+    for t in (t_c + 0.01, sw.t_touchdown, sw.t_touchdown + 0.5):
+        st = feet.states(t)[sw.side]
+        assert st.pose == pose and np.all(st.velocity == 0)
+    later = [s for s in swing_phases(plan) if s.side == sw.side][1]
+    assert feet.poses(later.t_liftoff)[sw.side] == pose
+    assert feet.poses(later.t_liftoff + 1e-3)[sw.side].x == pytest.approx(pose.x, abs=1e-6)
