@@ -38,6 +38,8 @@ class FilteredDifference:
             self._t, self._x, self.velocity = t, x, np.zeros_like(x)
             return self.velocity.copy()
         dt = t - self._t
+        if dt == 0.0 and np.array_equal(x, self._x):
+            return self.velocity.copy()  # the same record again (a delay line filling up): nothing new
         if not dt > 0.0:
             raise ConfigError(f"FilteredDifference: time must increase, got t = {t:g} s after {self._t:g} s")
         if not hold:

@@ -68,6 +68,10 @@ def zmp_waypoints(plan: FootstepPlan, shape: ZmpShape = ZmpShape()) -> tuple[np.
     if single_point:  # a fixed ZMP per foot: hold it for the whole single support
         frac = np.array([0.0, 1.0])
     for step in steps[:-1]:
+        if step is steps[0] and step.t_end <= step.t_single:
+            # a standing foot that never carries the robot alone (the first swing foot of a planned walk):
+            # the ZMP stays between the feet until the next footstep's weight transfer
+            continue
         world = shape.world(step)
         if single_point:
             world = np.vstack([world, world])

@@ -1,0 +1,74 @@
+"""Parameters of the whole-body walker (everything between the sensors and the servo targets)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from walker.errors import ConfigError, check_range
+from walker.lipm import ObserverWeights, PreviewWeights
+
+
+def _default_observer() -> ObserverWeights:
+    return ObserverWeights(Ql=np.eye(3), Ro=np.eye(2))
+
+
+@dataclass(frozen=True)
+class WalkerConfig:
+    """The walker's controller settings; the gait (speeds, step timing) is a :class:`walker.gait.WalkCommand`."""
+
+    com_height: float = 0.26  # [m] LIPM height (the Nao Devils' value; the stand CoM is at 0.263 m)
+    control_dt: float = 0.01  # [s] control period (Nao DCM: 10 ms)
+    gravity: float = 9.81  # [m/s^2]
+    horizon: int = 100  # [frames] preview horizon N (1 s at 100 Hz)
+    Qe: float = 1.0  # preview weight on the ZMP tracking error
+    Qx: float = 0.0  # preview weight on the incremental state
+    R: float = 1e-6  # preview weight on the input increment
+    observer_Ql: tuple[float, float, float] = (1.0, 1.0, 1e-6)  # diagonal of the observer state weight (c, dc, p)
+    # Why the ZMP state gets almost no weight: p is the integral of the controller's own input, so it has no process
+    # noise; and on a position-controlled robot the measured ZMP lags the model's p by a few frames (servos,
+    # contact). With Ql[p] = 1 the observer corrects p from that lagged ZMP and the loop diverges for one frame
+    # of unmodelled lag (LIPM check: walker/control/README or tests/control); with 1e-6 it stays stable to 5.
+    observer_Ro: tuple[float, float] = (1.0, 1.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
+    sensor_delay_frames: int = 3  # [frames] age of the sensor data; measurements are compared with the observer
+    # state of that many frames ago (Nao Devils' delay compensation)
+    step_height: float = 0.02  # [m] swing apex above the ground
+    zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
+    zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
+    zmp_inward: float = 0.0  # [m] lateral offset of that path towards the other foot
+    touchdown_force: float = 0.25  # [-] share of the body weight on a descending swing foot that counts as an
+    # early touch-down (the swing stops descending, sole parallel: paper section 4)
+    ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
+    com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
+    observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
+
+    def __post_init__(self) -> None:
+        check_range("walker.com_height", self.com_height, 0.05, 2.0, unit="m")
+        check_range("walker.control_dt", self.control_dt, 0.001, 0.05, unit="s")
+        check_range("walker.gravity", self.gravity, 0.0, 100.0, lo_open=True, unit="m/s^2")
+        if isinstance(self.horizon, bool) or not isinstance(self.horizon, int):
+            raise ConfigError(f"walker.horizon = {self.horizon!r} must be an integer number of frames in [4, 1000]")
+        check_range("walker.horizon", self.horizon, 4, 1000, unit="frames")
+        check_range("walker.sensor_delay_frames", self.sensor_delay_frames, 0, 50, unit="frames")
+        check_range("walker.step_height", self.step_height, 0.0, 0.1, unit="m")
+        check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
+        check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")
+        check_range("walker.zmp_inward", self.zmp_inward, -0.03, 0.03, unit="m")
+        check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
+        check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
+        check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
+        if len(self.observer_Ql) != 3 or len(self.observer_Ro) != 2:
+            raise ConfigError("walker.observer_Ql needs 3 values and walker.observer_Ro 2 (diagonals)")
+        for i, v in enumerate(self.observer_Ql):
+            check_range(f"walker.observer_Ql[{i}]", v, 0.0, 1e9)
+        for i, v in enumerate(self.observer_Ro):
+            check_range(f"walker.observer_Ro[{i}]", v, 0.0, 1e9, lo_open=True)
+
+    @property
+    def preview_weights(self) -> PreviewWeights:
+        return PreviewWeights(horizon=self.horizon, Qe=self.Qe, Qx=self.Qx, R=self.R)
+
+    @property
+    def observer_weights(self) -> ObserverWeights:
+        return ObserverWeights(Ql=np.diag(self.observer_Ql), Ro=np.diag(self.observer_Ro))
