@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import straight_walk
+from balance_sim import straight_walk
 
 from walker.balance.limits import StepLimits, TriggerThreshold, clip_step, distribute
 from walker.errors import ConfigError
