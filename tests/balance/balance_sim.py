@@ -100,3 +100,39 @@ def walk(plan, *, omega, t_end, push_time=None, push_dv=(0.0, 0.0), adjuster=Non
         ts.append(t), errs.append(err), zmps.append(p)
         c, v = propagate(c, v, p, rate, dt, omega)
     return WalkResult(np.array(ts), np.array(errs), np.array(zmps), plan, nominal, adjs)
+
+
+@dataclass
+class MpcRun:
+    t: np.ndarray
+    state: np.ndarray  # (n, 3, 2) CoM (c, c', c'') x (x, y) at each tick, before the step
+    plan: object  # final plan
+    records: list  # (t, state, plan before the solve, solution dict) at every tick
+    solve_times: np.ndarray
+    error: Exception | None = None
+
+
+def mpc_walk(mpc, plan, *, t_end, v_cmd=(0.1, 0.0), push_time=None, push_dv=(0.0, 0.0), keep=False):
+    """Closed loop on the jerk-driven LIPM: the model state is fed back to the MPC every tick."""
+    p = mpc.params
+    mpc.velocity_command = np.asarray(v_cmd, dtype=float)
+    x = np.zeros((3, 2))
+    x[0] = [(plan[0].x + plan[1].x) / 2, (plan[0].y + plan[1].y) / 2]
+    ts, xs, recs, times = [], [], [], []
+    err = None
+    for k in range(round(t_end / p.control_dt)):
+        t = plan.t_start + k * p.control_dt
+        if push_time is not None and abs(t - push_time) < 1e-9:
+            x[1] += np.asarray(push_dv)
+        zmp = x[0] - p.com_height / p.gravity * x[2]
+        try:
+            out = mpc.step(LipmEstimate(t, x[0], x[1], zmp), plan)
+        except Exception as e:  # the caller inspects the failure
+            err = e
+            break
+        if keep:
+            recs.append((t, x.copy(), plan, mpc.last_solution))
+        ts.append(t), xs.append(x.copy()), times.append(out.solve_time_s)
+        plan = out.plan
+        x = np.vstack([out.com, out.com_vel, out.com_acc])
+    return MpcRun(np.array(ts), np.array(xs), plan, recs, np.array(times), err)

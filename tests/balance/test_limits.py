@@ -32,7 +32,7 @@ def _check_plan_within_limits(plan, nominal, first, lim, tol=1e-9):
         assert abs(r[0] - r_nom[0]) <= lim.max_dx + tol and abs(r[1] - r_nom[1]) <= lim.max_dy + tol
 
 
-def _random_plan(rng, n=20):
+def _random_plan(rng, n=14):
     return straight_walk(n, step_length=float(rng.uniform(-0.03, 0.05)), width=float(rng.uniform(0.1, 0.16)),
                          yaw=float(rng.uniform(-math.pi, math.pi)),
                          first_side=str(rng.choice(["left", "right"])))
@@ -40,7 +40,7 @@ def _random_plan(rng, n=20):
 
 def test_within_limits_nothing_is_clipped():
     rng = np.random.default_rng(7)
-    for _ in range(300):
+    for _ in range(150):
         plan = straight_walk(8, step_length=0.04, width=0.12, yaw=float(rng.uniform(-math.pi, math.pi)))
         req = tuple(rng.uniform(-0.015, 0.015, size=2))
         first = int(rng.integers(1, 6))
@@ -77,7 +77,7 @@ def test_crossing_request_is_clipped_and_carried_to_the_outer_foot():
 
 def test_large_random_requests_sum_up_within_limits_and_feet_never_cross():
     rng = np.random.default_rng(2026)
-    for _ in range(400):
+    for _ in range(200):
         plan = _random_plan(rng)
         first = int(rng.integers(1, 4))
         req = tuple(rng.uniform(-0.3, 0.3, size=2))

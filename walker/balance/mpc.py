@@ -1,0 +1,361 @@
+"""Linear MPC walking pattern generator with automatic footstep placement (Herdt, Diedam, Wieber et al. 2010).
+
+Model, per horizontal plane: the CoM state ``x = (c, c', c'')`` is driven by a piecewise-constant jerk
+``u`` held over the sample time ``T``; the ZMP is ``z = c - (z_c / g) c''``. Over ``N`` samples
+(``t + jT``, ``j = 1..N``) the predictions are linear in the initial state and the jerks::
+
+    C' = P_vs x + P_vu U,      Z = P_zs x + P_zu U                               (prediction)
+
+Decision variables per plane: ``w = (U, F)`` with the ``N`` jerks and the positions ``F`` of the ``m``
+footsteps that land inside the horizon (the current support foot ``f_c`` is on the ground and fixed).
+The support foot at sample ``j`` comes from the plan's timing; ``Z_ref = U_c f_c + U_f F + o`` is the
+centre of that foot's sole rectangle (``o`` = rectangle centre relative to the sole origin). Cost::
+
+    J = a/2 |C' - v_cmd|^2 + b/2 |Z - Z_ref|^2 + g/2 |U|^2       (velocity tracking, ZMP centring, jerk)
+
+This is Herdt's cost: it has no reference ZMP trajectory; footsteps emerge from the speed command.
+Constraints, at every sample: the ZMP inside the (shrunk, axis-aligned) sole rectangle of the support
+foot; every new footstep within reach of the previous one (``StepLimits``: ``|dx| <= max_length``,
+lateral distance in ``[min_width, max_width]`` on its own side, hence no crossing).
+
+Building and running are split: the QP matrices depend only on which samples fall on which footstep (the
+*support pattern*), so they are built once per pattern and cached; each tick only the gradient and the
+constraint bounds are computed from the measured state (matrix-vector products). The two planes share
+the Hessian and constraint matrix and are solved as two small QPs.
+
+Solver: DAQP through qpsolvers (dense dual active-set). The QPs are small (N + m <= ~20 variables,
+~2N + 2m inequalities) and dense, for which an active-set method is fast, exact at the solution (no ADMM
+tolerance drift as with OSQP) and deterministic; it accepts the previous solution as a warm start.
+
+Limitations (documented, not hidden): yaw is fixed at zero (straight walks; plans with turning feet are
+rejected); double supports are modelled as support on the new foot (as in Herdt 2010); the ZMP is only
+constrained at the samples; the swing foot may still be moved until it lands; step timing is the plan's;
+there is no terminal (capturability) constraint, so a lost state can stay feasible for a while.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import numpy as np
+from qpsolvers import Problem, solve_problem
+
+from walker.balance.base import LipmEstimate, PatternOutput
+from walker.balance.limits import StepLimits
+from walker.errors import ConfigError, SimulationError, check_choice, check_range
+from walker.gait.footsteps import FootstepPlan
+
+
+class MpcInfeasible(SimulationError):
+    """The MPC found no motion keeping the ZMP in the support polygon: the robot cannot recover."""
+
+
+@dataclass(frozen=True)
+class SoleRectangle:
+    """Sole of a left foot around its sole-frame origin (right foot mirrored in y); Nao numbers."""
+
+    front: float = 0.100  # [m] origin to toe
+    back: float = 0.055  # [m] origin to heel
+    inner: float = 0.039  # [m] origin to the inner edge
+    outer: float = 0.052  # [m] origin to the outer edge
+    margin: float = 0.01  # [m] safety margin removed on every side
+
+    def __post_init__(self) -> None:
+        for name in ("front", "back", "inner", "outer"):
+            check_range(f"SoleRectangle.{name}", getattr(self, name), lo=0.0, unit="m")
+        half = min(self.front + self.back, self.inner + self.outer) / 2
+        check_range("SoleRectangle.margin", self.margin, lo=0.0, hi=half, hi_open=True, unit="m")
+
+    def bounds(self, side: str) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((x_lo, x_hi), (y_lo, y_hi)) [m] of the ZMP relative to the sole origin."""
+        m = self.margin
+        x = (-self.back + m, self.front - m)
+        y = (-self.inner + m, self.outer - m) if side == "left" else (-self.outer + m, self.inner - m)
+        return x, y
+
+    def centre(self, side: str) -> tuple[float, float]:
+        (x0, x1), (y0, y1) = self.bounds(side)
+        return (x0 + x1) / 2, (y0 + y1) / 2
+
+
+@dataclass(frozen=True)
+class MpcParams:
+    """Parameters of the Herdt MPC."""
+
+    com_height: float = 0.26  # [m] z_c
+    gravity: float = 9.81  # [m/s^2]
+    sample_time: float = 0.1  # [s] T
+    horizon: int = 16  # N samples
+    control_dt: float = 0.01  # [s] control tick (the QP is re-solved every tick)
+    w_velocity: float = 1.0  # a [1/(m/s)^2]
+    w_zmp: float = 10.0  # b [1/m^2]
+    w_jerk: float = 1e-5  # g [1/(m/s^3)^2]
+    sole: SoleRectangle = field(default_factory=SoleRectangle)
+    limits: StepLimits = field(default_factory=lambda: StepLimits(max_length=0.10))
+    optimize_footsteps: bool = True  # False: footsteps fixed to the plan (MPC without step adjustment)
+    solver: str = "daqp"
+    warm_start: bool = True
+
+    def __post_init__(self) -> None:
+        check_range("MpcParams.com_height", self.com_height, lo=0.0, lo_open=True, unit="m")
+        check_range("MpcParams.gravity", self.gravity, lo=0.0, lo_open=True, unit="m/s^2")
+        check_range("MpcParams.sample_time", self.sample_time, lo=0.0, lo_open=True, unit="s")
+        check_range("MpcParams.horizon", self.horizon, lo=1)
+        check_range("MpcParams.control_dt", self.control_dt, lo=0.0, hi=self.sample_time, lo_open=True,
+                    unit="s")
+        for name in ("w_velocity", "w_zmp"):
+            check_range(f"MpcParams.{name}", getattr(self, name), lo=0.0)
+        check_range("MpcParams.w_jerk", self.w_jerk, lo=0.0, lo_open=True)
+        check_choice("MpcParams.solver", self.solver, ("daqp", "proxqp", "osqp"))
+
+    @property
+    def omega(self) -> float:
+        return math.sqrt(self.gravity / self.com_height)
+
+
+def jerk_model(dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of the triple integrator for a jerk held over ``dt``: x+ = A x + B u."""
+    a = np.array([[1.0, dt, dt**2 / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    b = np.array([dt**3 / 6, dt**2 / 2, dt])
+    return a, b
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Prediction matrices over the horizon (identical for both planes)."""
+
+    pvs: np.ndarray  # (N, 3) velocity from the initial state
+    pvu: np.ndarray  # (N, N) velocity from the jerks
+    pzs: np.ndarray  # (N, 3) ZMP from the initial state
+    pzu: np.ndarray  # (N, N) ZMP from the jerks
+
+
+def build_prediction(p: MpcParams) -> Prediction:
+    """Stack ``x_j = A^j x + sum_{i<j} A^(j-1-i) B u_i`` for the velocity and the ZMP rows."""
+    n = int(p.horizon)
+    a, b = jerk_model(p.sample_time)
+    cz = np.array([1.0, 0.0, -p.com_height / p.gravity])
+    cv = np.array([0.0, 1.0, 0.0])
+    pvs, pzs = np.zeros((n, 3)), np.zeros((n, 3))
+    pvu, pzu = np.zeros((n, n)), np.zeros((n, n))
+    powers = [np.eye(3)]
+    for _ in range(n):
+        powers.append(a @ powers[-1])
+    for j in range(1, n + 1):
+        pvs[j - 1], pzs[j - 1] = cv @ powers[j], cz @ powers[j]
+        for i in range(j):
+            col = powers[j - 1 - i] @ b
+            pvu[j - 1, i], pzu[j - 1, i] = cv @ col, cz @ col
+    return Prediction(pvs, pvu, pzs, pzu)
+
+
+@dataclass(frozen=True, eq=False)
+class PatternQp:
+    """QP matrices for one support pattern (built once, reused every tick the pattern recurs).
+
+    ``w = (U, F)``; cost ``1/2 w' H w + g' w`` with ``g = kx x + kv v_cmd + kz r``, where ``r`` (N,) is
+    the constant part of the ZMP target per sample (the sole centre offset on a free footstep, the
+    absolute target on a fixed one); constraints ``G w <= h`` with rows ``[Gz; -Gz; D; -D]``.
+    """
+
+    pattern: tuple[int, ...]  # support footstep at each sample, relative to the current one
+    first_free: int  # relative index of the first footstep that is a decision variable
+    hess: np.ndarray  # (N+m, N+m)
+    kx: np.ndarray  # (N+m, 3)
+    kv: np.ndarray  # (N+m,)
+    kz: np.ndarray  # (N+m, N)
+    g_matrix: np.ndarray  # (2N+2m, N+m)
+    uf: np.ndarray  # (N, m) selection of the free footsteps
+
+    @property
+    def n_steps(self) -> int:
+        """m, the number of footstep positions optimised."""
+        return self.uf.shape[1]
+
+    @cached_property
+    def reduced(self) -> tuple[np.ndarray, np.ndarray]:
+        """Hessian and ZMP rows in ``U`` alone, for footsteps fixed to the plan.
+
+        Contiguous copies on purpose: DAQP (through qpsolvers 4.13) misreads sliced, non-contiguous
+        matrices and reports the problem as non-convex.
+        """
+        n = len(self.pattern)
+        return (np.ascontiguousarray(self.hess[:n, :n]), np.ascontiguousarray(self.g_matrix[: 2 * n, :n]))
+
+
+def build_pattern_qp(pattern: tuple[int, ...], first_free: int, pred: Prediction,
+                     p: MpcParams) -> PatternQp:
+    """Hessian, gradient maps and constraint matrix for one support pattern."""
+    n = len(pattern)
+    m = max(0, max(pattern) - first_free + 1)
+    uf = np.zeros((n, m))
+    for j, s in enumerate(pattern):
+        if s >= first_free:
+            uf[j, s - first_free] = 1.0
+    a, b, g = p.w_velocity, p.w_zmp, p.w_jerk
+    huu = a * pred.pvu.T @ pred.pvu + b * pred.pzu.T @ pred.pzu + g * np.eye(n)
+    huf = -b * pred.pzu.T @ uf
+    hess = np.block([[huu, huf], [huf.T, b * uf.T @ uf]])
+    kx = np.vstack([a * pred.pvu.T @ pred.pvs + b * pred.pzu.T @ pred.pzs, -b * uf.T @ pred.pzs])
+    kv = np.concatenate([-a * pred.pvu.T @ np.ones(n), np.zeros(m)])
+    kz = np.vstack([-b * pred.pzu.T, b * uf.T])
+    gz = np.hstack([pred.pzu, -uf])
+    diff = np.zeros((m, n + m))
+    for k in range(m):
+        diff[k, n + k] = 1.0
+        if k > 0:
+            diff[k, n + k - 1] = -1.0
+    return PatternQp(pattern, first_free, hess, kx, kv, kz, np.vstack([gz, -gz, diff, -diff]), uf)
+
+
+class HerdtMpc:
+    """The ``mpc`` pattern generator: one QP per plane and control tick, footsteps as decision variables."""
+
+    name = "mpc"
+
+    def __init__(self, params: MpcParams | None = None) -> None:
+        self.params = params or MpcParams()
+        self.prediction = build_prediction(self.params)
+        self.velocity_command = np.zeros(2)  # [m/s] (v_x, v_y) tracked by the cost
+        self._cache: dict[tuple[tuple[int, ...], int], PatternQp] = {}
+        self._warm: dict[tuple[tuple[int, ...], int, int], np.ndarray] = {}
+        self.last_solution: dict[str, np.ndarray] = {}
+
+    def reset(self) -> None:
+        self._warm.clear()
+        self.last_solution = {}
+
+    def pattern_qp(self, pattern: tuple[int, ...], first_free: int) -> PatternQp:
+        key = (pattern, first_free)
+        qp = self._cache.get(key)
+        if qp is None:
+            qp = self._cache[key] = build_pattern_qp(pattern, first_free, self.prediction, self.params)
+        return qp
+
+    def support_pattern(self, t: float, plan: FootstepPlan) -> tuple[int, tuple[int, ...], int]:
+        """Current support index, the support footstep of every sample (relative), the first free one.
+
+        Footsteps 0 and 1 are the standing feet and stay fixed; every later footstep inside the horizon
+        is a decision variable.
+        """
+        cur = plan.index_at(t)
+        T, n = self.params.sample_time, int(self.params.horizon)
+        pattern = tuple(plan.index_at(t + (j + 1) * T) - cur for j in range(n))
+        return cur, pattern, max(1, 2 - cur)
+
+    def _sample_bounds(self, qp: PatternQp, axis: int, cur: int,
+                       plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per sample: ZMP bounds and centring target, relative to a free footstep or absolute."""
+        sole = self.params.sole
+        n = len(qp.pattern)
+        lo, hi, ref = np.empty(n), np.empty(n), np.empty(n)
+        for j, s in enumerate(qp.pattern):
+            f = plan[cur + s]
+            (b_lo, b_hi), centre = sole.bounds(f.side)[axis], sole.centre(f.side)[axis]
+            if s >= qp.first_free:
+                lo[j], hi[j], ref[j] = b_lo, b_hi, centre
+                continue
+            pos = (f.x, f.y)[axis]
+            lo[j], hi[j], ref[j] = pos + b_lo, pos + b_hi, pos + centre
+            if cur + s == 0:  # initial stance: both standing feet on the ground (double support)
+                g = plan[1]
+                (g_lo, g_hi), g_pos = sole.bounds(g.side)[axis], (g.x, g.y)[axis]
+                lo[j], hi[j] = min(lo[j], g_pos + g_lo), max(hi[j], g_pos + g_hi)
+                ref[j] = (ref[j] + g_pos + sole.centre(g.side)[axis]) / 2
+        return lo, hi, ref
+
+    def qp_vectors(self, qp: PatternQp, axis: int, x: np.ndarray, cur: int,
+                   plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray]:
+        """Gradient and constraint upper bounds for plane ``axis`` from the CoM state ``x`` = (c, c', c'')."""
+        lim = self.params.limits
+        m = qp.n_steps
+        lo, hi, ref = self._sample_bounds(qp, axis, cur, plan)
+        grad = qp.kx @ x + qp.kv * self.velocity_command[axis] + qp.kz @ ref
+        zs = self.prediction.pzs @ x
+        first = cur + qp.first_free
+        if axis == 0:
+            s_lo, s_hi = np.full(m, -lim.max_length), np.full(m, lim.max_length)
+        else:
+            bnd = np.array([lim.lateral_bounds(plan[first + k].side) for k in range(m)]).reshape(m, 2)
+            s_lo, s_hi = bnd[:, 0].copy(), bnd[:, 1].copy()
+        if m:
+            prev = plan[first - 1]
+            s_lo[0] += (prev.x, prev.y)[axis]
+            s_hi[0] += (prev.x, prev.y)[axis]
+        return grad, np.concatenate([hi - zs, zs - lo, s_hi, -s_lo])
+
+    def solve(self, t: float, state: np.ndarray, plan: FootstepPlan) -> dict[str, np.ndarray]:
+        """Solve both planes' QPs at time ``t`` for the CoM state ``state`` (3, 2) = (c, c', c'') x (x, y).
+
+        Returns per plane the jerks ``u_x`` (N,), the free footsteps ``f_x`` (m,) and the inequality
+        multipliers ``z_x``, likewise for y, plus ``cur`` and ``first_free``. Raises
+        :class:`MpcInfeasible` if a QP has no solution.
+        """
+        p = self.params
+        if any(abs(s.yaw) > 1e-9 for s in plan):
+            raise ConfigError("HerdtMpc supports straight walks only: every footstep yaw must be 0")
+        cur, pattern, first_free = self.support_pattern(t, plan)
+        if cur + max(pattern) >= len(plan) - 1:
+            raise ConfigError(f"HerdtMpc: the plan ends before the horizon (t = {t:g} s, "
+                              f"horizon {p.horizon * p.sample_time:g} s, plan end {plan.t_final:g} s)")
+        qp = self.pattern_qp(pattern, first_free)
+        n, m = len(pattern), qp.n_steps
+        out: dict[str, np.ndarray] = {"cur": np.array(cur), "first_free": np.array(first_free)}
+        for axis, key in enumerate("xy"):
+            grad, h = self.qp_vectors(qp, axis, state[:, axis], cur, plan)
+            hess, gmat = qp.hess, qp.g_matrix
+            f_plan = np.array([(plan[cur + first_free + k].x, plan[cur + first_free + k].y)[axis]
+                               for k in range(m)])
+            if not p.optimize_footsteps:  # substitute F = plan positions; drop the footstep rows
+                grad = grad[:n] + hess[:n, n:] @ f_plan
+                h = h[: 2 * n] - gmat[: 2 * n, n:] @ f_plan
+                hess, gmat = qp.reduced
+            wkey = (pattern, first_free, axis)
+            init = self._warm.get(wkey) if p.warm_start else None
+            sol = solve_problem(Problem(hess, grad, gmat, h), solver=p.solver, initvals=init)
+            if not sol.found or sol.x is None:
+                raise MpcInfeasible(f"MPC QP ({key}) infeasible at t = {t:.3f} s: the ZMP cannot stay in "
+                                    "the support polygon within the step limits")
+            w = np.asarray(sol.x)
+            self._warm[wkey] = w
+            out[f"u_{key}"] = w[:n]
+            out[f"f_{key}"] = w[n:] if p.optimize_footsteps else f_plan
+            out[f"z_{key}"] = np.asarray(sol.z)
+        self.last_solution = out
+        return out
+
+    def step(self, est: LipmEstimate, plan: FootstepPlan) -> PatternOutput:
+        """One control tick: solve, apply the first jerk for ``control_dt``, return the CoM reference."""
+        p = self.params
+        state = np.vstack([est.com, est.com_vel, est.com_acc(p.omega)])
+        t0 = time.perf_counter()
+        sol = self.solve(est.t, state, plan)
+        elapsed = time.perf_counter() - t0
+        a, b = jerk_model(p.control_dt)
+        u0 = np.array([sol["u_x"][0], sol["u_y"][0]])
+        nxt = a @ state + np.outer(b, u0)
+        first = int(sol["cur"]) + int(sol["first_free"])
+        new_plan = self.plan_with_footsteps(plan, first, sol["f_x"], sol["f_y"])
+        zmp = nxt[0] - p.com_height / p.gravity * nxt[2]
+        return PatternOutput(nxt[0], nxt[1], nxt[2], zmp, new_plan, elapsed)
+
+    @staticmethod
+    def plan_with_footsteps(plan: FootstepPlan, first: int, fx: np.ndarray,
+                            fy: np.ndarray) -> FootstepPlan:
+        """``plan`` with footsteps ``first, first+1, ...`` moved to ``(fx, fy)``.
+
+        Footsteps beyond the horizon keep their positions: only their side and timing matter to the MPC,
+        which chooses their positions once they enter the horizon.
+        """
+        steps = list(plan.steps)
+        changed = False
+        for k in range(len(fx)):
+            f = steps[first + k]
+            x, y = float(fx[k]), float(fy[k])
+            if (x, y) != (f.x, f.y):
+                steps[first + k] = replace(f, x=x, y=y)
+                changed = True
+        return FootstepPlan(tuple(steps)) if changed else plan
