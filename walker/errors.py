@@ -33,6 +33,8 @@ class DivergenceError(SimulationError):
 
 def check_finite(field: str, value: Any) -> None:
     """Raise :class:`ConfigError` if ``value`` (scalar or array-like) holds NaN or inf."""
+    if isinstance(value, int | float) and math.isfinite(value):
+        return  # fast path: Footstep validates six scalars per footstep, and plans are rebuilt per tick
     import numpy as np
 
     arr = np.asarray(value, dtype=float)

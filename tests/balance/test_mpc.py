@@ -206,3 +206,22 @@ def test_mpc_errors():
         MpcParams(solver="cvxopt")
     with pytest.raises(ConfigError, match=r"SoleRectangle.margin = 0.05 m is out of range"):
         SoleRectangle(margin=0.05)
+
+
+def test_support_pattern_equals_the_plan_lookup_and_freezing_fixes_the_landing_foot():
+    plan = _plan(10)
+    mpc = HerdtMpc(PRM)
+    for t in np.arange(0.0, 3.0, 0.01):
+        cur, pattern, first_free = mpc.support_pattern(float(t), plan)
+        assert cur == plan.index_at(float(t))
+        assert pattern == tuple(plan.index_at(float(t) + (j + 1) * PRM.sample_time) - cur for j in range(16))
+        assert first_free == (2 if cur == 0 else 1)
+    frozen = HerdtMpc(MpcParams(freeze_before_touchdown=0.05))
+    assert frozen.support_pattern(1.44, plan)[2] == 1 and frozen.support_pattern(1.46, plan)[2] == 2
+    run = mpc_walk(frozen, plan, t_end=2.0, keep=True)
+    assert run.error is None
+    for t, _, before, sol in run.records:
+        if 1.46 <= t < 1.5:  # footstep 3 lands at 1.5 s: it is no longer moved
+            after = HerdtMpc.plan_with_footsteps(before, int(sol["cur"]) + int(sol["first_free"]),
+                                                 sol["f_x"], sol["f_y"])
+            assert (after[3].x, after[3].y) == (before[3].x, before[3].y)

@@ -14,6 +14,7 @@ Both receive a :class:`LipmEstimate`, the per-plane LIPM state the walker's obse
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -40,7 +41,8 @@ class LipmEstimate:
             a = np.asarray(getattr(self, name), dtype=float)
             if a.shape != (2,):
                 raise ConfigError(f"LipmEstimate.{name} must have shape (2,), got {a.shape}")
-            check_finite(f"LipmEstimate.{name}", a)
+            if not (math.isfinite(a[0]) and math.isfinite(a[1])):  # cheap: this runs every tick
+                check_finite(f"LipmEstimate.{name}", a)
             object.__setattr__(self, name, a)
 
     def dcm(self, omega: float) -> np.ndarray:

@@ -27,14 +27,16 @@ Solver: DAQP through qpsolvers (dense dual active-set). The QPs are small (N + m
 ~2N + 2m inequalities) and dense, for which an active-set method is fast, exact at the solution (no ADMM
 tolerance drift as with OSQP) and deterministic; it accepts the previous solution as a warm start.
 
-Limitations (documented, not hidden): yaw is fixed at zero (straight walks; plans with turning feet are
-rejected); double supports are modelled as support on the new foot (as in Herdt 2010); the ZMP is only
-constrained at the samples; the swing foot may still be moved until it lands; step timing is the plan's;
-there is no terminal (capturability) constraint, so a lost state can stay feasible for a while.
+Limitations: yaw is fixed at zero (straight walks; plans with turning feet are rejected); double supports
+are modelled as support on the new foot (as in Herdt 2010), except the initial stance on both standing
+feet; the ZMP is only constrained at the samples; the swing foot may move until it lands (unless
+``freeze_before_touchdown``); step timing is the plan's; there is no terminal (capturability) constraint,
+so a state that is already lost can stay feasible for a while before the QP turns infeasible.
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -96,6 +98,7 @@ class MpcParams:
     sole: SoleRectangle = field(default_factory=SoleRectangle)
     limits: StepLimits = field(default_factory=lambda: StepLimits(max_length=0.10))
     optimize_footsteps: bool = True  # False: footsteps fixed to the plan (MPC without step adjustment)
+    freeze_before_touchdown: float = 0.0  # [s] the swing foot is fixed this close to landing (Herdt: 0)
     solver: str = "daqp"
     warm_start: bool = True
 
@@ -110,6 +113,7 @@ class MpcParams:
             check_range(f"MpcParams.{name}", getattr(self, name), lo=0.0)
         check_range("MpcParams.w_jerk", self.w_jerk, lo=0.0, lo_open=True)
         check_choice("MpcParams.solver", self.solver, ("daqp", "proxqp", "osqp"))
+        check_range("MpcParams.freeze_before_touchdown", self.freeze_before_touchdown, lo=0.0, unit="s")
 
     @property
     def omega(self) -> float:
@@ -169,6 +173,16 @@ class PatternQp:
     kz: np.ndarray  # (N+m, N)
     g_matrix: np.ndarray  # (2N+2m, N+m)
     uf: np.ndarray  # (N, m) selection of the free footsteps
+
+    @cached_property
+    def supports(self) -> tuple[int, ...]:
+        """The distinct support footsteps of the pattern, in order."""
+        return tuple(sorted(set(self.pattern)))
+
+    @cached_property
+    def support_of_sample(self) -> np.ndarray:
+        """Index into :attr:`supports` for every sample."""
+        return np.array([self.supports.index(s) for s in self.pattern])
 
     @property
     def n_steps(self) -> int:
@@ -238,34 +252,40 @@ class HerdtMpc:
     def support_pattern(self, t: float, plan: FootstepPlan) -> tuple[int, tuple[int, ...], int]:
         """Current support index, the support footstep of every sample (relative), the first free one.
 
-        Footsteps 0 and 1 are the standing feet and stay fixed; every later footstep inside the horizon
-        is a decision variable.
+        Footsteps 0 and 1 are the standing feet and stay fixed, and so does a swing foot that lands
+        within ``freeze_before_touchdown``; every later footstep inside the horizon is a decision variable.
         """
-        cur = plan.index_at(t)
+        ends = [s.t_end for s in plan]  # FootstepPlan.index_at, once for all samples
+        last = len(plan) - 1
+        cur = min(bisect.bisect_right(ends, t), last)
         T, n = self.params.sample_time, int(self.params.horizon)
-        pattern = tuple(plan.index_at(t + (j + 1) * T) - cur for j in range(n))
-        return cur, pattern, max(1, 2 - cur)
+        pattern = tuple(min(bisect.bisect_right(ends, t + (j + 1) * T), last) - cur for j in range(n))
+        first_free = max(1, 2 - cur)
+        if (first_free == 1 and cur + 1 < len(plan)
+                and plan[cur + 1].t_begin - t < self.params.freeze_before_touchdown):
+            first_free = 2
+        return cur, pattern, first_free
 
     def _sample_bounds(self, qp: PatternQp, axis: int, cur: int,
                        plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per sample: ZMP bounds and centring target, relative to a free footstep or absolute."""
         sole = self.params.sole
-        n = len(qp.pattern)
-        lo, hi, ref = np.empty(n), np.empty(n), np.empty(n)
-        for j, s in enumerate(qp.pattern):
+        k = len(qp.supports)
+        lo, hi, ref = np.empty(k), np.empty(k), np.empty(k)
+        for i, s in enumerate(qp.supports):  # at most a handful of distinct support footsteps
             f = plan[cur + s]
             (b_lo, b_hi), centre = sole.bounds(f.side)[axis], sole.centre(f.side)[axis]
             if s >= qp.first_free:
-                lo[j], hi[j], ref[j] = b_lo, b_hi, centre
+                lo[i], hi[i], ref[i] = b_lo, b_hi, centre
                 continue
             pos = (f.x, f.y)[axis]
-            lo[j], hi[j], ref[j] = pos + b_lo, pos + b_hi, pos + centre
+            lo[i], hi[i], ref[i] = pos + b_lo, pos + b_hi, pos + centre
             if cur + s == 0:  # initial stance: both standing feet on the ground (double support)
                 g = plan[1]
                 (g_lo, g_hi), g_pos = sole.bounds(g.side)[axis], (g.x, g.y)[axis]
-                lo[j], hi[j] = min(lo[j], g_pos + g_lo), max(hi[j], g_pos + g_hi)
-                ref[j] = (ref[j] + g_pos + sole.centre(g.side)[axis]) / 2
-        return lo, hi, ref
+                lo[i], hi[i] = min(lo[i], g_pos + g_lo), max(hi[i], g_pos + g_hi)
+                ref[i] = (ref[i] + g_pos + sole.centre(g.side)[axis]) / 2
+        return lo[qp.support_of_sample], hi[qp.support_of_sample], ref[qp.support_of_sample]
 
     def qp_vectors(self, qp: PatternQp, axis: int, x: np.ndarray, cur: int,
                    plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray]:
@@ -291,7 +311,7 @@ class HerdtMpc:
         """Solve both planes' QPs at time ``t`` for the CoM state ``state`` (3, 2) = (c, c', c'') x (x, y).
 
         Returns per plane the jerks ``u_x`` (N,), the free footsteps ``f_x`` (m,) and the inequality
-        multipliers ``z_x``, likewise for y, plus ``cur`` and ``first_free``. Raises
+        multipliers ``z_x``, likewise for y, plus ``cur``, ``first_free`` and ``solver_time`` [s]. Raises
         :class:`MpcInfeasible` if a QP has no solution.
         """
         p = self.params
@@ -304,6 +324,7 @@ class HerdtMpc:
         qp = self.pattern_qp(pattern, first_free)
         n, m = len(pattern), qp.n_steps
         out: dict[str, np.ndarray] = {"cur": np.array(cur), "first_free": np.array(first_free)}
+        solver_time = 0.0
         for axis, key in enumerate("xy"):
             grad, h = self.qp_vectors(qp, axis, state[:, axis], cur, plan)
             hess, gmat = qp.hess, qp.g_matrix
@@ -320,10 +341,12 @@ class HerdtMpc:
                 raise MpcInfeasible(f"MPC QP ({key}) infeasible at t = {t:.3f} s: the ZMP cannot stay in "
                                     "the support polygon within the step limits")
             w = np.asarray(sol.x)
+            solver_time += float(sol.solve_time or 0.0)
             self._warm[wkey] = w
             out[f"u_{key}"] = w[:n]
             out[f"f_{key}"] = w[n:] if p.optimize_footsteps else f_plan
             out[f"z_{key}"] = np.asarray(sol.z)
+        out["solver_time"] = np.array(solver_time)
         self.last_solution = out
         return out
 
