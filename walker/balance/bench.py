@@ -22,18 +22,19 @@ from walker.balance.base import LipmEstimate, NoAdjustment, StepAdjuster
 from walker.balance.capture_point import CapturePointAdjuster
 from walker.balance.dcm import DcmReference, propagate
 from walker.balance.mpc import HerdtMpc
-from walker.gait.footsteps import Footstep, FootstepPlan
+from walker.gait.footsteps import Footstep, FootstepPlan, Side, other_side
 
 
 def _straight_plan(n_steps: int, step_length: float, step_time: float = 0.5,
                    double_support: float = 0.1, width: float = 0.10) -> FootstepPlan:
-    steps, side = [], "right"
+    steps: list[Footstep] = []
+    side: Side = "right"
     for i in range(n_steps + 2):
         y = width / 2 if side == "left" else -width / 2
         ds = 0.0 if i == 0 else double_support
         x = max(0, i - 1) * step_length
         steps.append(Footstep(side, x, y, 0.0, i * step_time, (i + 1) * step_time, ds))
-        side = "left" if side == "right" else "right"
+        side = other_side(side)
     return FootstepPlan.of(steps)
 
 
