@@ -145,8 +145,8 @@ def test_pushed_walk_recovers_only_with_the_adjusted_step(dv):
     assert moved and moved[0] == 4  # the first footstep to land after the push
 
 
-def test_inward_push_is_clipped_at_the_no_crossing_margin_and_carried():
-    """Left support, push to the left: the right foot may not cross; the rest goes to later steps."""
+def test_inward_push_is_clipped_at_the_no_crossing_margin_and_finished_by_the_next_step():
+    """Left support, push to the left: the right foot may not cross; the left foot after it steps out."""
     plan = _plan()
     lim = PRM.limits
     cp = walk(plan, omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=(0.0, 0.3),
@@ -154,7 +154,11 @@ def test_inward_push_is_clipped_at_the_no_crossing_margin_and_carried():
     assert plan[4].side == "right"
     assert cp.plan[4].y - cp.plan[3].y == pytest.approx(-lim.min_width)  # exactly at the margin
     assert any(a.was_clipped for _, a in cp.adjustments)
-    assert cp.plan[5].y - plan[5].y > 0.0  # carried to the next (left) footstep
+    assert any(abs(a.unapplied[1]) > 0 for _, a in cp.adjustments)
+    assert cp.plan[5].y - cp.plan[4].y - (plan[5].y - plan[4].y) == pytest.approx(lim.max_dy)  # steps out
+    # nothing piles up on later footsteps: they keep their step vectors
+    assert all(cp.plan[i].y - cp.plan[5].y == pytest.approx(plan[i].y - plan[5].y) for i in range(5, 12))
+    assert cp.max_error < 0.05 and np.abs(cp.dcm_error[-1]).max() < 1e-3
     _check_limits(cp.plan, plan, lim)
 
 

@@ -24,9 +24,14 @@ push early in a long step needs a large step, which the limits then clip.
 
 After (CP-1) is applied, the reference DCM of the adjusted plan at ``t`` equals the measured DCM, so the
 error seen at the next tick is zero: evaluating ``xi_ref`` from the *current* plan every tick makes the
-tick-by-tick update incremental and free of double counting. What the limits clip (``max_dx``, ``max_dy``,
-no crossing) is carried to the following footsteps (:func:`walker.balance.limits.distribute`); the
-remaining error is then re-measured and re-requested at later ticks. Close to touch-down
+tick-by-tick update incremental and free of double counting. Only the next footstep is adjusted
+(:func:`walker.balance.limits.distribute` with ``horizon=1``, limits cumulative w.r.t. the nominal plan):
+what the limits clip (``max_dx``, ``max_dy``, no crossing) is reported as unapplied, and the error that
+remains is re-measured and corrected by the following footstep once that one is next. Carrying the clipped
+displacement to later footsteps within the tick, as the one-shot lunge does, over-corrects under per-tick
+feedback: a later footstep acts on the current DCM with weight ``exp(-omega (T + T_step))`` only, so the
+re-measured error hardly shrinks and the carries pile up to the limit of every later footstep (on the
+LIPM, a 26 cm sidestep for a push the ankles absorb alone). Close to touch-down
 (``T < freeze_before_touchdown``) the swing foot is no longer moved.
 
 Assumption and limitation: (CP-1) is exact for a ZMP that tracks the plan's reference; a controller that
@@ -123,4 +128,5 @@ class CapturePointAdjuster:
             return None
         ds = plan[nxt].double_support if p.double_support_correction else 0.0
         request = step_offset(err, t_remaining, ds, p.omega)
-        return distribute(plan, nxt, (float(request[0]), float(request[1])), p.limits, nominal=nominal)
+        return distribute(plan, nxt, (float(request[0]), float(request[1])), p.limits, horizon=1,
+                          nominal=nominal)
