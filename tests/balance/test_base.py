@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from balance_sim import straight_walk
 
 from walker.balance.base import (
     ADJUSTERS,
@@ -15,6 +14,7 @@ from walker.balance.base import (
     make_adjuster,
 )
 from walker.balance.capture_point import CapturePointAdjuster
+from walker.balance.lipm_testbed import straight_plan
 from walker.balance.mpc import HerdtMpc
 from walker.errors import ConfigError
 
@@ -41,7 +41,7 @@ def test_registry_and_protocols():
     for a in (NoAdjustment(), cp):
         assert isinstance(a, StepAdjuster)
     assert isinstance(HerdtMpc(), PatternGenerator)
-    plan = straight_walk(4)
+    plan = straight_plan(4)
     est = LipmEstimate(0.7, [0.0, 0.3], [0.0, 1.0], [0.0, 0.0])  # far off: only 'none' ignores it
     assert NoAdjustment().adjust(est, plan, plan) is None
     assert cp.adjust(est, plan, plan) is not None

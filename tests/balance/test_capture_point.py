@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from balance_sim import straight_walk, walk
 from scipy.integrate import quad, solve_ivp
 
-from walker.balance.base import LipmEstimate, make_adjuster
+from walker.balance.base import LipmEstimate, NoAdjustment, make_adjuster
 from walker.balance.capture_point import CapturePointAdjuster, CapturePointParams, ramp_gain, step_offset
 from walker.balance.dcm import DcmReference, propagate
 from walker.balance.limits import StepLimits, TriggerThreshold
+from walker.balance.lipm_testbed import largest_survived, straight_plan, walk_with_adjuster
 from walker.errors import ConfigError
 
 PRM = CapturePointParams()
@@ -21,7 +21,7 @@ WIDE = StepLimits(max_dx=1.0, max_dy=1.0, min_width=0.0, max_width=1.0, max_leng
 
 
 def _plan():
-    return straight_walk(10, step_time=0.5, double_support=0.1, step_length=0.04)
+    return straight_plan(10, step_time=0.5, double_support=0.1, step_length=0.04)
 
 
 def test_dcm_reference_is_the_bounded_solution_of_the_dcm_dynamics():
@@ -76,7 +76,7 @@ def test_zero_dcm_error_gives_no_change():
         assert adj.adjust(est, plan, plan) is None
     assert not step_offset(np.zeros(2), 0.3, 0.1, OMEGA).any()
     # an unpushed walk under the default threshold never adjusts
-    r = walk(plan, omega=OMEGA, t_end=5.5, adjuster=CapturePointAdjuster(PRM))
+    r = walk_with_adjuster(plan, omega=OMEGA, t_end=5.5, adjuster=CapturePointAdjuster(PRM))
     assert r.adjustments == [] and r.plan is plan
 
 
@@ -86,10 +86,10 @@ def test_one_adjustment_cancels_the_dcm_error_exactly_in_the_lipm():
     prm = CapturePointParams(limits=WIDE, trigger=TriggerThreshold(on=1e-6))
     dv = np.array([0.05, -0.1])
     kw = dict(omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=dv, k_dcm=0.0, saturate=False)
-    free = walk(_plan(), **kw)
+    free = walk_with_adjuster(_plan(), **kw)
     t_rel = free.t[-1] - 1.8
     assert free.dcm_error[-1] == pytest.approx(dv / OMEGA * math.exp(OMEGA * t_rel), rel=1e-6)
-    fixed = walk(_plan(), adjuster=CapturePointAdjuster(prm), **kw)
+    fixed = walk_with_adjuster(_plan(), adjuster=CapturePointAdjuster(prm), **kw)
     assert len(fixed.adjustments) == 1
     t_adj, adj = fixed.adjustments[0]
     assert t_adj == pytest.approx(1.8)
@@ -103,9 +103,9 @@ def test_one_adjustment_cancels_the_dcm_error_exactly_in_the_lipm():
     # without the double-support correction the step is too short and the residual error diverges
     short = _OneShot(CapturePointAdjuster(CapturePointParams(
         limits=WIDE, trigger=TriggerThreshold(on=1e-6), double_support_correction=False)), at=1.8)
-    res = walk(_plan(), adjuster=short, **kw)
+    res = walk_with_adjuster(_plan(), adjuster=short, **kw)
     assert len(res.adjustments) == 1 and res.max_error > 1.0
-    exact = walk(_plan(), adjuster=_OneShot(CapturePointAdjuster(prm), at=1.8), **kw)
+    exact = walk_with_adjuster(_plan(), adjuster=_OneShot(CapturePointAdjuster(prm), at=1.8), **kw)
     assert np.abs(exact.dcm_error[exact.t <= 2.6]).max() < 1e-12
 
 
@@ -136,8 +136,8 @@ def test_pushed_walk_recovers_only_with_the_adjusted_step(dv):
     """Ankle feedback saturated at the Nao sole: the push exceeds what the ZMP alone can absorb."""
     plan = _plan()
     kw = dict(omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=dv)
-    none = walk(plan, **kw)
-    cp = walk(plan, adjuster=make_adjuster("capture_point"), **kw)
+    none = walk_with_adjuster(plan, **kw)
+    cp = walk_with_adjuster(plan, adjuster=make_adjuster("capture_point"), **kw)
     assert none.max_error > 1.0  # diverged: the LIPM falls
     assert cp.max_error < 0.06 and np.abs(cp.dcm_error[-1]).max() < 1e-3
     _check_limits(cp.plan, plan, PRM.limits)
@@ -149,7 +149,7 @@ def test_inward_push_is_clipped_at_the_no_crossing_margin_and_finished_by_the_ne
     """Left support, push to the left: the right foot may not cross; the left foot after it steps out."""
     plan = _plan()
     lim = PRM.limits
-    cp = walk(plan, omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=(0.0, 0.3),
+    cp = walk_with_adjuster(plan, omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=(0.0, 0.3),
               adjuster=CapturePointAdjuster(PRM))
     assert plan[4].side == "right"
     assert cp.plan[4].y - cp.plan[3].y == pytest.approx(-lim.min_width)  # exactly at the margin
@@ -164,8 +164,8 @@ def test_inward_push_is_clipped_at_the_no_crossing_margin_and_finished_by_the_ne
 
 def test_capture_point_is_deterministic():
     kw = dict(omega=OMEGA, t_end=4.0, push_time=1.3, push_dv=(0.2, -0.25))
-    a = walk(_plan(), adjuster=CapturePointAdjuster(PRM), **kw)
-    b = walk(_plan(), adjuster=CapturePointAdjuster(PRM), **kw)
+    a = walk_with_adjuster(_plan(), adjuster=CapturePointAdjuster(PRM), **kw)
+    b = walk_with_adjuster(_plan(), adjuster=CapturePointAdjuster(PRM), **kw)
     assert a.plan == b.plan and np.array_equal(a.dcm_error, b.dcm_error)
 
 
@@ -178,3 +178,24 @@ def test_parameter_errors():
         make_adjuster("capture_point", com_hieght=0.26)
     with pytest.raises(ConfigError, match="balance 'none' takes no parameters"):
         make_adjuster("none", com_height=0.26)
+
+
+def test_largest_survived_bisects_a_monotone_predicate():
+    calls = []
+
+    def ok(v):
+        calls.append(v)
+        return v <= 0.7316
+
+    assert largest_survived(ok, hi=2.0, iterations=14) == pytest.approx(0.7316, abs=2.0 / 2**14)
+    assert largest_survived(lambda v: False) == 0.0 and largest_survived(lambda v: True, hi=3.0) == 3.0
+    # on the testbed: the capture point survives a larger outward push than no adjustment
+    plan = _plan()
+
+    def survives(make):
+        return lambda dv: walk_with_adjuster(plan, omega=OMEGA, t_end=3.5, push_time=1.8, push_dv=(0.0, -dv),
+                                             adjuster=make()).max_error < 0.5
+
+    none = largest_survived(survives(NoAdjustment), hi=1.0, iterations=6)
+    cp = largest_survived(survives(lambda: CapturePointAdjuster(PRM)), hi=1.0, iterations=6)
+    assert 0.2 < none < cp

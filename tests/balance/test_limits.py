@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from balance_sim import straight_walk
 
 from walker.balance.limits import StepLimits, TriggerThreshold, clip_step, distribute
+from walker.balance.lipm_testbed import straight_plan
 from walker.errors import ConfigError
 from walker.gait.footsteps import Footstep, FootstepPlan
 
@@ -33,7 +33,7 @@ def _check_plan_within_limits(plan, nominal, first, lim, tol=1e-9):
 
 
 def _random_plan(rng, n=14):
-    return straight_walk(n, step_length=float(rng.uniform(-0.03, 0.05)), width=float(rng.uniform(0.1, 0.16)),
+    return straight_plan(n, step_length=float(rng.uniform(-0.03, 0.05)), width=float(rng.uniform(0.1, 0.16)),
                          yaw=float(rng.uniform(-math.pi, math.pi)),
                          first_side=str(rng.choice(["left", "right"])))
 
@@ -41,7 +41,7 @@ def _random_plan(rng, n=14):
 def test_within_limits_nothing_is_clipped():
     rng = np.random.default_rng(7)
     for _ in range(150):
-        plan = straight_walk(8, step_length=0.04, width=0.12, yaw=float(rng.uniform(-math.pi, math.pi)))
+        plan = straight_plan(8, step_length=0.04, width=0.12, yaw=float(rng.uniform(-math.pi, math.pi)))
         req = tuple(rng.uniform(-0.015, 0.015, size=2))
         first = int(rng.integers(1, 6))
         adj = distribute(plan, first, req, LIM)
@@ -53,7 +53,7 @@ def test_within_limits_nothing_is_clipped():
 
 
 def test_ratios_split_the_request_as_asked():
-    plan = straight_walk(6)
+    plan = straight_plan(6)
     adj = distribute(plan, 2, (0.02, -0.01), LIM, ratios=(0.8, 0.2))
     assert adj.steps[0].applied == pytest.approx((0.016, -0.008))
     assert adj.steps[1].applied == pytest.approx((0.004, -0.002))
@@ -63,7 +63,7 @@ def test_ratios_split_the_request_as_asked():
 def test_crossing_request_is_clipped_and_carried_to_the_outer_foot():
     # right foot is the stance foot (index 1 is the right standing foot when first_side="left");
     # footstep 2 is a left step 0.10 m to its left: a push to the right can only move it 0.015 m inward.
-    plan = straight_walk(6, first_side="left", width=0.10)
+    plan = straight_plan(6, first_side="left", width=0.10)
     assert plan[2].side == "left"
     adj = distribute(plan, 2, (0.0, -0.04), LIM)
     s0, s1 = adj.steps[0], adj.steps[1]
@@ -106,7 +106,7 @@ def test_short_horizon_reports_the_unapplied_rest():
 
 
 def test_repeated_adjustments_respect_the_cumulative_budget_against_the_nominal_plan():
-    nominal = straight_walk(6, width=0.12)
+    nominal = straight_plan(6, width=0.12)
     plan = nominal
     for _ in range(10):  # ten ticks each asking for 3 cm forward on the next footstep only
         adj = distribute(plan, 2, (0.03, 0.0), LIM, horizon=1, nominal=nominal)
@@ -130,7 +130,7 @@ def test_zero_request_never_moves_a_foot_even_if_the_plan_violates_a_limit():
 
 
 def test_errors_name_the_field_and_the_valid_range():
-    plan = straight_walk(3)
+    plan = straight_plan(3)
     with pytest.raises(ConfigError, match=r"first_index = 0; valid range is \[1, 4\]"):
         distribute(plan, 0, (0, 0), LIM)
     with pytest.raises(ConfigError, match=r"ratios = .* must be non-negative and sum to 1"):

@@ -6,9 +6,9 @@ import itertools
 
 import numpy as np
 import pytest
-from balance_sim import mpc_walk, straight_walk
 
 from walker.balance.limits import StepLimits
+from walker.balance.lipm_testbed import straight_plan, walk_with_mpc
 from walker.balance.mpc import (
     HerdtMpc,
     MpcInfeasible,
@@ -24,7 +24,7 @@ PRM = MpcParams()
 
 def _plan(n=40):
     # footsteps placed on the spot: the MPC chooses every position after the two standing feet
-    return straight_walk(n, step_length=0.0, step_time=0.5, double_support=0.1)
+    return straight_plan(n, step_length=0.0, step_time=0.5, double_support=0.1)
 
 
 def test_prediction_matrices_equal_step_by_step_simulation():
@@ -152,7 +152,7 @@ def _check_solution(mpc, t, x, plan, sol, tol=1e-6):
 
 def test_closed_loop_walk_follows_the_speed_command_and_alternates_feet():
     mpc = HerdtMpc(PRM)
-    run = mpc_walk(mpc, _plan(), t_end=6.0, v_cmd=(0.1, 0.0), keep=True)
+    run = walk_with_mpc(mpc, _plan(), t_end=6.0, v_cmd=(0.1, 0.0), keep=True)
     assert run.error is None
     for rec in run.records[::7]:
         _check_solution(mpc, *rec)
@@ -171,31 +171,31 @@ def test_closed_loop_walk_follows_the_speed_command_and_alternates_feet():
 
 
 def test_push_is_recovered_by_moving_the_footsteps():
-    nominal = mpc_walk(HerdtMpc(PRM), _plan(), t_end=8.0)
+    nominal = walk_with_mpc(HerdtMpc(PRM), _plan(), t_end=8.0)
     kw = dict(t_end=8.0, push_time=4.3, push_dv=(0.0, 0.3))  # right support, push to the left
-    pushed = mpc_walk(HerdtMpc(PRM), _plan(), **kw)
+    pushed = walk_with_mpc(HerdtMpc(PRM), _plan(), **kw)
     assert pushed.error is None
     assert pushed.state[-200:, 1, 0].mean() == pytest.approx(nominal.state[-200:, 1, 0].mean(), rel=0.02)
     i = nominal.plan.index_at(4.3) + 1  # the left footstep landing at 4.5 s
     assert pushed.plan[i].y - nominal.plan[i].y > 0.05  # stepped out to the left
     # the same push with the nominal footsteps frozen: the ZMP alone cannot recover
     fixed = MpcParams(optimize_footsteps=False)
-    assert mpc_walk(HerdtMpc(fixed), nominal.plan, t_end=8.0).error is None  # unpushed, it walks
-    frozen = mpc_walk(HerdtMpc(fixed), nominal.plan, **kw)
+    assert walk_with_mpc(HerdtMpc(fixed), nominal.plan, t_end=8.0).error is None  # unpushed, it walks
+    frozen = walk_with_mpc(HerdtMpc(fixed), nominal.plan, **kw)
     # no terminal constraint in Herdt's QP: the lost state diverges (or turns infeasible) later
     assert isinstance(frozen.error, MpcInfeasible) or np.abs(frozen.state[-1, 1, 1]) > 10.0
     assert np.abs(pushed.state[-100:, 1, 1]).max() < 1.01 * np.abs(nominal.state[-100:, 1, 1]).max()
 
 
 def test_mpc_is_deterministic():
-    a = mpc_walk(HerdtMpc(PRM), _plan(), t_end=1.5)
-    b = mpc_walk(HerdtMpc(PRM), _plan(), t_end=1.5)
+    a = walk_with_mpc(HerdtMpc(PRM), _plan(), t_end=1.5)
+    b = walk_with_mpc(HerdtMpc(PRM), _plan(), t_end=1.5)
     assert np.array_equal(a.state, b.state) and a.plan == b.plan
 
 
 def test_mpc_errors():
     mpc = HerdtMpc(PRM)
-    turned = straight_walk(40, yaw=0.3)
+    turned = straight_plan(40, yaw=0.3)
     with pytest.raises(ConfigError, match="straight walks only"):
         mpc.solve(0.0, np.zeros((3, 2)), turned)
     with pytest.raises(ConfigError, match="plan ends before the horizon"):
@@ -218,7 +218,7 @@ def test_support_pattern_equals_the_plan_lookup_and_freezing_fixes_the_landing_f
         assert first_free == (2 if cur == 0 else 1)
     frozen = HerdtMpc(MpcParams(freeze_before_touchdown=0.05))
     assert frozen.support_pattern(1.44, plan)[2] == 1 and frozen.support_pattern(1.46, plan)[2] == 2
-    run = mpc_walk(frozen, plan, t_end=2.0, keep=True)
+    run = walk_with_mpc(frozen, plan, t_end=2.0, keep=True)
     assert run.error is None
     for t, _, before, sol in run.records:
         if 1.46 <= t < 1.5:  # footstep 3 lands at 1.5 s: it is no longer moved

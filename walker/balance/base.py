@@ -87,9 +87,15 @@ class PatternOutput:
 
 @runtime_checkable
 class PatternGenerator(Protocol):
-    """An alternative to the preview controller that also chooses the footsteps (e.g. the MPC)."""
+    """An alternative to the preview controller that also chooses the footsteps (e.g. the MPC).
+
+    The plan passed in supplies the step timing and sides (and the feet on the ground); the generator
+    returns it with the footstep positions it chose. ``velocity_command`` [m/s] (x, y) is the walking
+    speed it tracks.
+    """
 
     name: str
+    velocity_command: np.ndarray
 
     def step(self, est: LipmEstimate, plan: FootstepPlan) -> PatternOutput:
         """Advance one control tick from the estimated state (CoM acceleration from ``est.com_acc``)."""

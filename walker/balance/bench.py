@@ -21,27 +21,14 @@ import numpy as np
 from walker.balance.base import LipmEstimate, NoAdjustment, StepAdjuster
 from walker.balance.capture_point import CapturePointAdjuster
 from walker.balance.dcm import DcmReference, propagate
+from walker.balance.lipm_testbed import straight_plan
 from walker.balance.mpc import HerdtMpc
-from walker.gait.footsteps import Footstep, FootstepPlan, Side, other_side
-
-
-def _straight_plan(n_steps: int, step_length: float, step_time: float = 0.5,
-                   double_support: float = 0.1, width: float = 0.10) -> FootstepPlan:
-    steps: list[Footstep] = []
-    side: Side = "right"
-    for i in range(n_steps + 2):
-        y = width / 2 if side == "left" else -width / 2
-        ds = 0.0 if i == 0 else double_support
-        x = max(0, i - 1) * step_length
-        steps.append(Footstep(side, x, y, 0.0, i * step_time, (i + 1) * step_time, ds))
-        side = other_side(side)
-    return FootstepPlan.of(steps)
 
 
 def time_adjuster(adjuster: StepAdjuster, n_ticks: int = 500, dt: float = 0.01) -> np.ndarray:
     """[s] per-tick ``adjust()`` times on a LIPM walk pushed sideways at 1.8 s."""
     omega = math.sqrt(9.81 / 0.26)
-    plan = nominal = _straight_plan(int(n_ticks * dt / 0.5) + 4, 0.04)
+    plan = nominal = straight_plan(int(n_ticks * dt / 0.5) + 4)
     ref = DcmReference(plan, omega)
     c, v = ref.dcm(0.0).copy(), np.zeros(2)
     out = np.empty(n_ticks)
@@ -67,7 +54,7 @@ def time_mpc(n_ticks: int = 500) -> tuple[np.ndarray, np.ndarray]:
     mpc = HerdtMpc()
     p = mpc.params
     mpc.velocity_command = np.array([0.1, 0.0])
-    plan = _straight_plan(int(n_ticks * p.control_dt / 0.5) + 8, 0.0)
+    plan = straight_plan(int(n_ticks * p.control_dt / 0.5) + 8, step_length=0.0)
     x = np.zeros((3, 2))
     total, solver = np.empty(n_ticks), np.empty(n_ticks)
     for k in range(n_ticks):
