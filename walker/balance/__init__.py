@@ -4,8 +4,11 @@
   shared by every step-adjusting strategy;
 * :mod:`walker.balance.dcm`: DCM reference of a footstep plan, exact LIPM propagation;
 * :mod:`walker.balance.capture_point`: closed-form capture-point step adjustment;
-* :mod:`walker.balance.mpc`: Herdt-style linear MPC with footsteps as QP variables;
-* :mod:`walker.balance.base`: the interface (``StepAdjuster``, ``PatternGenerator``) and the registry.
+* :mod:`walker.balance.mpc` (running) and :mod:`walker.balance.mpc_qp` (building): Herdt-style linear
+  MPC with footsteps as QP variables;
+* :mod:`walker.balance.base`: the interface (``StepAdjuster``, ``PatternGenerator``) and the registry;
+* :mod:`walker.balance.lipm_testbed`: LIPM push-recovery harness (``python -m walker.balance.lipm_testbed``);
+* :mod:`walker.balance.bench`: control-tick cost per strategy (``python -m walker.balance.bench``).
 """
 
 from walker.balance.base import (
