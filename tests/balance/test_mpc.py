@@ -225,3 +225,31 @@ def test_support_pattern_equals_the_plan_lookup_and_freezing_fixes_the_landing_f
             after = HerdtMpc.plan_with_footsteps(before, int(sol["cur"]) + int(sol["first_free"]),
                                                  sol["f_x"], sol["f_y"])
             assert (after[3].x, after[3].y) == (before[3].x, before[3].y)
+
+
+def test_daqp_agrees_with_proxqp_on_constrained_ticks():
+    """Same optimum from another solver (proxqp, default tolerances): objective and footsteps agree."""
+    mpc = HerdtMpc(PRM)
+    run = walk_with_mpc(mpc, _plan(), t_end=2.0, keep=True, push_time=1.3, push_dv=(0.1, 0.2))
+    other = HerdtMpc(MpcParams(solver="proxqp", warm_start=False))
+    other.velocity_command = mpc.velocity_command
+    n_active = 0
+    for t, x, plan, sol in run.records[::9]:
+        ref = other.solve(t, x, plan)
+        for axis, key in enumerate("xy"):
+            qp, grad, h = _qp(mpc, t, x[:, axis], plan, axis)
+
+            def cost(s, qp=qp, grad=grad, key=key):
+                w = np.concatenate([s[f"u_{key}"], s[f"f_{key}"]])
+                return 0.5 * w @ qp.hess @ w + grad @ w
+
+            w_daqp = np.concatenate([sol[f"u_{key}"], sol[f"f_{key}"]])
+            w_prox = np.concatenate([ref[f"u_{key}"], ref[f"f_{key}"]])
+            # DAQP meets its active constraints exactly; proxqp stops within its tolerance (~1e-7 m
+            # outside), where it may even find a slightly lower cost
+            assert (qp.g_matrix @ w_daqp - h).max() <= 1e-9
+            assert (qp.g_matrix @ w_prox - h).max() <= 1e-5
+            assert cost(ref) == pytest.approx(cost(sol), rel=1e-4)
+            assert ref[f"f_{key}"] == pytest.approx(sol[f"f_{key}"], abs=1e-4)
+            n_active += int(np.sum(sol[f"z_{key}"] > 1e-9))
+    assert n_active > 0
