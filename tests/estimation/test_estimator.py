@@ -1,4 +1,5 @@
-"""Estimation on talos with synthetic FSR frames: exact recovery of CoM and ZMP from synthetic sensor records."""
+"""Estimation on talos with synthetic FSR frames: exact recovery of CoM and ZMP from synthetic sensor
+records."""
 
 from __future__ import annotations
 
@@ -31,25 +32,46 @@ def talos():
         for name in FSR_ORDER:
             x, y = FSR_XY[name]
             M = f.placement * pin.SE3(np.eye(3), np.array([x, y, 0.0]))
-            model.addFrame(pin.Frame(f"{side}_fsr_{name}", f.parentJoint, model.getFrameId(sole), M,
-                                     pin.FrameType.OP_FRAME))
+            model.addFrame(
+                pin.Frame(
+                    f"{side}_fsr_{name}", f.parentJoint, model.getFrameId(sole), M, pin.FrameType.OP_FRAME
+                )
+            )
     # an IMU mounted at an angle on the torso: the base orientation must undo the mounting rotation
     imu = model.frames[model.getFrameId("imu_link")]
     mount = pin.SE3(pin.utils.rpyToMatrix(0.3, -0.2, 1.0), np.array([0.01, -0.02, 0.03]))
-    model.addFrame(pin.Frame("imu_mounted", imu.parentJoint, model.getFrameId("imu_link"), imu.placement * mount,
-                             pin.FrameType.OP_FRAME))
+    model.addFrame(
+        pin.Frame(
+            "imu_mounted",
+            imu.parentJoint,
+            model.getFrameId("imu_link"),
+            imu.placement * mount,
+            pin.FrameType.OP_FRAME,
+        )
+    )
     return ex, RobotKinematics(model)
 
 
 def frames(ex):
-    return SensorFrames("imu_mounted", ex.left_sole, ex.right_sole,
-                        tuple(f"left_fsr_{n}" for n in FSR_ORDER), tuple(f"right_fsr_{n}" for n in FSR_ORDER))
+    return SensorFrames(
+        "imu_mounted",
+        ex.left_sole,
+        ex.right_sole,
+        tuple(f"left_fsr_{n}" for n in FSR_ORDER),
+        tuple(f"right_fsr_{n}" for n in FSR_ORDER),
+    )
 
 
 def true_configuration(ex, rb, rng):
     """A stance configuration with a tilted, turned, displaced base and perturbed joints."""
-    v = np.concatenate([rng.normal(scale=0.05, size=3), rng.normal(scale=0.05, size=2), [rng.uniform(-3, 3)],
-                        rng.normal(scale=0.1, size=rb.n_joints)])
+    v = np.concatenate(
+        [
+            rng.normal(scale=0.05, size=3),
+            rng.normal(scale=0.05, size=2),
+            [rng.uniform(-3, 3)],
+            rng.normal(scale=0.1, size=rb.n_joints),
+        ]
+    )
     q = pin.integrate(rb.model, ex.q_stand, v)
     return np.clip(q, rb.model.lowerPositionLimit, rb.model.upperPositionLimit)
 
@@ -67,8 +89,17 @@ def record(rb, q, t=0.0, fl=(0, 0, 0, 0), fr=(0, 0, 0, 0), order=None):
     quat = pin.Quaternion(R)
     names = rb.joint_names if order is None else tuple(rb.joint_names[i] for i in order)
     qj = q[7:] if order is None else q[7:][order]
-    return SensorRecord(t, names, qj.copy(), np.zeros(len(names)), np.array([quat.w, quat.x, quat.y, quat.z]),
-                        np.zeros(3), np.zeros(3), np.asarray(fl, float), np.asarray(fr, float))
+    return SensorRecord(
+        t,
+        names,
+        qj.copy(),
+        np.zeros(len(names)),
+        np.array([quat.w, quat.x, quat.y, quat.z]),
+        np.zeros(3),
+        np.zeros(3),
+        np.asarray(fl, float),
+        np.asarray(fr, float),
+    )
 
 
 def world_point(rb, q, frame, local):
@@ -88,8 +119,13 @@ def test_com_and_zmp_are_recovered_exactly_from_synthetic_sensors(talos, support
         # known CoPs in each sole (relative to the FSR rectangle centre) and known loads
         (ul, vl), (ur, vr) = rng.uniform(-0.8, 0.8, size=(2, 2)) * [A, B]
         F_l, F_r = (300.0, 500.0) if support == "right" else (600.0, 150.0)
-        rec = record(rb, q, fl=forces_for_cop(F_l, ul, vl), fr=forces_for_cop(F_r, ur, vr),
-                     order=rng.permutation(rb.n_joints))
+        rec = record(
+            rb,
+            q,
+            fl=forces_for_cop(F_l, ul, vl),
+            fr=forces_for_cop(F_r, ur, vr),
+            order=rng.permutation(rb.n_joints),
+        )
         est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r).update(rec)
         assert est.support == support
         assert np.max(np.abs(est.com - com_true)) < 1e-9
@@ -117,8 +153,7 @@ def test_airborne_robot_has_no_zmp_and_one_loaded_foot_gives_its_cop(talos):
     assert e.support == "right" and not e.zmp.left.in_contact
     assert np.max(np.abs(e.com - rb.com_at(q))) < 1e-9  # the CoM is still measured
     # negative (noise) readings are clipped; the left foot carries everything
-    e = est.update(record(rb, q, t=0.01, fl=forces_for_cop(400.0, 0.01, -0.02) + [0, 0, 0, -0.0],
-                          fr=[-0.3, 0.0, 0.0, 0.0]))
+    e = est.update(record(rb, q, t=0.01, fl=forces_for_cop(400.0, 0.01, -0.02), fr=[-0.3, 0.0, 0.0, 0.0]))
     cop = world_point(rb, q, ex.left_sole, (X0 + 0.01, -0.02, 0.0))
     assert e.zmp.right.force == 0.0 and e.zmp.right.cop is None
     assert np.max(np.abs(e.zmp.zmp - cop[:2])) < 1e-9
@@ -137,8 +172,11 @@ def test_support_switch_keeps_the_estimate_continuous_and_anchors_the_new_foot(t
     shares = [0.9, 0.7, 0.55, 0.45, 0.41, 0.39, 0.3, 0.45, 0.55, 0.61]
     sup, coms = [], []
     for k, s in enumerate(shares):
-        e = est.update(record(rb, q, t=0.01 * k, fl=forces_for_cop(800 * s, 0, 0),
-                              fr=forces_for_cop(800 * (1 - s), 0, 0)))
+        e = est.update(
+            record(
+                rb, q, t=0.01 * k, fl=forces_for_cop(800 * s, 0, 0), fr=forces_for_cop(800 * (1 - s), 0, 0)
+            )
+        )
         sup.append(e.support)
         coms.append(e.com)
     # hysteresis: switches to the right below 0.4, back to the left above 0.6 only
@@ -155,8 +193,13 @@ def test_com_velocity_is_the_filtered_difference_of_the_measured_com(talos):
     ex, rb = talos
     rb.update(ex.q_stand, jacobians=False)
     M_l = rb.placement(ex.left_sole)
-    est = StateEstimator(rb, EstimatorConfig(frames(ex), com_velocity_cutoff=8.0), M_l.translation,
-                         rb.placement(ex.right_sole).translation, initial_support="left")
+    est = StateEstimator(
+        rb,
+        EstimatorConfig(frames(ex), com_velocity_cutoff=8.0),
+        M_l.translation,
+        rb.placement(ex.right_sole).translation,
+        initial_support="left",
+    )
     ref = FilteredDifference(8.0)
     knee = 7 + rb.joint_index("leg_left_4_joint")
     for k in range(30):
@@ -183,8 +226,17 @@ def test_configuration_errors_name_what_is_wrong(talos):
         StateEstimator(rb, EstimatorConfig(bad), np.zeros(3), np.zeros(3))
     est = StateEstimator(rb, EstimatorConfig(frames(ex)), np.zeros(3), np.zeros(3))
     rec = record(rb, ex.q_stand)
-    short = SensorRecord(0.0, rec.joint_names[:-2], rec.q[:-2], rec.dq[:-2], rec.imu_quat, rec.imu_gyro,
-                         rec.imu_acc, rec.fsr_left, rec.fsr_right)
+    short = SensorRecord(
+        0.0,
+        rec.joint_names[:-2],
+        rec.q[:-2],
+        rec.dq[:-2],
+        rec.imu_quat,
+        rec.imu_gyro,
+        rec.imu_acc,
+        rec.fsr_left,
+        rec.fsr_right,
+    )
     with pytest.raises(ConfigError, match=r"lacks 2 joint\(s\) of the model: head_1_joint, head_2_joint"):
         est.update(short)
     with pytest.raises(ConfigError, match=r"support_hysteresis = 0.5 is out of range"):

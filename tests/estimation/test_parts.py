@@ -16,7 +16,7 @@ SQUARE = np.array([[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.1, 0.05, 0.0], [-0.1
 def test_zmp_is_the_force_weighted_mean_of_all_fsr_points():
     rng = np.random.default_rng(0)
     fl, fr = rng.uniform(0, 20, 4), rng.uniform(0, 20, 4)
-    pl, pr = SQUARE + [0.3, 0.1, 0.0], SQUARE + [0.35, -0.1, 0.01]
+    pl, pr = SQUARE + np.array([0.3, 0.1, 0.0]), SQUARE + np.array([0.35, -0.1, 0.01])
     m = measure_zmp(fl, fr, pl, pr)
     naive = sum(f * p for f, p in zip(np.r_[fl, fr], np.r_[pl, pr], strict=True)) / (fl.sum() + fr.sum())
     assert np.allclose(m.zmp, naive[:2], atol=1e-15)
@@ -31,10 +31,10 @@ def test_zmp_is_the_force_weighted_mean_of_all_fsr_points():
 def test_zmp_thresholds_and_errors():
     m = measure_zmp(np.zeros(4), np.full(4, 0.2), SQUARE, SQUARE, min_force=1.0)
     assert m.zmp is None and not m.in_contact and m.total_force == pytest.approx(0.8)
-    m = measure_zmp([0.1, 0, 0, 0], [5, 5, 5, 5], SQUARE + [0, 0.2, 0], SQUARE, min_force=1.0)
+    m = measure_zmp([0.1, 0, 0, 0], [5, 5, 5, 5], SQUARE + np.array([0.0, 0.2, 0.0]), SQUARE, min_force=1.0)
     assert m.left.cop is None and m.right.in_contact
     # a foot below threshold has no CoP of its own but its small load still counts in the ZMP
-    assert m.zmp == pytest.approx((np.array([0.1, 0.25]) * 0.1 / 20.1))
+    assert m.zmp == pytest.approx(np.array([0.1, 0.25]) * 0.1 / 20.1)
     with pytest.raises(ConfigError, match="got 3 FSR readings for 4 FSR positions"):
         measure_zmp(np.ones(3), np.ones(4), SQUARE, SQUARE)
 
@@ -46,7 +46,9 @@ def test_support_tracker_switches_only_outside_the_hysteresis_band():
     assert [s for s, _ in out] == ["left", "left", "left", "right", "right", "right", "left", "left", "left"]
     assert [c for _, c in out] == [False, False, False, True, False, False, True, False, False]
     assert SupportTracker(initial="right").update(0, 0) == ("right", False)
-    with pytest.raises(ConfigError, match=r"SupportTracker.hysteresis = 0.5 is out of range; valid range is \(0, 0.5\)"):
+    with pytest.raises(
+        ConfigError, match=r"SupportTracker.hysteresis = 0.5 is out of range; valid range is \(0, 0.5\)"
+    ):
         SupportTracker(hysteresis=0.5)
 
 

@@ -32,36 +32,52 @@ def in_frame(ref, step):
 
 # ----------------------------------------------------------------------------------------------- commands
 
+
 def test_paper_and_issue_gaits_are_accepted():
-    for kw in (dict(speed_x=0.05, step_duration=1.0), dict(speed_x=0.10, step_duration=0.5),
-               dict(speed_y=0.03, step_duration=1.0), dict(turn_rate=0.2, step_duration=1.0),
-               dict(speed_x=-0.05, step_duration=1.0)):
+    for kw in (
+        dict(speed_x=0.05, step_duration=1.0),
+        dict(speed_x=0.10, step_duration=0.5),
+        dict(speed_y=0.03, step_duration=1.0),
+        dict(turn_rate=0.2, step_duration=1.0),
+        dict(speed_x=-0.05, step_duration=1.0),
+    ):
         WalkCommand(**kw)
 
 
 def test_speed_limit_comes_from_the_step_length_at_this_step_duration():
     # 0.1 m/s with 1 s steps is a 0.1 m step, beyond the 0.08 m forward step limit
-    with pytest.raises(ConfigError, match=r"WalkCommand.speed_x = 0.1 m/s is out of range; "
-                                          r"valid range is \[-0.05, 0.08\] m/s"):
+    with pytest.raises(
+        ConfigError,
+        match=r"WalkCommand.speed_x = 0.1 m/s is out of range; "
+        r"valid range is \[-0.05, 0.08\] m/s",
+    ):
         WalkCommand(speed_x=0.1, step_duration=1.0)
     # with 0.25 s steps the speed limit binds instead of the step limit
     with pytest.raises(ConfigError, match=r"valid range is \[-0.1, 0.2\] m/s \(speed limits"):
         WalkCommand(speed_x=0.25, step_duration=0.25)
     # lateral steps are led by one foot that opens 2 v T: 0.05 m/s at 1 s opens 0.1 m > 0.08 m
-    with pytest.raises(ConfigError, match=r"speed_y = -0.05 m/s is out of range; valid range is \[-0.04, 0.04\]"):
+    with pytest.raises(
+        ConfigError, match=r"speed_y = -0.05 m/s is out of range; valid range is \[-0.04, 0.04\]"
+    ):
         WalkCommand(speed_y=-0.05, step_duration=1.0)
-    with pytest.raises(ConfigError, match=r"turn_rate = 0.3 rad/s is out of range; valid range is \[-0.25, 0.25\]"):
+    with pytest.raises(
+        ConfigError, match=r"turn_rate = 0.3 rad/s is out of range; valid range is \[-0.25, 0.25\]"
+    ):
         WalkCommand(turn_rate=0.3, step_duration=1.0)
 
 
 def test_timing_and_width_are_validated():
     with pytest.raises(ConfigError, match=r"double_support = 1 is out of range; valid range is \[0, 1\)"):
         WalkCommand(double_support=1)
-    with pytest.raises(ConfigError, match=r"step_duration = 0.1 s is out of range; valid range is \[0.2, 2\] s"):
+    with pytest.raises(
+        ConfigError, match=r"step_duration = 0.1 s is out of range; valid range is \[0.2, 2\] s"
+    ):
         WalkCommand(step_duration=0.1)
-    with pytest.raises(ConfigError, match=r"step_width = 0.05 m is out of range; valid range is \[0.08, 0.16\] m"):
+    with pytest.raises(
+        ConfigError, match=r"step_width = 0.05 m is out of range; valid range is \[0.08, 0.16\] m"
+    ):
         WalkCommand(step_width=0.05)
-    with pytest.raises(ConfigError, match="WalkLimits.max_step_forward = -1"):
+    with pytest.raises(ConfigError, match=r"WalkLimits\.max_step_forward = -1"):
         WalkLimits(max_step_forward=-1)
     big = WalkLimits(max_speed_forward=1.0, max_step_forward=0.5)
     assert WalkCommand(speed_x=0.4, step_duration=1.0, limits=big).speed_x == 0.4
@@ -70,6 +86,7 @@ def test_timing_and_width_are_validated():
 
 
 # ----------------------------------------------------------------------------------------------- body path
+
 
 def test_twist_integration_matches_the_ode():
     v_x, v_y, w, tau = 0.1, -0.04, 0.7, 2.3
@@ -82,14 +99,16 @@ def test_twist_integration_matches_the_ode():
     ref = solve_ivp(f, (0, tau), start, rtol=1e-12, atol=1e-13).y[:, -1]
     assert np.allclose(integrate_twist(start, v_x, v_y, w, tau), ref, atol=1e-10)
     # omega -> 0 is the straight line, continuously
-    assert np.allclose(integrate_twist(start, v_x, v_y, 1e-12, tau), integrate_twist(start, v_x, v_y, 0.0, tau),
-                       atol=1e-12)
+    assert np.allclose(
+        integrate_twist(start, v_x, v_y, 1e-12, tau), integrate_twist(start, v_x, v_y, 0.0, tau), atol=1e-12
+    )
     straight = integrate_twist((0, 0, 0), v_x, v_y, 0.0, tau)
     assert np.allclose(straight, [v_x * tau, v_y * tau, 0.0])
     # the flow composes
     mid = integrate_twist(start, v_x, v_y, w, 1.0)
-    assert np.allclose(integrate_twist(mid, v_x, v_y, w, tau - 1.0), integrate_twist(start, v_x, v_y, w, tau),
-                       atol=1e-14)
+    assert np.allclose(
+        integrate_twist(mid, v_x, v_y, w, tau - 1.0), integrate_twist(start, v_x, v_y, w, tau), atol=1e-14
+    )
 
 
 def test_body_path_holds_still_before_the_first_knot_and_follows_knots():
@@ -104,11 +123,13 @@ def test_body_path_holds_still_before_the_first_knot_and_follows_knots():
 
 # ----------------------------------------------------------------------------------------------- planner
 
-def _check_plan_invariants(plan, min_width=0.08 - 1e-9):
-    """Alternating sides, contiguous timing; every touch-down at least the minimum width beside the support foot.
 
-    (The planner guarantees the width for the touch-down in the support-foot frame; the lift-off foot, seen from a
-    support foot yawed against it, can come a little closer, but stays well on its own side.)
+def _check_plan_invariants(plan, min_width=0.08 - 1e-9):
+    """Alternating sides, contiguous timing; every touch-down at least the minimum width beside the support
+    foot.
+
+    (The planner guarantees the width for the touch-down in the support-foot frame; the lift-off foot, seen
+    from a support foot yawed against it, can come a little closer, but stays well on its own side.)
     """
     for a, b in zip(plan.steps, plan.steps[1:], strict=False):
         assert a.side != b.side
@@ -131,16 +152,17 @@ def test_forward_walk_starts_with_a_half_stride_and_stops_side_by_side():
     assert plan[0].t_begin == plan[0].t_end == 0.0
     assert plan[1].double_support == pytest.approx(1.0) and plan[1].t_end == pytest.approx(1.8)
     xs = [s.x for s in plan]
-    # every walking footstep lands v T ahead of the other foot; the first moves its foot by v T (half a stride),
-    # later ones by 2 v T
+    # every walking footstep lands v T ahead of the other foot; the first moves its foot by v T (half a
+    # stride), later ones by 2 v T
     assert np.allclose(np.diff(xs[1:-1]), 0.05)
     assert xs[2] - xs[0] == pytest.approx(0.05) and xs[4] - xs[2] == pytest.approx(0.10)
     for s in plan[2:-1]:
         assert s.t_end - s.t_begin == pytest.approx(1.0) and s.double_support == pytest.approx(0.2)
         assert abs(s.y) == pytest.approx(0.05)
     last, closing = plan[-2], plan[-1]
-    assert closing.x == pytest.approx(last.x) and closing.y - last.y == pytest.approx(-0.1 if closing.side ==
-                                                                                    "right" else 0.1)
+    assert closing.x == pytest.approx(last.x) and closing.y - last.y == pytest.approx(
+        -0.1 if closing.side == "right" else 0.1
+    )
     assert closing.double_support == pytest.approx(closing.t_end - closing.t_begin) == pytest.approx(1.0)
     assert np.allclose(wp.body.pose_at(plan.t_final), [last.x, 0.0, 0.0])
 
@@ -177,11 +199,13 @@ def test_turning_opens_the_leading_foot_and_never_toes_in():
         right = plan[i] if plan[i].side == "right" else plan[i - 1]
         rel = wrap_angle(left.yaw - right.yaw)
         assert rel == pytest.approx(2 * w if plan[i].side == "left" else 0.0, abs=1e-12)
-        # turning in place: both soles stay on the circle of radius w/2 about the start centre, so they are w apart
-        # when parallel and w cos(w T) apart when the leading foot has opened by 2 w T
+        # turning in place: both soles stay on the circle of radius w/2 about the start centre, so they are w
+        # apart when parallel and w cos(w T) apart when the leading foot has opened by 2 w T
         for foot in (left, right):
             assert math.hypot(foot.x, foot.y) == pytest.approx(0.05)
-        assert math.hypot(left.x - right.x, left.y - right.y) == pytest.approx(0.1 * math.cos(w) if rel else 0.1)
+        assert math.hypot(left.x - right.x, left.y - right.y) == pytest.approx(
+            0.1 * math.cos(w) if rel else 0.1
+        )
     assert wrap_angle(plan[-1].yaw - plan[-2].yaw) == pytest.approx(0.0, abs=1e-12)
 
 
@@ -192,9 +216,15 @@ def test_random_commands_and_schedules_never_cross_the_feet_or_exceed_step_limit
         T = float(rng.uniform(0.3, 1.2))
         cmds = []
         for _k in range(3):
-            cmds.append(WalkCommand(
-                speed_x=float(rng.uniform(-0.04, 0.06) / T), speed_y=float(rng.uniform(-0.035, 0.035) / T),
-                turn_rate=float(rng.uniform(-0.2, 0.2) / T), step_duration=T, step_width=float(rng.uniform(0.09, 0.12))))
+            cmds.append(
+                WalkCommand(
+                    speed_x=float(rng.uniform(-0.04, 0.06) / T),
+                    speed_y=float(rng.uniform(-0.035, 0.035) / T),
+                    turn_rate=float(rng.uniform(-0.2, 0.2) / T),
+                    step_duration=T,
+                    step_width=float(rng.uniform(0.09, 0.12)),
+                )
+            )
         plan = plan_walk([(0.0, cmds[0]), (3 * T, cmds[1]), (6 * T, cmds[2])], n_steps=12)
         _check_plan_invariants(plan)
         for sw in swing_phases(plan):
@@ -217,7 +247,9 @@ def test_duration_mode_fits_the_longest_walk():
     assert plan.t_final <= 10.5 + 1e-12
     n = len(plan) - 3
     assert plan_walk(cmd, n_steps=n + 1, t_start=0.5).t_final > 10.5
-    with pytest.raises(ConfigError, match=r"duration = 1.0 s is too short for one step; valid range is >= 3.8 s"):
+    with pytest.raises(
+        ConfigError, match=r"duration = 1.0 s is too short for one step; valid range is >= 3.8 s"
+    ):
         plan_walk(cmd, duration=1.0)
     with pytest.raises(ConfigError, match="exactly one of n_steps"):
         plan_walk(cmd)
@@ -232,8 +264,9 @@ def test_standing_feet_are_respected_and_a_turned_start_walks_along_its_heading(
     c, s = math.cos(yaw), math.sin(yaw)
     left = (0.3 - s * 0.05, 0.1 + c * 0.05, yaw)
     right = (0.3 + s * 0.05, 0.1 - c * 0.05, yaw)
-    plan = plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), left=left, right=right, n_steps=4,
-                     first_swing="right")
+    plan = plan_walk(
+        WalkCommand(speed_x=0.05, step_duration=1.0), left=left, right=right, n_steps=4, first_swing="right"
+    )
     assert (plan[0].side, plan[0].x, plan[0].y) == ("right", right[0], right[1])
     assert (plan[1].side, plan[1].x, plan[1].y) == ("left", left[0], left[1])
     fwd = [in_frame(plan[1], st)[0] for st in plan]

@@ -21,7 +21,7 @@ def sample(feet, t0, t1, dt=1e-3):
 
 def test_feet_stand_on_their_footsteps_and_swing_continuously(plan):
     feet = FeetTrajectory(plan, height=0.02)
-    ts, P = sample(feet, -0.5, plan.t_final + 0.5)
+    _ts, P = sample(feet, -0.5, plan.t_final + 0.5)
     for s in ("left", "right"):
         # no jumps: per 1 ms step at most the peak min-jerk speed 1.875 stride / duration (0.1 m in 0.8 s)
         assert np.max(np.abs(np.diff(P[s], axis=0))) < 1.875 * 0.1 / 0.8 * 1e-3 * 1.001
@@ -48,7 +48,9 @@ def test_a_lunge_mid_swing_retargets_smoothly_and_moves_later_steps(plan):
     assert np.allclose(before.pose.array(), after.pose.array(), atol=1e-15)
     assert np.allclose(before.velocity, after.velocity, atol=1e-15)
     landed = feet.poses(sw.t_touchdown + 0.01)[sw.side]
-    assert landed.x == pytest.approx(plan[sw.index].x + 0.03) and landed.y == pytest.approx(plan[sw.index].y - 0.02)
+    assert landed.x == pytest.approx(plan[sw.index].x + 0.03) and landed.y == pytest.approx(
+        plan[sw.index].y - 0.02
+    )
     # the next swing (other foot) goes to its shifted footstep too
     nxt = swing_phases(lunged)[2]
     assert feet.poses(nxt.t_touchdown + 0.01)[nxt.side].x == pytest.approx(plan[nxt.index].x + 0.03)

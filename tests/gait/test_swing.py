@@ -28,7 +28,7 @@ def test_shape_functions_have_their_boundary_values_and_derivatives():
     assert bump(0.5)[0] == 1.0 and bump(0.5)[1] == 0.0
     for s in np.linspace(0.05, 0.95, 7):
         for f in (min_jerk, bump):
-            v, d, dd = f(s)
+            _v, d, dd = f(s)
             assert d == pytest.approx(fd(lambda u, f=f: f(u)[0], s), abs=1e-7)
             assert dd == pytest.approx(fd(lambda u, f=f: f(u)[1], s), abs=1e-6)
     # the first derivative vanishes like s^2 and the second like s at both ends (smooth lift-off / touch-down)
@@ -111,7 +111,7 @@ def test_early_touch_down_stops_the_descent_with_the_sole_parallel():
     # before the contact the trajectory is unchanged
     assert td.pose(1.5) == tr.pose(1.5)
     assert td.touched_down(1.75).t_contact == t_c
-    with pytest.raises(ConfigError, match="touched down early at t = 1.65 s"):
+    with pytest.raises(ConfigError, match=r"touched down early at t = 1\.65 s"):
         td.retargeted(1.7, TARGET)
 
 
@@ -120,7 +120,9 @@ def test_bad_arguments_are_rejected_with_their_ranges():
         traj().retargeted(1.8, TARGET)
     with pytest.raises(ConfigError, match=r"SwingTrajectory.height = -0.01 m is out of range"):
         traj(height=-0.01)
-    with pytest.raises(ConfigError, match=r"t_touchdown = 1.0 s is out of range; valid range is \(1, inf\) s"):
+    with pytest.raises(
+        ConfigError, match=r"t_touchdown = 1.0 s is out of range; valid range is \(1, inf\) s"
+    ):
         SwingTrajectory(START, TARGET, 1.0, 1.0)
     with pytest.raises(ConfigError, match="FootPose must be finite"):
         FootPose(float("nan"), 0.0)

@@ -25,8 +25,13 @@ def romeo():
 
 
 def config_for(ex, **kw):
-    return IKConfig(ex.left_sole, ex.right_sole, ex.torso,
-                    posture=posture_of(ex.kinematics, ex.q_stand, ex.held_joints), **kw)
+    return IKConfig(
+        ex.left_sole,
+        ex.right_sole,
+        ex.torso,
+        posture=posture_of(ex.kinematics, ex.q_stand, ex.held_joints),
+        **kw,
+    )
 
 
 def legs_moved(ex, rng, scale=0.08, equal=()):
@@ -46,8 +51,12 @@ def legs_moved(ex, rng, scale=0.08, equal=()):
 def target_of(ex, q):
     rb = ex.kinematics
     rb.update(q, jacobians=False)
-    return IKTarget(com=rb.com(), left_sole=rb.placement(ex.left_sole), right_sole=rb.placement(ex.right_sole),
-                    torso_rotation=rb.placement(ex.torso).rotation)
+    return IKTarget(
+        com=rb.com(),
+        left_sole=rb.placement(ex.left_sole),
+        right_sole=rb.placement(ex.right_sole),
+        torso_rotation=rb.placement(ex.torso).rotation,
+    )
 
 
 def within_limits(rb, q):
@@ -114,11 +123,16 @@ def test_synthetic_coupling_is_exact_at_every_iterate(talos):
 
 def test_reduced_jacobians_match_finite_differences_in_reduced_coordinates(talos):
     rb = talos.kinematics
-    ik = WholeBodyIK(rb, config_for(talos, coupled_joints=(HIP_YAWS,)), legs_moved(talos, np.random.default_rng(2),
-                                                                                  equal=[HIP_YAWS]))
+    ik = WholeBodyIK(
+        rb,
+        config_for(talos, coupled_joints=(HIP_YAWS,)),
+        legs_moved(talos, np.random.default_rng(2), equal=[HIP_YAWS]),
+    )
     q = ik.q
     rb.update(q)
-    J = np.vstack([rb.com_jacobian(), rb.frame_jacobian(talos.left_sole), rb.frame_jacobian(talos.right_sole)])
+    J = np.vstack(
+        [rb.com_jacobian(), rb.frame_jacobian(talos.left_sole), rb.frame_jacobian(talos.right_sole)]
+    )
     Jr = ik.reduce(J)
     M0 = [rb.placement(talos.left_sole), rb.placement(talos.right_sole)]
 
@@ -135,8 +149,9 @@ def test_reduced_jacobians_match_finite_differences_in_reduced_coordinates(talos
     for k in range(ik.n_reduced):
         u = np.zeros(ik.n_reduced)
         u[k] = h
-        fd[:, k] = (f(pin.integrate(rb.model, q, ik.expand(u))) - f(pin.integrate(rb.model, q, ik.expand(-u)))) \
-            / (2 * h)
+        fd[:, k] = (
+            f(pin.integrate(rb.model, q, ik.expand(u))) - f(pin.integrate(rb.model, q, ik.expand(-u)))
+        ) / (2 * h)
     assert np.max(np.abs(Jr - fd)) < 1e-6
 
 
@@ -145,8 +160,12 @@ def test_joint_limits_hold_when_the_target_is_out_of_reach(talos):
     rb.update(talos.q_stand, jacobians=False)
     base = target_of(talos, talos.q_stand)
     # CoM 15 cm higher than the stance allows with straight legs: the knees stop at their limit
-    high = IKTarget(com=base.com + [0.0, 0.0, 0.15], left_sole=base.left_sole, right_sole=base.right_sole,
-                    torso_yaw=0.0)
+    high = IKTarget(
+        com=base.com + np.array([0.0, 0.0, 0.15]),
+        left_sole=base.left_sole,
+        right_sole=base.right_sole,
+        torso_yaw=0.0,
+    )
     ik = WholeBodyIK(rb, config_for(talos), talos.q_stand)
     for _ in range(10):
         res = ik.solve(high)
@@ -165,8 +184,14 @@ def test_unconstrained_fast_path_equals_the_bounded_qp_and_the_qp_is_optimal(tal
     rb = talos.kinematics
     target = target_of(talos, legs_moved(talos, np.random.default_rng(9)))
     ik = WholeBodyIK(rb, config_for(talos), talos.q_stand)
-    goal = (target.com, target.left_sole.translation, target.left_sole.rotation, target.right_sole.translation,
-            target.right_sole.rotation, target.torso())
+    goal = (
+        target.com,
+        target.left_sole.translation,
+        target.left_sole.rotation,
+        target.right_sole.translation,
+        target.right_sole.rotation,
+        target.torso(),
+    )
     _, _, (H, g), cost = ik._residuals(goal, with_jacobians=True)
     H = H + (ik.config.damping + ik.config.lm_damping * cost) * np.eye(len(g))
     free = np.linalg.solve(H, g)
@@ -185,7 +210,10 @@ def test_unconstrained_fast_path_equals_the_bounded_qp_and_the_qp_is_optimal(tal
 
 def test_default_torso_yaw_is_the_mean_of_the_sole_yaws():
     from walker.kinematics import sole_placement
-    t = IKTarget(com=np.zeros(3), left_sole=sole_placement(0, 0.1, 0, 3.0), right_sole=sole_placement(0, 0, 0, -3.0))
+
+    t = IKTarget(
+        com=np.zeros(3), left_sole=sole_placement(0, 0.1, 0, 3.0), right_sole=sole_placement(0, 0, 0, -3.0)
+    )
     assert np.allclose(t.torso(), upright(np.pi))
     assert np.allclose(IKTarget(np.zeros(3), t.left_sole, t.right_sole, torso_yaw=0.2).torso(), upright(0.2))
 
@@ -195,18 +223,31 @@ def test_config_errors_name_the_bad_field(talos):
     with pytest.raises(ConfigError, match=r"unknown frame 'l_sole'; valid frames: "):
         WholeBodyIK(rb, IKConfig("l_sole", talos.right_sole, talos.torso), talos.q_stand)
     with pytest.raises(ConfigError, match=r"unknown joint 'LHipYawPitch'; valid joints: leg_left_1_joint"):
-        WholeBodyIK(rb, config_for(talos, coupled_joints=(("LHipYawPitch", "leg_right_1_joint"),)), talos.q_stand)
+        WholeBodyIK(
+            rb, config_for(talos, coupled_joints=(("LHipYawPitch", "leg_right_1_joint"),)), talos.q_stand
+        )
     with pytest.raises(ConfigError, match=r"IKConfig.max_iterations = 0; valid range is integers >= 1"):
         config_for(talos, max_iterations=0)
     with pytest.raises(ConfigError, match=r"IKConfig.weight_com = -1 is out of range"):
         config_for(talos, weight_com=-1)
     with pytest.raises(ConfigError, match="coupled to itself"):
         config_for(talos, coupled_joints=(("a", "a"),))
-    with pytest.raises(ConfigError, match=r"posture_mode = 'soft' is not a valid choice; valid choices: 'fixed', 'task'"):
+    with pytest.raises(
+        ConfigError, match=r"posture_mode = 'soft' is not a valid choice; valid choices: 'fixed', 'task'"
+    ):
         config_for(talos, posture_mode="soft")
     with pytest.raises(ConfigError, match="holds coupled joints at different angles"):
-        WholeBodyIK(rb, IKConfig(talos.left_sole, talos.right_sole, talos.torso, coupled_joints=(HIP_YAWS,),
-                                 posture=((HIP_YAWS[0], 0.0), (HIP_YAWS[1], 0.1))), talos.q_stand)
+        WholeBodyIK(
+            rb,
+            IKConfig(
+                talos.left_sole,
+                talos.right_sole,
+                talos.torso,
+                coupled_joints=(HIP_YAWS,),
+                posture=((HIP_YAWS[0], 0.0), (HIP_YAWS[1], 0.1)),
+            ),
+            talos.q_stand,
+        )
     with pytest.raises(ConfigError, match="empty joint range"):
         WholeBodyIK(rb, config_for(talos, limit_margin=2.0), talos.q_stand)
 

@@ -24,7 +24,8 @@ def walk_targets(talos):
     limits = WalkLimits(min_step_width=0.15, max_step_width=0.3, max_step_forward=0.2)
     cmd = WalkCommand(speed_x=0.1, turn_rate=0.1, step_duration=0.8, step_width=width, limits=limits)
     wp = FootstepPlanner(start_double_support=0.8, final_double_support=0.8).plan(
-        cmd, left=(*pl.translation[:2], 0.0), right=(*pr.translation[:2], 0.0), n_steps=3)
+        cmd, left=(*pl.translation[:2], 0.0), right=(*pr.translation[:2], 0.0), n_steps=3
+    )
     feet = FeetTrajectory(wp.footsteps, height=0.05)
     com0 = rb.com()
     targets = []
@@ -42,8 +43,13 @@ def test_ik_tracks_a_turning_walk_within_a_micrometre_every_tick(talos, capsys):
     targets = walk_targets(talos)
     iterations = {}
     for extrapolate in (False, True):
-        cfg = IKConfig(talos.left_sole, talos.right_sole, talos.torso, extrapolate=extrapolate,
-                       posture=posture_of(rb, talos.q_stand, talos.held_joints))
+        cfg = IKConfig(
+            talos.left_sole,
+            talos.right_sole,
+            talos.torso,
+            extrapolate=extrapolate,
+            posture=posture_of(rb, talos.q_stand, talos.held_joints),
+        )
         ik = WholeBodyIK(rb, cfg, talos.q_stand)
         worst, n, cost, iterations[extrapolate] = 0.0, 0, 0.0, 0
         for target in targets:
@@ -53,13 +59,23 @@ def test_ik_tracks_a_turning_walk_within_a_micrometre_every_tick(talos, capsys):
             r = res.report
             iterations[extrapolate] += r.iterations
             assert r.converged  # every tick within the budget of 3 iterations
-            worst = max(worst, r.com_error, r.left_position_error, r.right_position_error,
-                        r.left_orientation_error, r.right_orientation_error)
-            assert np.all(res.joint_targets >= rb.lower_limits) and np.all(res.joint_targets <= rb.upper_limits)
+            worst = max(
+                worst,
+                r.com_error,
+                r.left_position_error,
+                r.right_position_error,
+                r.left_orientation_error,
+                r.right_orientation_error,
+            )
+            assert np.all(res.joint_targets >= rb.lower_limits) and np.all(
+                res.joint_targets <= rb.upper_limits
+            )
             n += 1
         assert worst < 1e-6
         with capsys.disabled():
-            print(f"\n[IK] talos walk, extrapolate={extrapolate}: {n} ticks, {iterations[extrapolate] / n:.2f} "
-                  f"iterations per tick, worst CoM/sole error {worst:.1e}, {cost / n * 1e6:.0f} us per tick")
+            print(
+                f"\n[IK] talos walk, extrapolate={extrapolate}: {n} ticks, {iterations[extrapolate] / n:.2f} "
+                f"iterations per tick, worst CoM/sole error {worst:.1e}, {cost / n * 1e6:.0f} us per tick"
+            )
     # the extrapolated warm start saves iterations on a smoothly moving target
     assert iterations[True] < 0.8 * iterations[False]

@@ -61,8 +61,13 @@ def test_configuration_places_base_and_joints(talos):
     assert q[7 + talos.joint_index("leg_left_4_joint")] == 0.5
     # the CoM of the whole robot is the mass-weighted mean of the link CoMs
     d = talos.data
-    com = sum(talos.model.inertias[j].mass * d.oMi[j].act(talos.model.inertias[j].lever)
-              for j in range(talos.model.njoints)) / talos.mass
+    com = (
+        sum(
+            talos.model.inertias[j].mass * d.oMi[j].act(talos.model.inertias[j].lever)
+            for j in range(talos.model.njoints)
+        )
+        / talos.mass
+    )
     assert np.allclose(talos.com(), com, atol=1e-12)
 
 
@@ -88,8 +93,9 @@ def test_com_and_frame_jacobians_match_finite_differences(talos, talos_q0):
             Mp, Mm = talos.placement_at(qp, f), talos.placement_at(qm, f)
             J_fd[f][:3, i] = (Mp.translation - Mm.translation) / (2 * h)
             # world-frame angular velocity: R(q + dv) = exp(w h) R(q)
-            J_fd[f][3:, i] = (pin.log3(Mp.rotation @ M[f].rotation.T) - pin.log3(Mm.rotation @ M[f].rotation.T)) \
-                / (2 * h)
+            J_fd[f][3:, i] = (
+                pin.log3(Mp.rotation @ M[f].rotation.T) - pin.log3(Mm.rotation @ M[f].rotation.T)
+            ) / (2 * h)
     assert np.max(np.abs(Jc - Jc_fd)) < 1e-6
     for f in frames:
         assert np.max(np.abs(J[f] - J_fd[f])) < 1e-6, f
@@ -104,5 +110,6 @@ def test_queries_need_an_update_and_sole_placement_is_flat():
     with pytest.raises(ConfigError, match="with jacobians=True"):
         robot.com_jacobian()
     M = sole_placement(0.1, -0.2, 0.0, 0.5)
-    assert np.allclose(M.rotation @ [0, 0, 1], [0, 0, 1]) and np.allclose(M.rotation @ [1, 0, 0],
-                                                                           [np.cos(0.5), np.sin(0.5), 0])
+    assert np.allclose(M.rotation @ [0, 0, 1], [0, 0, 1]) and np.allclose(
+        M.rotation @ [1, 0, 0], [np.cos(0.5), np.sin(0.5), 0]
+    )

@@ -3,14 +3,14 @@
 A humanoid's base pose is not measured. It is rebuilt from three things the robot does know:
 
 * the joint angles (encoders), which give every frame relative to the base: ``base_T_frame(q_joints)``;
-* the IMU orientation ``R_world_imu`` (torso attitude), which fixes the base orientation through the IMU's mounting,
-  ``R_world_base = R_world_imu base_R_imu^T``;
-* the support sole's world position ``p_world_sole`` (where the foot was planned, or where it touched down), which
-  fixes the base position: ``p_world_base = p_world_sole - R_world_base base_p_sole``.
+* the IMU orientation ``R_world_imu`` (torso attitude), which fixes the base orientation through the IMU's
+  mounting, ``R_world_base = R_world_imu base_R_imu^T``;
+* the support sole's world position ``p_world_sole`` (where the foot was planned, or where it touched down),
+  which fixes the base position: ``p_world_base = p_world_sole - R_world_base base_p_sole``.
 
-Then every world position is ``p_world_x = p_world_base + R_world_base base_p_x``; in particular the measured CoM
-``c = p_world_base + R_world_base base_c(q_joints)``. One forward pass with the base at the origin gives all of it,
-so the reconstruction costs a single kinematics update.
+Then every world position is ``p_world_x = p_world_base + R_world_base base_p_x``; in particular the measured
+CoM ``c = p_world_base + R_world_base base_c(q_joints)``. One forward pass with the base at the origin gives
+all of it, so the reconstruction costs a single kinematics update.
 """
 
 from __future__ import annotations
@@ -26,8 +26,9 @@ from walker.gait.footsteps import Side
 from walker.kinematics.robot import RobotKinematics
 
 
-def quat_wxyz_to_matrix(quat_wxyz: Sequence[float]) -> np.ndarray:
-    """Rotation matrix of a (w, x, y, z) quaternion (the convention of :class:`walker.interfaces.SensorRecord`)."""
+def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Rotation matrix of a (w, x, y, z) quaternion (the convention of
+    :class:`walker.interfaces.SensorRecord`)."""
     q = np.asarray(quat_wxyz, dtype=float)
     if q.shape != (4,):
         raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got shape {q.shape}")
@@ -39,14 +40,16 @@ def quat_wxyz_to_matrix(quat_wxyz: Sequence[float]) -> np.ndarray:
 
 
 class JointMap:
-    """Maps a sensor record's joint order onto a robot's (missing joints are an error, extra ones are ignored)."""
+    """Maps a sensor record's joint order onto a robot's (missing joints: an error; extra ones: ignored)."""
 
     def __init__(self, robot: RobotKinematics, names: Sequence[str]) -> None:
         names = tuple(names)
         index = {n: i for i, n in enumerate(names)}
         missing = [j for j in robot.joint_names if j not in index]
         if missing:
-            raise ConfigError(f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}")
+            raise ConfigError(
+                f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}"
+            )
         self.names = names
         self.take = np.array([index[j] for j in robot.joint_names], dtype=int)
 
@@ -80,8 +83,14 @@ class FloatingBaseEstimator:
         points: names of further frames whose world positions every update should return (e.g. FSRs).
     """
 
-    def __init__(self, robot: RobotKinematics, imu_frame: str, left_sole: str, right_sole: str,
-                 points: Sequence[str] = ()) -> None:
+    def __init__(
+        self,
+        robot: RobotKinematics,
+        imu_frame: str,
+        left_sole: str,
+        right_sole: str,
+        points: Sequence[str] = (),
+    ) -> None:
         self.robot = robot
         self._imu = robot.frame_id(imu_frame)
         self._sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
@@ -89,8 +98,13 @@ class FloatingBaseEstimator:
         self.point_names = tuple(points)
         self._q = robot.configuration()  # base at the origin, identity orientation
 
-    def update(self, joints: np.ndarray, imu_quat_wxyz: Sequence[float], support: Side,
-               p_world_sole: Sequence[float]) -> tuple[BaseEstimate, dict[str, np.ndarray], np.ndarray]:
+    def update(
+        self,
+        joints: np.ndarray,
+        imu_quat_wxyz: Sequence[float] | np.ndarray,
+        support: Side,
+        p_world_sole: Sequence[float] | np.ndarray,
+    ) -> tuple[BaseEstimate, dict[str, np.ndarray], np.ndarray]:
         """Reconstruct the base with ``support``'s sole at ``p_world_sole``.
 
         Args:

@@ -8,15 +8,16 @@ Per control tick, from one :class:`walker.interfaces.SensorRecord`:
 3. the ZMP from the FSRs at their world positions (:mod:`walker.estimation.zmp`);
 4. the CoM velocity by a filtered finite difference (:mod:`walker.estimation.velocity`).
 
-Where the support sole is. Each sole has an *anchor*, its world position while it supports. At start the anchors
-are the standing feet. When the support passes to the other foot, that foot's anchor is taken where the
-kinematics (still referenced to the old support foot, at the same tick) puts it, with z set to the ground height
-(flat ground): the estimate is then continuous across the switch, and the anchors follow where the feet really
-landed, not where they were planned. A caller that prefers the plan can pass the sole position explicitly
-(``update(record, p_world_support=...)``) or call :meth:`StateEstimator.set_anchor`.
+Where the support sole is. Each sole has an *anchor*, its world position while it supports. At start the
+anchors are the standing feet. When the support passes to the other foot, that foot's anchor is taken where
+the kinematics (still referenced to the old support foot, at the same tick) puts it, with z set to the ground
+height (flat ground): the estimate is then continuous across the switch, and the anchors follow where the feet
+really landed, not where they were planned. A caller that prefers the plan can pass the sole position
+explicitly (``update(record, p_world_support=...)``) or call :meth:`StateEstimator.set_anchor`.
 
-The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With no load
-on the feet there is no ZMP and the measurement is ``None``; the observer should then predict without correcting.
+The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With no
+load on the feet there is no ZMP and the measurement is ``None``; the observer should then predict without
+correcting.
 """
 
 from __future__ import annotations
@@ -50,8 +51,10 @@ class SensorFrames:
         for name in ("left_fsr", "right_fsr"):
             value = tuple(getattr(self, name))
             if len(value) != len(FSR_ORDER):
-                raise ConfigError(f"SensorFrames.{name} needs {len(FSR_ORDER)} frame names in the order "
-                                  f"{', '.join(FSR_ORDER)}; got {len(value)}")
+                raise ConfigError(
+                    f"SensorFrames.{name} needs {len(FSR_ORDER)} frame names in the order "
+                    f"{', '.join(FSR_ORDER)}; got {len(value)}"
+                )
             object.__setattr__(self, name, value)
 
 
@@ -65,9 +68,17 @@ class EstimatorConfig:
 
     def __post_init__(self) -> None:
         check_range("EstimatorConfig.min_contact_force", self.min_contact_force, 0.0, lo_open=True, unit="N")
-        check_range("EstimatorConfig.support_hysteresis", self.support_hysteresis, 0.0, 0.5, lo_open=True,
-                    hi_open=True)
-        check_range("EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz")
+        check_range(
+            "EstimatorConfig.support_hysteresis",
+            self.support_hysteresis,
+            0.0,
+            0.5,
+            lo_open=True,
+            hi_open=True,
+        )
+        check_range(
+            "EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz"
+        )
         check_finite("EstimatorConfig.ground_height", self.ground_height)
 
 
@@ -115,12 +126,19 @@ class StateEstimator:
         initial_support: support foot at start; by default the more loaded one at the first record.
     """
 
-    def __init__(self, robot: RobotKinematics, config: EstimatorConfig, left_sole: Sequence[float],
-                 right_sole: Sequence[float], initial_support: Side | None = None) -> None:
+    def __init__(
+        self,
+        robot: RobotKinematics,
+        config: EstimatorConfig,
+        left_sole: Sequence[float],
+        right_sole: Sequence[float],
+        initial_support: Side | None = None,
+    ) -> None:
         fr = config.frames
         self.robot, self.config = robot, config
-        self._base = FloatingBaseEstimator(robot, fr.imu, fr.left_sole, fr.right_sole,
-                                           points=(*fr.left_fsr, *fr.right_fsr))
+        self._base = FloatingBaseEstimator(
+            robot, fr.imu, fr.left_sole, fr.right_sole, points=(*fr.left_fsr, *fr.right_fsr)
+        )
         self.anchors: dict[str, np.ndarray] = {}
         self.set_anchor("left", left_sole)
         self.set_anchor("right", right_sole)
@@ -128,7 +146,7 @@ class StateEstimator:
         self._velocity = FilteredDifference(config.com_velocity_cutoff)
         self._map: JointMap | None = None
 
-    def set_anchor(self, side: Side, p_world_sole: Sequence[float]) -> None:
+    def set_anchor(self, side: Side, p_world_sole: Sequence[float] | np.ndarray) -> None:
         """Set where sole ``side`` is in the world (e.g. its planned footstep at touch-down)."""
         check_choice("side", side, ("left", "right"))
         p = np.asarray(p_world_sole, dtype=float)

@@ -4,9 +4,9 @@ With s = F_L / (F_L + F_R) the left foot's share of the load, the tracker switch
 
     right -> left  when s > 1/2 + h,        left -> right  when s < 1/2 - h,
 
-and keeps its state in between and while the robot carries no measurable load. The band 2h keeps the support foot
-(and with it the reference of the floating-base reconstruction) from chattering in double support, where both
-shares hover around one half.
+and keeps its state in between and while the robot carries no measurable load. The band 2h keeps the support
+foot (and with it the reference of the floating-base reconstruction) from chattering in double support, where
+both shares hover around one half.
 """
 
 from __future__ import annotations
@@ -25,7 +25,9 @@ class SupportTracker:
     """
 
     def __init__(self, hysteresis: float = 0.1, min_force: float = 1.0, initial: Side | None = None) -> None:
-        self.hysteresis = check_range("SupportTracker.hysteresis", hysteresis, 0.0, 0.5, lo_open=True, hi_open=True)
+        self.hysteresis = check_range(
+            "SupportTracker.hysteresis", hysteresis, 0.0, 0.5, lo_open=True, hi_open=True
+        )
         self.min_force = check_range("SupportTracker.min_force", min_force, 0.0, unit="N")
         if initial is not None:
             check_choice("SupportTracker.initial", initial, ("left", "right"))

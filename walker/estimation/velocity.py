@@ -3,10 +3,10 @@
     d_k = (x_k - x_{k-1}) / (t_k - t_{k-1})
     v_k = v_{k-1} + a_k (d_k - v_{k-1}),     a_k = dt_k / (dt_k + tau),   tau = 1 / (2 pi f_c)
 
-a first-order (RC) low-pass of the difference quotient with cut-off f_c, written with the actual step dt_k so that
-irregular sampling is handled. A ramp x = v t is followed with the error decaying as prod (1 - a_k). ``hold`` skips
-one difference (the filter keeps v and takes the new sample as reference): used when the position jumps for a
-reason other than motion, e.g. when the floating-base reference foot changes.
+a first-order (RC) low-pass of the difference quotient with cut-off f_c, written with the actual step dt_k so
+that irregular sampling is handled. A ramp x = v t is followed with the error decaying as prod (1 - a_k).
+``hold`` skips one difference (the filter keeps v and takes the new sample as reference): used when the
+position jumps for a reason other than motion, e.g. when the floating-base reference foot changes.
 """
 
 from __future__ import annotations

@@ -1,15 +1,15 @@
 """Measured ZMP from the feet's force-sensitive resistors (FSRs).
 
-Each FSR j measures a normal force f_j >= 0 at a known point of its sole, p_j (world, from the reconstructed base).
-On flat ground the ZMP is the centre of pressure of all vertical contact forces, so
+Each FSR j measures a normal force f_j >= 0 at a known point of its sole, p_j (world, from the reconstructed
+base). On flat ground the ZMP is the centre of pressure of all vertical contact forces, so
 
     CoP_foot = sum_j f_j p_j / sum_j f_j                                  (per foot, its FSRs)
     ZMP      = (F_L CoP_L + F_R CoP_R) / (F_L + F_R),   F = sum_j f_j      (both feet)
 
-which equals the force-weighted mean of all eight FSR points. Readings below zero (sensor noise) are clipped to
-zero: an FSR cannot pull. A foot whose total force is below ``min_force`` has no CoP (it is in the air); with both
-feet below it the robot is airborne (or falling) and there is no ZMP: the measurement says so explicitly
-(``zmp is None``) rather than returning a meaningless number.
+which equals the force-weighted mean of all eight FSR points. Readings below zero (sensor noise) are clipped
+to zero: an FSR cannot pull. A foot whose total force is below ``min_force`` has no CoP (it is in the air);
+with both feet below it the robot is airborne (or falling) and there is no ZMP: the measurement says so
+explicitly (``zmp is None``) rather than returning a meaningless number.
 """
 
 from __future__ import annotations
@@ -60,8 +60,13 @@ def _foot(forces: np.ndarray, points: np.ndarray, min_force: float) -> tuple[Foo
     return FootPressure(F, cop), moment
 
 
-def measure_zmp(forces_left: np.ndarray, forces_right: np.ndarray, p_world_fsr_left: np.ndarray,
-                p_world_fsr_right: np.ndarray, min_force: float = 1.0) -> ZMPMeasurement:
+def measure_zmp(
+    forces_left: np.ndarray,
+    forces_right: np.ndarray,
+    p_world_fsr_left: np.ndarray,
+    p_world_fsr_right: np.ndarray,
+    min_force: float = 1.0,
+) -> ZMPMeasurement:
     """ZMP from FSR forces [N] and the FSR world positions [m] (rows in the order of the readings)."""
     left, m_l = _foot(forces_left, np.asarray(p_world_fsr_left, dtype=float).reshape(-1, 3), min_force)
     right, m_r = _foot(forces_right, np.asarray(p_world_fsr_right, dtype=float).reshape(-1, 3), min_force)

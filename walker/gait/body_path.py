@@ -1,18 +1,19 @@
 """The body path: the planar pose (x, y, yaw) a walking command would move the robot along.
 
-The body moves with a piecewise-constant twist (v_x, v_y, omega) given in its own frame. Over a segment of length
-tau starting at pose (x0, y0, theta0) the motion is integrated exactly:
+The body moves with a piecewise-constant twist (v_x, v_y, omega) given in its own frame. Over a segment of
+length tau starting at pose (x0, y0, theta0) the motion is integrated exactly:
 
     theta(tau) = theta0 + omega tau
     [x, y](tau) = [x0, y0] + R(theta0) tau [S(a) v_x - C(a) v_y,  C(a) v_x + S(a) v_y],   a = omega tau
 
-with S(a) = sin(a)/a and C(a) = (1 - cos a)/a (both finite as a -> 0, so straight walking is the omega = 0 limit,
-not a special case). The footstep planner samples this path to place the feet.
+with S(a) = sin(a)/a and C(a) = (1 - cos a)/a (both finite as a -> 0, so straight walking is the omega = 0
+limit, not a special case). The footstep planner samples this path to place the feet.
 """
 
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -26,8 +27,11 @@ def _sinc(a: float) -> float:
     return float(np.sinc(a / math.pi))
 
 
-def integrate_twist(pose: Sequence[float], v_x: float, v_y: float, omega: float, tau: float) -> np.ndarray:
-    """Pose after moving ``tau`` seconds from ``pose`` = (x, y, yaw) with the body-frame twist (v_x, v_y, omega)."""
+def integrate_twist(
+    pose: Sequence[float] | np.ndarray, v_x: float, v_y: float, omega: float, tau: float
+) -> np.ndarray:
+    """Pose after moving ``tau`` seconds from ``pose`` = (x, y, yaw) with the body-frame twist (v_x, v_y,
+    omega)."""
     x0, y0, th0 = (float(p) for p in pose)
     a = omega * tau
     s = _sinc(a)
@@ -64,12 +68,12 @@ class BodyPath:
         if not knots:
             raise ConfigError("BodyPath needs at least one twist knot")
         times = [k.t for k in knots]
-        if any(b < a for a, b in zip(times, times[1:], strict=False)):
+        if any(b < a for a, b in itertools.pairwise(times)):
             raise ConfigError(f"BodyPath knots must be in increasing time, got {times}")
         self.knots = tuple(knots)
         self._times = times
         poses = [np.asarray(start, dtype=float)]
-        for a, b in zip(knots, knots[1:], strict=False):
+        for a, b in itertools.pairwise(knots):
             poses.append(integrate_twist(poses[-1], a.v_x, a.v_y, a.omega, b.t - a.t))
         self._poses = poses
 

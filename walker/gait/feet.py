@@ -1,13 +1,14 @@
 """Both feet over a footstep plan: stance feet at their footsteps, the swing foot on its swing trajectory.
 
-This is the glue between a plan, the gait phases and the swing trajectories that a walking controller queries every
-tick for the sole targets of its IK. It follows the two run-time events of section 4 of the paper:
+This is the glue between a plan, the gait phases and the swing trajectories that a walking controller queries
+every tick for the sole targets of its IK. It follows the two run-time events of section 4 of the paper:
 
-* **plan changes** (a lunge shifts the next footsteps, :meth:`FootstepPlan.shifted`): :meth:`FeetTrajectory.replan`
-  retargets the swing in progress (C2-continuously) and later swings start from the new plan;
+* **plan changes** (a lunge shifts the next footsteps, :meth:`FootstepPlan.shifted`):
+  :meth:`FeetTrajectory.replan` retargets the swing in progress (C2-continuously) and later swings start from
+  the new plan;
 * **early touch-down** (the swing foot hits the ground before its time, e.g. when the robot tips):
-  :meth:`FeetTrajectory.touch_down` stops that foot where it is, sole parallel; it then stands there, and its next
-  swing lifts off from there, not from the planned footstep.
+  :meth:`FeetTrajectory.touch_down` stops that foot where it is, sole parallel; it then stands there, and its
+  next swing lifts off from there, not from the planned footstep.
 """
 
 from __future__ import annotations
@@ -48,8 +49,13 @@ class FeetTrajectory:
     def _swing(self, sw: SwingPhase) -> SwingTrajectory:
         tr = self._swings.get(sw.index)
         if tr is None:
-            tr = SwingTrajectory(self._stance_pose(sw.index - 2), FootPose.of(sw.touchdown, self.ground_z),
-                                 sw.t_liftoff, sw.t_touchdown, self.height)
+            tr = SwingTrajectory(
+                self._stance_pose(sw.index - 2),
+                FootPose.of(sw.touchdown, self.ground_z),
+                sw.t_liftoff,
+                sw.t_touchdown,
+                self.height,
+            )
             self._swings[sw.index] = tr
         return tr
 
@@ -58,7 +64,8 @@ class FeetTrajectory:
         ph = phase_at(self._plan, t)
         rest = np.zeros(4)
         out: dict[Side, SwingState] = {}
-        for side, index in (("left", ph.left_index), ("right", ph.right_index)):
+        sides: tuple[tuple[Side, int], ...] = (("left", ph.left_index), ("right", ph.right_index))
+        for side, index in sides:
             if ph.swing is not None and ph.swing.side == side:
                 out[side] = self._swing(ph.swing).state(t)
             else:
@@ -76,16 +83,21 @@ class FeetTrajectory:
         """Switch to ``plan`` at time ``t``; the swing in progress is retargeted to its new footstep.
 
         Raises:
-            ConfigError: if the new plan changes the timing of the swing in progress (only positions may change).
+            ConfigError: if the new plan changes the timing of the swing in progress (only positions may
+                change).
         """
         ph = phase_at(plan, t)
         old = phase_at(self._plan, t)
         if (ph.swing is None) != (old.swing is None) or (
-                ph.swing is not None and old.swing is not None
-                and (ph.swing.index, ph.swing.t_liftoff, ph.swing.t_touchdown)
-                != (old.swing.index, old.swing.t_liftoff, old.swing.t_touchdown)):
-            raise ConfigError(f"replan at t = {t:g} s changes the timing of the swing in progress; a plan change "
-                              f"may move footsteps, not retime the current step")
+            ph.swing is not None
+            and old.swing is not None
+            and (ph.swing.index, ph.swing.t_liftoff, ph.swing.t_touchdown)
+            != (old.swing.index, old.swing.t_liftoff, old.swing.t_touchdown)
+        ):
+            raise ConfigError(
+                f"replan at t = {t:g} s changes the timing of the swing in progress; a plan change "
+                f"may move footsteps, not retime the current step"
+            )
         self._plan = plan
         # swings not started yet are rebuilt from the new plan when they begin
         self._swings = {i: tr for i, tr in self._swings.items() if tr.t_liftoff <= t}
@@ -99,8 +111,8 @@ class FeetTrajectory:
         """Report that the ``side`` foot touched the ground at ``t``.
 
         During that foot's swing this stops it where it is (no further descent, sole parallel) and returns the
-        pose it landed at; outside its swing (the foot is already a stance foot) it changes nothing and returns
-        None.
+        pose it landed at; outside its swing (the foot is already a stance foot) it changes nothing and
+        returns None.
         """
         check_choice("side", side, ("left", "right"))
         ph = phase_at(self._plan, t)

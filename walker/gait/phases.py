@@ -1,10 +1,10 @@
 """Gait phases of a footstep plan: which foot supports, which one swings, from where to where, and when.
 
-In the convention of :mod:`walker.gait.footsteps`, during the single support of footstep ``i`` (``i >= 1``, from
-``t_single`` to ``t_end``) the other foot swings from footstep ``i - 1``, where it stood, to footstep ``i + 1``,
-where it lands at ``t_end``. Footstep 0 has no swing (footstep 1 is a standing foot), and nothing swings during the
-last footstep (the plan ends standing). Double supports, and the time before ``t_start`` and after ``t_final``, have
-both feet on the ground.
+In the convention of :mod:`walker.gait.footsteps`, during the single support of footstep ``i`` (``i >= 1``,
+from ``t_single`` to ``t_end``) the other foot swings from footstep ``i - 1``, where it stood, to footstep ``i
++ 1``, where it lands at ``t_end``. Footstep 0 has no swing (footstep 1 is a standing foot), and nothing
+swings during the last footstep (the plan ends standing). Double supports, and the time before ``t_start`` and
+after ``t_final``, have both feet on the ground.
 """
 
 from __future__ import annotations
@@ -63,8 +63,10 @@ def swing_of(plan: FootstepPlan, i: int) -> SwingPhase | None:
     if sup.t_end <= sup.t_single:
         return None
     if nxt.side == sup.side or plan[i - 1].side != nxt.side:
-        raise ConfigError(f"footsteps {i - 1}..{i + 1} do not alternate sides "
-                          f"({plan[i - 1].side}, {sup.side}, {nxt.side}); no swing can be derived")
+        raise ConfigError(
+            f"footsteps {i - 1}..{i + 1} do not alternate sides "
+            f"({plan[i - 1].side}, {sup.side}, {nxt.side}); no swing can be derived"
+        )
     return SwingPhase(nxt.side, i + 1, sup.t_single, sup.t_end, plan[i - 1], nxt)
 
 

@@ -2,32 +2,34 @@
 
 The plan has three parts, in the timing convention of :mod:`walker.gait.footsteps`:
 
-* **Start from standing.** Footsteps 0 and 1 are the standing feet. Footstep 0 (the foot that swings first) has zero
-  length; footstep 1 (the first support foot) begins with the *start double support*, during which the ZMP moves
-  from the midpoint of the standing feet onto it, followed by the first single support.
-* **Walking.** Walking footstep k lands at t_k and is the support for one ``step_duration`` (a double support share
-  then single support). It is placed around the body path B(t) (:mod:`walker.gait.body_path`, the integral of the
-  commanded twist, starting to move one step before the first touch-down so that the first step is half a stride):
+* **Start from standing.** Footsteps 0 and 1 are the standing feet. Footstep 0 (the foot that swings first)
+  has zero length; footstep 1 (the first support foot) begins with the *start double support*, during which
+  the ZMP moves from the midpoint of the standing feet onto it, followed by the first single support.
+* **Walking.** Walking footstep k lands at t_k and is the support for one ``step_duration`` (a double support
+  share then single support). It is placed around the body path B(t) (:mod:`walker.gait.body_path`, the
+  integral of the commanded twist, starting to move one step before the first touch-down so that the first
+  step is half a stride):
 
       foot_k = B(t_k) * (0, dy_lead, dtheta_lead) * (0, s_k w / 2, 0),        s_k = +1 left, -1 right
 
-  where (dx, dy, dtheta) is the body's motion over the next step in the frame of B(t_k), and the lead terms keep
-  dy (dtheta) only for the foot on the side the body moves (turns) towards, zero for the other foot. So lateral and
-  turning steps are led by the foot in the direction of motion, which opens the stance by 2 v_y T (2 omega T) and
-  the other foot closes it back to the step width w: the feet never come closer than w and never toe in. Forward
-  motion is sampled at t_k for both feet, giving ordinary alternating steps of v_x T.
-* **Stop.** After the last walking step the other foot steps beside it (same yaw, w apart): a half stride. The last
-  footstep of the plan is the *final double support*, during which the ZMP moves to the midpoint of the last two
-  footsteps, where the robot stands from ``t_final`` on. If the last walking step already left the feet side by side
-  (lateral or turning walks end on the trailing foot), no closing step is added.
+  where (dx, dy, dtheta) is the body's motion over the next step in the frame of B(t_k), and the lead terms
+  keep dy (dtheta) only for the foot on the side the body moves (turns) towards, zero for the other foot. So
+  lateral and turning steps are led by the foot in the direction of motion, which opens the stance by 2 v_y T
+  (2 omega T) and the other foot closes it back to the step width w: the feet never come closer than w and
+  never toe in. Forward motion is sampled at t_k for both feet, giving ordinary alternating steps of v_x T.
+* **Stop.** After the last walking step the other foot steps beside it (same yaw, w apart): a half stride. The
+  last footstep of the plan is the *final double support*, during which the ZMP moves to the midpoint of the
+  last two footsteps, where the robot stands from ``t_final`` on. If the last walking step already left the
+  feet side by side (lateral or turning walks end on the trailing foot), no closing step is added.
 
 A command change (a schedule of ``(t, WalkCommand)``) takes effect at the first touch-down t_k at or after its
-time: that footstep's timing, width and lead follow the new command, and so does the body twist from t_k on, so
-the footstep after it is the first one spaced at the new speed.
+time: that footstep's timing, width and lead follow the new command, and so does the body twist from t_k on,
+so the footstep after it is the first one spaced at the new speed.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -56,6 +58,14 @@ class WalkPlan:
     n_walking_steps: int  # footsteps placed by walking (not the standing feet, not the closing step)
 
 
+def _pose2(name: str, pose: Sequence[float]) -> Pose2:
+    values = tuple(float(v) for v in pose)
+    if len(values) != 3:
+        raise ConfigError(f"{name} must be a sole pose (x, y, yaw), got {len(values)} values")
+    check_finite(name, values)
+    return values[0], values[1], values[2]
+
+
 def _sign(side: Side) -> float:
     return 1.0 if side == "left" else -1.0
 
@@ -64,7 +74,7 @@ def _place(body: np.ndarray, side: Side, command: WalkCommand) -> tuple[float, f
     """Sole pose of a walking footstep of ``side`` landing when the body is at ``body`` (module docstring)."""
     s = _sign(side)
     T = command.step_duration
-    dx, dy, dth = integrate_twist((0.0, 0.0, 0.0), command.speed_x, command.speed_y, command.turn_rate, T)
+    _dx, dy, dth = integrate_twist((0.0, 0.0, 0.0), command.speed_x, command.speed_y, command.turn_rate, T)
     dy_lead = dy if s * dy > 0.0 else 0.0
     dth_lead = dth if s * dth > 0.0 else 0.0
     x, y, th = (float(v) for v in body)
@@ -92,9 +102,11 @@ class _Schedule:
                 raise ConfigError("the command schedule is empty; give at least one (t, WalkCommand)")
             for i, (t, c) in enumerate(items):
                 if not isinstance(c, WalkCommand):
-                    raise ConfigError(f"command schedule entry {i} is a {type(c).__name__}, not a WalkCommand")
+                    raise ConfigError(
+                        f"command schedule entry {i} is a {type(c).__name__}, not a WalkCommand"
+                    )
                 check_finite(f"command schedule time {i}", t)
-            if any(b[0] < a[0] for a, b in zip(items, items[1:], strict=False)):
+            if any(b[0] < a[0] for a, b in itertools.pairwise(items)):
                 raise ConfigError(f"command schedule times must increase, got {[t for t, _ in items]}")
         self.items = items
 
@@ -121,12 +133,13 @@ class FootstepPlanner:
     Args:
         start_double_support: [s] length of the first weight transfer onto the support foot; default one step
             duration of the first command.
-        final_double_support: [s] length of the final transfer to standing; default one step duration of the last
-            command.
+        final_double_support: [s] length of the final transfer to standing; default one step duration of the
+            last command.
     """
 
-    def __init__(self, start_double_support: float | None = None,
-                 final_double_support: float | None = None) -> None:
+    def __init__(
+        self, start_double_support: float | None = None, final_double_support: float | None = None
+    ) -> None:
         if start_double_support is not None:
             check_range("start_double_support", start_double_support, 0.0, lo_open=True, unit="s")
         if final_double_support is not None:
@@ -134,21 +147,30 @@ class FootstepPlanner:
         self.start_double_support = start_double_support
         self.final_double_support = final_double_support
 
-    def plan(self, command: WalkCommand | Sequence[tuple[float, WalkCommand]], *,
-             left: Pose2 | None = None, right: Pose2 | None = None, t_start: float = 0.0,
-             n_steps: int | None = None, duration: float | None = None,
-             first_swing: Side | None = None) -> WalkPlan:
+    def plan(
+        self,
+        command: WalkCommand | Sequence[tuple[float, WalkCommand]],
+        *,
+        left: Pose2 | None = None,
+        right: Pose2 | None = None,
+        t_start: float = 0.0,
+        n_steps: int | None = None,
+        duration: float | None = None,
+        first_swing: Side | None = None,
+    ) -> WalkPlan:
         """Plan a walk from standing to standing.
 
         Args:
-            command: one command, or a schedule ``[(t, command), ...]`` (increasing t; the first applies from the
-                start whatever its time).
-            left, right: standing sole poses (x, y, yaw); default side by side at the origin, one step width apart.
+            command: one command, or a schedule ``[(t, command), ...]`` (increasing t; the first applies from
+                the start whatever its time).
+            left, right: standing sole poses (x, y, yaw); default side by side at the origin, one step width
+                apart.
             t_start: [s] time the start double support begins.
             n_steps: number of walking footsteps (>= 1), excluding the standing feet and the closing step.
-            duration: [s] alternatively, the longest walk whose plan (start to ``t_final``) fits in ``duration``.
-            first_swing: the foot that steps first; default the foot on the side of the lateral motion or turn,
-                else the left one.
+            duration: [s] alternatively, the longest walk whose plan (start to ``t_final``) fits in
+                ``duration``.
+            first_swing: the foot that steps first; default the foot on the side of the lateral motion or
+                turn, else the left one.
 
         Raises:
             ConfigError: on bad arguments, or a duration too short for a single step.
@@ -157,10 +179,8 @@ class FootstepPlanner:
         cmd0 = schedule.at(t_start)
         check_finite("t_start", t_start)
         w0 = cmd0.step_width
-        left = (0.0, 0.5 * w0, 0.0) if left is None else tuple(float(v) for v in left)  # type: ignore[assignment]
-        right = (0.0, -0.5 * w0, 0.0) if right is None else tuple(float(v) for v in right)  # type: ignore[assignment]
-        check_finite("left", left)
-        check_finite("right", right)
+        left_pose = (0.0, 0.5 * w0, 0.0) if left is None else _pose2("left", left)
+        right_pose = (0.0, -0.5 * w0, 0.0) if right is None else _pose2("right", right)
         if (n_steps is None) == (duration is None):
             raise ConfigError("give exactly one of n_steps (number of walking steps) and duration [s]")
         if n_steps is not None and (isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1):
@@ -169,20 +189,20 @@ class FootstepPlanner:
             check_range("duration", duration, 0.0, lo_open=True, unit="s")
         side0 = _default_first_swing(cmd0) if first_swing is None else first_swing
         check_choice("first_swing", side0, ("left", "right"))
-        pose = {"left": left, "right": right}
+        pose = {"left": left_pose, "right": right_pose}
 
         start_ds = cmd0.step_duration if self.start_double_support is None else self.start_double_support
         stand_swing = Footstep(side0, *pose[side0], t_start, t_start, 0.0)
         t_land = t_start + start_ds + cmd0.single_support_time
         stand_support = Footstep(other_side(side0), *pose[other_side(side0)], t_start, t_land, start_ds)
-        (lx, ly, lth), (rx, ry, rth) = left, right
+        (lx, ly, lth), (rx, ry, rth) = left_pose, right_pose
         yaw_mid = lth + 0.5 * wrap_angle(rth - lth)
         body_start = (0.5 * (lx + rx), 0.5 * (ly + ry), yaw_mid)
         knots = [Twist(t_land - cmd0.step_duration, cmd0.speed_x, cmd0.speed_y, cmd0.turn_rate)]
 
         walking: list[Footstep] = []
         best: list[Footstep] | None = None
-        limit = None if duration is None else t_start + duration + 1e-9
+        limit = math.inf if duration is None else t_start + duration + 1e-9
         for step in self._walking(schedule, side0, t_land, body_start, knots, [stand_swing, stand_support]):
             walking.append(step)
             if n_steps is not None:
@@ -196,16 +216,26 @@ class FootstepPlanner:
             best = list(walking)
         if best is None:
             need = self._ending([stand_swing, stand_support, *walking[:1]], schedule)[-1].t_end - t_start
-            raise ConfigError(f"duration = {duration!r} s is too short for one step; valid range is >= {need:g} s "
-                              f"(start, one step and stop)")
+            raise ConfigError(
+                f"duration = {duration!r} s is too short for one step; valid range is >= {need:g} s "
+                f"(start, one step and stop)"
+            )
         steps = self._ending([stand_swing, stand_support, *best], schedule)
-        # The body path stops at the last walking touch-down (where a forward walk's feet end up side by side).
+        # The body path stops at the last walking touch-down (where a forward walk's feet end up side by
+        # side).
         t_stop = best[-1].t_begin
         knots_used = [k for k in knots if k.t < t_stop] + [Twist(t_stop, 0.0, 0.0, 0.0)]
         return WalkPlan(FootstepPlan.of(steps), BodyPath(body_start, knots_used), len(best))
 
-    def _walking(self, schedule: _Schedule, side0: Side, t_land: float, body_start: Pose2,
-                 knots: list[Twist], previous: list[Footstep]) -> Iterator[Footstep]:
+    def _walking(
+        self,
+        schedule: _Schedule,
+        side0: Side,
+        t_land: float,
+        body_start: Pose2,
+        knots: list[Twist],
+        previous: list[Footstep],
+    ) -> Iterator[Footstep]:
         """Endless walking footsteps; appends the body twist knots it uses to ``knots``."""
         side = side0
         body = np.asarray(body_start, dtype=float)
@@ -220,7 +250,7 @@ class FootstepPlanner:
                 knots.append(Twist(t_land, cmd.speed_x, cmd.speed_y, cmd.turn_rate))
             x, y, th = _place(body, side, cmd)
             # A command change can ask the new leading foot to cross under the old stance: keep it outside.
-            xr, yr = _in_frame(prev, x, y)
+            _xr, yr = _in_frame(prev, x, y)
             gap = _sign(side) * yr - cmd.limits.min_step_width
             if gap < 0.0:
                 c, s = math.cos(prev.yaw), math.sin(prev.yaw)
@@ -233,23 +263,29 @@ class FootstepPlanner:
             t_land = step.t_end
 
     def _ending(self, steps: list[Footstep], schedule: _Schedule) -> list[Footstep]:
-        """``steps`` (standing feet + walking) completed with the closing step and the final double support."""
+        """``steps`` (standing feet + walking) completed with the closing step and final double support."""
         last, before = steps[-1], steps[-2]
         cmd = schedule.at(last.t_begin)
         final_ds = cmd.step_duration if self.final_double_support is None else self.final_double_support
         s = _sign(last.side)
-        bx, by = last.x + math.sin(last.yaw) * s * cmd.step_width, last.y - math.cos(last.yaw) * s * cmd.step_width
-        beside = (math.hypot(bx - before.x, by - before.y) < 1e-6
-                  and abs(wrap_angle(last.yaw - before.yaw)) < 1e-6)
+        bx, by = (
+            last.x + math.sin(last.yaw) * s * cmd.step_width,
+            last.y - math.cos(last.yaw) * s * cmd.step_width,
+        )
+        beside = (
+            math.hypot(bx - before.x, by - before.y) < 1e-6 and abs(wrap_angle(last.yaw - before.yaw)) < 1e-6
+        )
         if beside:
             t_end = last.t_begin + final_ds
-            return [*steps[:-1], Footstep(last.side, last.x, last.y, last.yaw, last.t_begin, t_end,
-                                          t_end - last.t_begin)]
+            return [
+                *steps[:-1],
+                Footstep(last.side, last.x, last.y, last.yaw, last.t_begin, t_end, t_end - last.t_begin),
+            ]
         t_end = last.t_end + final_ds
         closing = Footstep(other_side(last.side), bx, by, last.yaw, last.t_end, t_end, t_end - last.t_end)
         return [*steps, closing]
 
 
 def plan_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], **kwargs) -> FootstepPlan:
-    """The footsteps of :meth:`FootstepPlanner.plan` with default start and stop (keyword arguments as there)."""
+    """The footsteps of :meth:`FootstepPlanner.plan` with default start and stop (same keywords)."""
     return FootstepPlanner().plan(command, **kwargs).footsteps

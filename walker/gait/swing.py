@@ -8,17 +8,18 @@ The swing foot's pose is (x, y, z, yaw); roll and pitch stay zero throughout, so
     b(s)     = 64 s^3 (1 - s)^3                  (bump: b(0) = b(1) = 0, b(1/2) = 1, 0 <= b <= 1)
 
 Both sigma and b have zero first and second derivatives at s = 0 and s = 1, so the foot leaves and reaches the
-ground with zero velocity and zero acceleration, and on flat ground (z0 = z1) its height stays in [z0, z0 + h] with
-the apex h at mid-swing. Yaw moves the short way round (p1 - p0 is wrapped to [-pi, pi)).
+ground with zero velocity and zero acceleration, and on flat ground (z0 = z1) its height stays in [z0, z0 + h]
+with the apex h at mid-swing. Yaw moves the short way round (p1 - p0 is wrapped to [-pi, pi)).
 
-**Retargeting** (a lunge moves the footstep mid-swing): at time t_r the target changes by d; the trajectory gains
-the correction d sigma((t - t_r) / (t1 - t_r)) for t >= t_r. The correction and its first two derivatives are zero at
-t_r, so position, velocity and acceleration are continuous there, and it is complete, at rest, at t1. Retargets
-compose (their corrections add up).
+**Retargeting** (a lunge moves the footstep mid-swing): at time t_r the target changes by d; the trajectory
+gains the correction d sigma((t - t_r) / (t1 - t_r)) for t >= t_r. The correction and its first two
+derivatives are zero at t_r, so position, velocity and acceleration are continuous there, and it is complete,
+at rest, at t1. Retargets compose (their corrections add up).
 
-**Early touch-down** (section 4 of the paper: "the algorithm must not move the swinging foot any further when it
-accidentally hits the ground [...] the swinging foot must also be in parallel to the ground at that moment"): told
-the foot touched the ground at t_c, the trajectory holds the pose it had at t_c, sole parallel, zero velocity.
+**Early touch-down** (section 4 of the paper: "the algorithm must not move the swinging foot any further when
+it accidentally hits the ground [...] the swinging foot must also be in parallel to the ground at that
+moment"): told the foot touched the ground at t_c, the trajectory holds the pose it had at t_c, sole parallel,
+zero velocity.
 """
 
 from __future__ import annotations
@@ -71,7 +72,11 @@ def min_jerk(s: float) -> tuple[float, float, float]:
         return 0.0, 0.0, 0.0
     if s >= 1.0:
         return 1.0, 0.0, 0.0
-    return (s**3 * (10.0 - 15.0 * s + 6.0 * s * s), 30.0 * s * s * (1.0 - s) ** 2, 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s))
+    return (
+        s**3 * (10.0 - 15.0 * s + 6.0 * s * s),
+        30.0 * s * s * (1.0 - s) ** 2,
+        60.0 * s * (1.0 - s) * (1.0 - 2.0 * s),
+    )
 
 
 def bump(s: float) -> tuple[float, float, float]:
@@ -79,7 +84,11 @@ def bump(s: float) -> tuple[float, float, float]:
     if s <= 0.0 or s >= 1.0:
         return 0.0, 0.0, 0.0
     u = 1.0 - s
-    return (64.0 * s**3 * u**3, 192.0 * s * s * u * u * (u - s), 384.0 * s * u * (u * u - 3.0 * s * u + s * s))
+    return (
+        64.0 * s**3 * u**3,
+        192.0 * s * s * u * u * (u - s),
+        384.0 * s * u * (u * u - 3.0 * s * u + s * s),
+    )
 
 
 def _delta(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -149,7 +158,7 @@ class SwingTrajectory:
         return pos, vel, acc
 
     def state(self, t: float) -> SwingState:
-        """Pose, velocity and acceleration at time ``t`` (the start before lift-off, the target after touch-down)."""
+        """Pose, velocity and acceleration at ``t`` (start before lift-off, target after touch-down)."""
         if self.t_contact is not None and t >= self.t_contact:
             pos, _, _ = self._nominal(self.t_contact)
             return SwingState(FootPose.from_array(pos), np.zeros(4), np.zeros(4))
@@ -164,7 +173,8 @@ class SwingTrajectory:
         return not self.landed and self.t_liftoff + 0.5 * self.duration <= t < self.t_touchdown
 
     def retargeted(self, t: float, target: FootPose) -> SwingTrajectory:
-        """This swing with its touch-down pose changed to ``target`` from time ``t`` on (C2-continuous at ``t``).
+        """This swing with its touch-down pose changed to ``target`` from time ``t`` on (C2-continuous at
+        ``t``).
 
         Raises:
             ConfigError: if the foot has already touched down, or ``t`` is not before the touch-down time.
@@ -172,13 +182,16 @@ class SwingTrajectory:
         if self.landed:
             raise ConfigError(f"cannot retarget a swing that touched down early at t = {self.t_contact:g} s")
         if not t < self.t_touchdown:
-            raise ConfigError(f"retarget time t = {t:g} s must be before the touch-down at {self.t_touchdown:g} s")
+            raise ConfigError(
+                f"retarget time t = {t:g} s must be before the touch-down at {self.t_touchdown:g} s"
+            )
         t_from = max(float(t), self.t_liftoff)
         c = _Correction(t_from, _delta(self.target.array(), target.array()))
         return replace(self, target=target, corrections=(*self.corrections, c))
 
     def touched_down(self, t: float) -> SwingTrajectory:
-        """This swing stopped at its pose at time ``t`` (clamped to the swing): no further descent, sole parallel.
+        """This swing stopped at its pose at time ``t`` (clamped to the swing): no further descent, sole
+        parallel.
 
         A second report keeps the first contact time.
         """

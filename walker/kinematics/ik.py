@@ -1,35 +1,40 @@
-"""Whole-body inverse kinematics for walking: CoM, both soles, torso orientation, held posture, limits, couplings.
+"""Whole-body inverse kinematics for walking: CoM, both soles, torso orientation, held posture, limits,
+couplings.
 
-Each iteration linearises the tasks at q and solves the damped, weighted, box-constrained least-squares problem
+Each iteration linearises the tasks at q and solves the damped, weighted, box-constrained least-squares
+problem
 
     min_u   sum_i w_i |J_i M u - e_i|^2 + lambda |u|^2      s.t.   lb <= u_joint <= ub
-    lambda = lambda_0 + lambda_LM * sum_i w_i |e_i|^2        (Levenberg-Marquardt damping: vanishes at the solution)
+    lambda = lambda_0 + lambda_LM * sum_i w_i |e_i|^2        (Levenberg-Marquardt damping: vanishes at the
+    solution)
 
 then moves q <- integrate(q, M u). The tasks and their errors e_i (all world-frame differences, matched to the
 LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
 
 * CoM position: e = c* - c (3).
 * each sole pose: e = (p* - p, log3(R* R^T)) (6).
-* torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw (default: the mean yaw of the sole targets,
-  the only torso yaw a robot with a coupled hip-yaw joint, like the Nao, can hold whatever the feet do).
-* posture of the held joints (arms, head): by default (``posture_mode="fixed"``) they are not variables at all, their
-  servo targets are the held angles exactly, and the step problem shrinks to the base and the legs (18 variables on
-  a humanoid, instead of 38 on talos); with ``posture_mode="task"`` they are variables with the soft task
-  e = q*_j - q_j, free to help the CoM.
+* torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw (default: the mean yaw of the sole
+  targets, the only torso yaw a robot with a coupled hip-yaw joint, like the Nao, can hold whatever the feet
+  do).
+* posture of the held joints (arms, head): by default (``posture_mode="fixed"``) they are not variables at
+  all, their servo targets are the held angles exactly, and the step problem shrinks to the base and the legs
+  (18 variables on a humanoid, instead of 38 on talos); with ``posture_mode="task"`` they are variables with
+  the soft task e = q*_j - q_j, free to help the CoM.
 
 **Couplings** (pairs of joints that are one motor, e.g. the Nao's two HipYawPitch joints) are exact by
-construction: u holds one velocity per coupled group and M copies it to every joint of the group, so q_a == q_b
-bit for bit at every iterate.
+construction: u holds one velocity per coupled group and M copies it to every joint of the group, so q_a ==
+q_b bit for bit at every iterate.
 
-**Why a QP-in-disguise rather than plain DLS with clamping:** clamping after the step breaks the descent direction
-whenever a limit is active, and the iteration then stalls or chatters at the limit. The joint-limit (and
-trust-region) bounds are therefore constraints of the step problem. Bounds are rarely active in walking, so the
-unconstrained solution (one Cholesky solve) is used whenever it satisfies them; only otherwise the bounded QP is
-solved by DAQP (a dense active-set solver; with bounds only, it needs a handful of iterations). Both give the same
-step when no bound is active.
+**Why a QP-in-disguise rather than plain DLS with clamping:** clamping after the step breaks the descent
+direction whenever a limit is active, and the iteration then stalls or chatters at the limit. The joint-limit
+(and trust-region) bounds are therefore constraints of the step problem. Bounds are rarely active in walking,
+so the unconstrained solution (one Cholesky solve) is used whenever it satisfies them; only otherwise the
+bounded QP is solved by DAQP (a dense active-set solver; with bounds only, it needs a handful of iterations).
+Both give the same step when no bound is active.
 
-Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over a posture task (0.1). On a robot
-that can meet all tasks at once (the usual case) the weights do not change the solution, only the path to it.
+Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over a posture task (0.1). On a
+robot that can meet all tasks at once (the usual case) the weights do not change the solution, only the path
+to it.
 """
 
 from __future__ import annotations
@@ -69,7 +74,7 @@ class IKConfig:
     tolerance_orientation: float = 1e-6  # [rad] sole orientations
     limit_margin: float = 0.0  # [rad] kept free inside each joint limit
     max_joint_step: float = 0.5  # [rad] trust region of one iteration, per joint
-    extrapolate: bool = True  # warm start from the last two converged solutions extrapolated, not the last one
+    extrapolate: bool = True
 
     def __post_init__(self) -> None:
         if isinstance(self.posture, Mapping):
@@ -80,11 +85,18 @@ class IKConfig:
             check_range(f"IKConfig.{name}", getattr(self, name), 0.0)
         check_range("IKConfig.damping", self.damping, 0.0)
         check_range("IKConfig.lm_damping", self.lm_damping, 0.0)
-        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) \
-                or self.max_iterations < 1:
-            raise ConfigError(f"IKConfig.max_iterations = {self.max_iterations!r}; valid range is integers >= 1")
+        if (
+            isinstance(self.max_iterations, bool)
+            or not isinstance(self.max_iterations, int)
+            or self.max_iterations < 1
+        ):
+            raise ConfigError(
+                f"IKConfig.max_iterations = {self.max_iterations!r}; valid range is integers >= 1"
+            )
         check_range("IKConfig.tolerance_position", self.tolerance_position, 0.0, lo_open=True, unit="m")
-        check_range("IKConfig.tolerance_orientation", self.tolerance_orientation, 0.0, lo_open=True, unit="rad")
+        check_range(
+            "IKConfig.tolerance_orientation", self.tolerance_orientation, 0.0, lo_open=True, unit="rad"
+        )
         check_range("IKConfig.limit_margin", self.limit_margin, 0.0, unit="rad")
         check_range("IKConfig.max_joint_step", self.max_joint_step, 0.0, lo_open=True, unit="rad")
         for a, b in self.coupled_joints:
@@ -183,8 +195,10 @@ class WholeBodyIK:
         if config.posture_mode == "fixed":
             for i, v in posture:
                 if rep[i] in held_value and held_value[rep[i]] != v:
-                    raise ConfigError(f"IKConfig.posture holds coupled joints at different angles "
-                                      f"({robot.joint_names[i]} = {v:g} rad)")
+                    raise ConfigError(
+                        f"IKConfig.posture holds coupled joints at different angles "
+                        f"({robot.joint_names[i]} = {v:g} rad)"
+                    )
                 held_value[rep[i]] = v
         free = sorted({r for r in rep if r not in held_value})
         red_of_rep = {r: 6 + k for k, r in enumerate(free)}
@@ -216,8 +230,11 @@ class WholeBodyIK:
         # Buffers of the task stack: rows CoM (3), left sole (6), right sole (6), torso orientation (3).
         self._e = np.zeros(18)
         self._A = np.zeros((18, robot.model.nv))
-        self._row_scale = np.sqrt(np.repeat(
-            [config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3]))
+        self._row_scale = np.sqrt(
+            np.repeat(
+                [config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3]
+            )
+        )
         self._H_posture = np.zeros((self.n_reduced, self.n_reduced))
         np.add.at(self._H_posture, (self._posture_red, self._posture_red), config.weight_posture)
         self._diag = np.diag_indices(self.n_reduced)
@@ -265,7 +282,7 @@ class WholeBodyIK:
     # ------------------------------------------------------------------------------------------- solving
 
     def _residuals(self, goal: tuple[np.ndarray, ...], with_jacobians: bool):
-        """Task errors at the current iterate and, if asked, the normal equations (H, g) of the step problem."""
+        """Task errors at the current iterate and, if asked, the normal equations (H, g) of the step."""
         rb, d = self.robot, self.robot.data
         rb.update(self._q, jacobians=with_jacobians)
         c, pl, Rl, pr, Rr, Rt = goal
@@ -315,9 +332,9 @@ class WholeBodyIK:
         return lb, ub
 
     def solve_step(self, H: np.ndarray, g: np.ndarray, cost: float) -> tuple[np.ndarray, bool]:
-        """The reduced step from the normal equations H u = g of the weighted tasks; True if a bound was active.
+        """The reduced step from the normal equations H u = g of the weighted tasks; True if a bound binds.
 
-        ``cost`` is the weighted squared error sum_i w_i |e_i|^2, which scales the Levenberg-Marquardt damping.
+        ``cost`` is the weighted squared error sum_i w_i |e_i|^2; it scales the Levenberg-Marquardt damping.
         """
         cfg = self.config
         H[self._diag] += cfg.damping + cfg.lm_damping * cost
@@ -343,24 +360,32 @@ class WholeBodyIK:
         iters = self.config.max_iterations if max_iterations is None else max_iterations
         if isinstance(iters, bool) or not isinstance(iters, int) or iters < 0:
             raise ConfigError(f"max_iterations = {iters!r}; valid range is integers >= 0")
-        goal = (np.asarray(target.com, dtype=float), target.left_sole.translation, target.left_sole.rotation,
-                target.right_sole.translation, target.right_sole.rotation, target.torso())
+        goal = (
+            np.asarray(target.com, dtype=float),
+            target.left_sole.translation,
+            target.left_sole.rotation,
+            target.right_sole.translation,
+            target.right_sole.rotation,
+            target.torso(),
+        )
         model = self.robot.model
         if self.config.extrapolate and len(self._history) == 2:
-            # Targets move smoothly tick to tick: start from the solution extrapolated at constant velocity, whose
-            # error is second order in the tick length, instead of the last solution, whose error is first order.
-            # Only converged solutions enter the history, so the extrapolated motion is the targets' motion, not
-            # the iteration's progress towards them.
-            q = pin.integrate(model, self._history[1], pin.difference(model, self._history[0], self._history[1]))
+            # Targets move smoothly tick to tick: start from the solution extrapolated at constant velocity,
+            # whose error is second order in the tick length, instead of the last solution, whose error is
+            # first order. Only converged solutions enter the history, so the extrapolated motion is the
+            # targets' motion, not the iteration's progress towards them.
+            q = pin.integrate(
+                model, self._history[1], pin.difference(model, self._history[0], self._history[1])
+            )
             self._project(q[7:])
             self._q = q
         taken = constrained = 0
         while True:
             last = taken >= iters
             e, e_p, normal, cost = self._residuals(goal, with_jacobians=not last)
-            if last or self._converged(e):
+            if last or normal is None or self._converged(e):
                 break
-            u, active = self.solve_step(*normal, cost)
+            u, active = self.solve_step(normal[0], normal[1], cost)
             constrained += active
             q = pin.integrate(model, self._q, self.expand(u))
             # Exact by construction; re-imposed so that rounding in integrate can never split a group, and the
@@ -378,11 +403,18 @@ class WholeBodyIK:
         near = np.flatnonzero((joints - rb.lower_limits < 1e-9) | (rb.upper_limits - joints < 1e-9))
         n = _block_norms(e)
         report = IKReport(
-            iterations=taken, converged=self._converged(e), com_error=n[0],
-            left_position_error=n[1], left_orientation_error=n[2],
-            right_position_error=n[3], right_orientation_error=n[4], torso_error=n[5],
-            posture_error=float(np.max(np.abs(e_p))) if len(e_p) else 0.0, constrained_steps=constrained,
-            at_limits=tuple(rb.joint_names[i] for i in near))
+            iterations=taken,
+            converged=self._converged(e),
+            com_error=n[0],
+            left_position_error=n[1],
+            left_orientation_error=n[2],
+            right_position_error=n[3],
+            right_orientation_error=n[4],
+            torso_error=n[5],
+            posture_error=float(np.max(np.abs(e_p))) if len(e_p) else 0.0,
+            constrained_steps=constrained,
+            at_limits=tuple(rb.joint_names[i] for i in near),
+        )
         return IKResult(self._q.copy(), rb.joint_names, joints, report)
 
 

@@ -1,12 +1,14 @@
 """A robot-agnostic Pinocchio wrapper for floating-base humanoids.
 
-Conventions (Pinocchio's): the configuration is q = (p_world_base (3), quat_world_base (x, y, z, w), joint angles in
-model order); the velocity is v = (base linear velocity, base angular velocity) in the *base* frame followed by the
-joint rates. Every non-root joint must have one degree of freedom (revolute or prismatic with limits), which is
-what humanoid URDFs and MJCFs use; joint angles then sit at q[7:] in model order and their rates at v[6:].
+Conventions (Pinocchio's): the configuration is q = (p_world_base (3), quat_world_base (x, y, z, w), joint
+angles in model order); the velocity is v = (base linear velocity, base angular velocity) in the *base* frame
+followed by the joint rates. Every non-root joint must have one degree of freedom (revolute or prismatic with
+limits), which is what humanoid URDFs and MJCFs use; joint angles then sit at q[7:] in model order and their
+rates at v[6:].
 
-Frame Jacobians are given in ``LOCAL_WORLD_ALIGNED`` form: the rows map v to (linear velocity of the frame origin,
-angular velocity), both expressed in the world frame, the form whose errors are plain world-frame differences.
+Frame Jacobians are given in ``LOCAL_WORLD_ALIGNED`` form: the rows map v to (linear velocity of the frame
+origin, angular velocity), both expressed in the world frame, the form whose errors are plain world-frame
+differences.
 
 Building (:meth:`RobotKinematics.__init__`) checks the model; running is :meth:`update` (one forward pass with
 joint Jacobians, frame placements and the CoM) followed by cheap queries of that pass.
@@ -39,12 +41,16 @@ class RobotKinematics:
     def __init__(self, model: pin.Model) -> None:
         if model.njoints < 2 or model.joints[1].shortname() != "JointModelFreeFlyer":
             root = model.joints[1].shortname() if model.njoints > 1 else "none"
-            raise ModelError(f"RobotKinematics needs a free-flyer root joint (build the model with "
-                             f"pin.JointModelFreeFlyer()); joint 1 is {root}")
+            raise ModelError(
+                f"RobotKinematics needs a free-flyer root joint (build the model with "
+                f"pin.JointModelFreeFlyer()); joint 1 is {root}"
+            )
         for j in range(2, model.njoints):
             if model.nqs[j] != 1 or model.nvs[j] != 1:
-                raise ModelError(f"joint {model.names[j]!r} has nq = {model.nqs[j]}, nv = {model.nvs[j]}; "
-                                 f"RobotKinematics supports one-degree-of-freedom joints only")
+                raise ModelError(
+                    f"joint {model.names[j]!r} has nq = {model.nqs[j]}, nv = {model.nvs[j]}; "
+                    f"RobotKinematics supports one-degree-of-freedom joints only"
+                )
         self.model = model
         self.data = model.createData()
         self.joint_names: tuple[str, ...] = tuple(model.names[j] for j in range(2, model.njoints))
@@ -53,7 +59,8 @@ class RobotKinematics:
         self.mass = float(sum(inertia.mass for inertia in model.inertias))
         self.lower_limits = np.array(model.lowerPositionLimit[7:], dtype=float)
         self.upper_limits = np.array(model.upperPositionLimit[7:], dtype=float)
-        self._q = None
+        self._q: np.ndarray | None = None
+        self._jacobians = False
 
     @classmethod
     def from_urdf(cls, path: str | os.PathLike[str]) -> RobotKinematics:
@@ -85,11 +92,15 @@ class RobotKinematics:
         except (KeyError, TypeError):
             raise ConfigError(f"unknown joint {name!r}; valid joints: {_list(self.joint_names)}") from None
 
-    # ------------------------------------------------------------------------------------------- configurations
+    # -------------------------------------------------------------------------------------------
+    # configurations
 
-    def configuration(self, joints: np.ndarray | Mapping[str, float] | None = None,
-                      p_world_base: Sequence[float] = (0.0, 0.0, 0.0),
-                      R_world_base: np.ndarray | None = None) -> np.ndarray:
+    def configuration(
+        self,
+        joints: np.ndarray | Mapping[str, float] | None = None,
+        p_world_base: Sequence[float] = (0.0, 0.0, 0.0),
+        R_world_base: np.ndarray | None = None,
+    ) -> np.ndarray:
         """A full configuration from the base pose and joint angles (array in :attr:`joint_names` order, or a
         mapping name -> angle whose missing joints are zero)."""
         q = pin.neutral(self.model)
@@ -102,8 +113,10 @@ class RobotKinematics:
         elif joints is not None:
             arr = np.asarray(joints, dtype=float)
             if arr.shape != (self.n_joints,):
-                raise ConfigError(f"joint vector has shape {arr.shape}; expected ({self.n_joints},) in the order "
-                                  f"of RobotKinematics.joint_names")
+                raise ConfigError(
+                    f"joint vector has shape {arr.shape}; expected ({self.n_joints},) in the order "
+                    f"of RobotKinematics.joint_names"
+                )
             q[7:] = arr
         return q
 
@@ -122,7 +135,9 @@ class RobotKinematics:
         m, d = self.model, self.data
         if jacobians:
             pin.computeJointJacobians(m, d, q)
-            pin.jacobianCenterOfMass(m, d, False)  # uses the joint Jacobians just computed; also sets d.com[0]
+            pin.jacobianCenterOfMass(
+                m, d, False
+            )  # uses the joint Jacobians just computed; also sets d.com[0]
         else:
             pin.forwardKinematics(m, d, q)
             pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)  # from the kinematics just computed
@@ -132,8 +147,9 @@ class RobotKinematics:
 
     def _need(self, jacobians: bool = False) -> None:
         if self._q is None or (jacobians and not self._jacobians):
-            raise ConfigError("call RobotKinematics.update(q) first" +
-                              (" with jacobians=True" if jacobians else ""))
+            raise ConfigError(
+                "call RobotKinematics.update(q) first" + (" with jacobians=True" if jacobians else "")
+            )
 
     def com(self) -> np.ndarray:
         """[m] CoM in the world at the last update."""
