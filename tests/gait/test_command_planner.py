@@ -149,8 +149,9 @@ def test_forward_walk_starts_with_a_half_stride_and_stops_side_by_side():
     assert wp.n_walking_steps == 6 and len(plan) == 2 + 6 + 1
     # standing feet, then the first support (right: the left foot swings first by default)
     assert [s.side for s in plan[:3]] == ["left", "right", "left"]
-    assert plan[0].t_begin == plan[0].t_end == 0.0
-    assert plan[1].double_support == pytest.approx(1.0) and plan[1].t_end == pytest.approx(1.8)
+    # footstep 0 stands for one step duration (default standing_time), then the start double support
+    assert (plan[0].t_begin, plan[0].t_end, plan[0].double_support) == (0.0, 1.0, 1.0)
+    assert plan[1].double_support == pytest.approx(1.0) and plan[1].t_end == pytest.approx(2.8)
     xs = [s.x for s in plan]
     # every walking footstep lands v T ahead of the other foot; the first moves its foot by v T (half a
     # stride), later ones by 2 v T
@@ -248,7 +249,7 @@ def test_duration_mode_fits_the_longest_walk():
     n = len(plan) - 3
     assert plan_walk(cmd, n_steps=n + 1, t_start=0.5).t_final > 10.5
     with pytest.raises(
-        ConfigError, match=r"duration = 1.0 s is too short for one step; valid range is >= 3.8 s"
+        ConfigError, match=r"duration = 1.0 s is too short for one step; valid range is >= 4.8 s"
     ):
         plan_walk(cmd, duration=1.0)
     with pytest.raises(ConfigError, match="exactly one of n_steps"):
@@ -274,6 +275,22 @@ def test_standing_feet_are_respected_and_a_turned_start_walks_along_its_heading(
     assert all(st.yaw == pytest.approx(yaw) for st in plan)
 
 
+def test_standing_time_delays_the_walk_and_keeps_footstep_zero_swing_free():
+    cmd = WalkCommand(speed_x=0.05, step_duration=1.0, double_support=0.2)
+    plain = FootstepPlanner(standing_time=0.0).plan(cmd, n_steps=3).footsteps
+    assert plain[0].t_begin == plain[0].t_end == 0.0
+    waiting = FootstepPlanner(standing_time=0.5, start_double_support=0.3).plan(cmd, n_steps=3).footsteps
+    s0, s1 = waiting[0], waiting[1]
+    assert (s0.t_begin, s0.t_end, s0.double_support) == (0.0, 0.5, 0.5)
+    assert (s1.t_begin, s1.double_support) == (0.5, pytest.approx(0.3))
+    assert s1.t_end == pytest.approx(0.5 + 0.3 + 0.8)
+    assert [s.side for s in waiting] == [s.side for s in plain]
+    assert np.allclose([(s.x, s.y) for s in waiting], [(s.x, s.y) for s in plain], atol=1e-15)
+    assert swing_phases(waiting)[0].index == 2 and phase_at(waiting, 0.25).swing is None
+    with pytest.raises(ConfigError, match=r"standing_time = -1 s is out of range"):
+        FootstepPlanner(standing_time=-1)
+
+
 def test_gait_phases_name_the_swinging_foot():
     plan = plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0, double_support=0.2), n_steps=3)
     swings = swing_phases(plan)
@@ -285,12 +302,14 @@ def test_gait_phases_name_the_swinging_foot():
         assert sw.t_touchdown == pytest.approx(plan[sw.index].t_begin)
     ph = phase_at(plan, -1.0)
     assert ph.double_support and ph.swing is None and ph.left is plan[0] and ph.right is plan[1]
-    ph = phase_at(plan, 0.5)  # start double support on the right foot
+    ph = phase_at(plan, 0.5)  # standing (footstep 0)
+    assert ph.double_support and ph.index == 0 and ph.swing is None
+    ph = phase_at(plan, 1.5)  # start double support on the right foot
     assert ph.double_support and ph.index == 1
-    ph = phase_at(plan, 1.5)  # first single support: right supports, left swings from plan[0] to plan[2]
+    ph = phase_at(plan, 2.5)  # first single support: right supports, left swings from plan[0] to plan[2]
     assert ph.support == "right" and ph.swing.side == "left" and ph.swing.index == 2
-    assert ph.left is plan[0] and ph.swing.progress(1.5) == pytest.approx(0.5 / 0.8)
-    ph = phase_at(plan, 1.85)  # double support onto the left foot, which has landed
+    assert ph.left is plan[0] and ph.swing.progress(2.5) == pytest.approx(0.5 / 0.8)
+    ph = phase_at(plan, 2.85)  # double support onto the left foot, which has landed
     assert ph.double_support and ph.left is plan[2]
     ph = phase_at(plan, plan.t_final + 1.0)
     assert ph.double_support and {ph.left, ph.right} == {plan[-1], plan[-2]}

@@ -3,8 +3,8 @@
 The plan has three parts, in the timing convention of :mod:`walker.gait.footsteps`:
 
 * **Start from standing.** Footsteps 0 and 1 are the standing feet. Footstep 0 (the foot that swings first)
-  has zero length; footstep 1 (the first support foot) begins with the *start double support*, during which
-  the ZMP moves from the midpoint of the standing feet onto it, followed by the first single support.
+  lasts ``standing_time``, all double support; footstep 1 (the first support foot) begins with the *start
+  double support*, during which the ZMP moves onto it, followed by the first single support.
 * **Walking.** Walking footstep k lands at t_k and is the support for one ``step_duration`` (a double support
   share then single support). It is placed around the body path B(t) (:mod:`walker.gait.body_path`, the
   integral of the commanded twist, starting to move one step before the first touch-down so that the first
@@ -135,11 +135,24 @@ class FootstepPlanner:
             duration of the first command.
         final_double_support: [s] length of the final transfer to standing; default one step duration of the
             last command.
+        standing_time: [s] support time of footstep 0 (all double support, nothing swings); default the start
+            double support, 0 for a zero-length footstep 0. What the ZMP does meanwhile is the reference
+            generator's choice: :func:`walker.lipm.reference.zmp_waypoints` treats footstep 0 as a support and
+            moves the ZMP from the midpoint onto the first-swing foot (the anticipatory shift of human gait
+            initiation) before the start double support moves it onto the support foot; a generator that holds
+            the midpoint while standing sees a pause. With a zero-length footstep 0, zmp_waypoints would jump
+            to footstep 0 at t_start, so keep standing_time > 0 with it.
     """
 
     def __init__(
-        self, start_double_support: float | None = None, final_double_support: float | None = None
+        self,
+        start_double_support: float | None = None,
+        final_double_support: float | None = None,
+        standing_time: float | None = None,
     ) -> None:
+        if standing_time is not None:
+            check_range("standing_time", standing_time, 0.0, unit="s")
+        self.standing_time = standing_time
         if start_double_support is not None:
             check_range("start_double_support", start_double_support, 0.0, lo_open=True, unit="s")
         if final_double_support is not None:
@@ -192,9 +205,10 @@ class FootstepPlanner:
         pose = {"left": left_pose, "right": right_pose}
 
         start_ds = cmd0.step_duration if self.start_double_support is None else self.start_double_support
-        stand_swing = Footstep(side0, *pose[side0], t_start, t_start, 0.0)
-        t_land = t_start + start_ds + cmd0.single_support_time
-        stand_support = Footstep(other_side(side0), *pose[other_side(side0)], t_start, t_land, start_ds)
+        t_shift = t_start + (start_ds if self.standing_time is None else self.standing_time)
+        stand_swing = Footstep(side0, *pose[side0], t_start, t_shift, t_shift - t_start)
+        t_land = t_shift + start_ds + cmd0.single_support_time
+        stand_support = Footstep(other_side(side0), *pose[other_side(side0)], t_shift, t_land, start_ds)
         (lx, ly, lth), (rx, ry, rth) = left_pose, right_pose
         yaw_mid = lth + 0.5 * wrap_angle(rth - lth)
         body_start = (0.5 * (lx + rx), 0.5 * (ly + ry), yaw_mid)
