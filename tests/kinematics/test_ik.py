@@ -208,14 +208,26 @@ def test_unconstrained_fast_path_equals_the_bounded_qp_and_the_qp_is_optimal(tal
     assert np.all(grad[at_lb] >= -1e-8) and np.all(grad[at_ub] <= 1e-8)
 
 
-def test_default_torso_yaw_is_the_mean_of_the_sole_yaws():
+def test_torso_targets_full_orientation_yaw_only_or_upright_with_free_yaw(talos):
     from walker.kinematics import sole_placement
 
     t = IKTarget(
         com=np.zeros(3), left_sole=sole_placement(0, 0.1, 0, 3.0), right_sole=sole_placement(0, 0, 0, -3.0)
     )
-    assert np.allclose(t.torso(), upright(np.pi))
+    assert t.torso() is None  # upright, yaw free
     assert np.allclose(IKTarget(np.zeros(3), t.left_sole, t.right_sole, torso_yaw=0.2).torso(), upright(0.2))
+    # on talos (independent hip yaws) a prescribed torso yaw is met exactly; left free it stays where it was
+    rb = talos.kinematics
+    base = target_of(talos, talos.q_stand)
+    for yaw in (0.15, None):
+        target = IKTarget(base.com, base.left_sole, base.right_sole, torso_yaw=yaw)
+        ik = WholeBodyIK(rb, config_for(talos), talos.q_stand)
+        res = ik.solve(target, max_iterations=10)
+        rb.update(res.q, jacobians=False)
+        R = rb.placement(talos.torso).rotation
+        assert res.report.converged and res.report.torso_error < 1e-8
+        assert np.arctan2(R[1, 0], R[0, 0]) == pytest.approx(0.0 if yaw is None else yaw, abs=1e-8)
+        assert np.allclose(R[:, 2], [0, 0, 1], atol=1e-8)  # upright
 
 
 def test_config_errors_name_the_bad_field(talos):

@@ -13,9 +13,10 @@ LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
 
 * CoM position: e = c* - c (3).
 * each sole pose: e = (p* - p, log3(R* R^T)) (6).
-* torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw (default: the mean yaw of the sole
-  targets, the only torso yaw a robot with a coupled hip-yaw joint, like the Nao, can hold whatever the feet
-  do).
+* torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw; or, by default, *upright with its
+  yaw free*: R* = upright(current torso yaw) and the yaw row weighted zero, so only roll and pitch are held.
+  A robot with a coupled hip-yaw joint (the Nao) has one degree of freedom fewer than these tasks: it cannot
+  choose its torso yaw once both soles are placed, so a prescribed yaw would fight the soles.
 * posture of the held joints (arms, head): by default (``posture_mode="fixed"``) they are not variables at
   all, their servo targets are the held angles exactly, and the step problem shrinks to the base and the legs
   (18 variables on a humanoid, instead of 38 on talos); with ``posture_mode="task"`` they are variables with
@@ -127,16 +128,16 @@ class IKTarget:
     com: np.ndarray  # [m] (3,)
     left_sole: pin.SE3
     right_sole: pin.SE3
-    torso_rotation: np.ndarray | None = None  # (3, 3); default upright(torso_yaw)
-    torso_yaw: float | None = None  # [rad]; default the mean yaw of the two sole targets
+    torso_rotation: np.ndarray | None = None  # (3, 3) full torso orientation
+    torso_yaw: float | None = None  # [rad] upright with this yaw; neither given: upright, yaw free
 
-    def torso(self) -> np.ndarray:
+    def torso(self) -> np.ndarray | None:
+        """The torso orientation target, or None for "upright, yaw free"."""
         if self.torso_rotation is not None:
             return np.asarray(self.torso_rotation, dtype=float)
         if self.torso_yaw is not None:
             return upright(self.torso_yaw)
-        yl, yr = _yaw_of(self.left_sole.rotation), _yaw_of(self.right_sole.rotation)
-        return upright(yl + 0.5 * math.remainder(yr - yl, 2.0 * math.pi))
+        return None
 
 
 @dataclass(frozen=True)
@@ -144,7 +145,7 @@ class IKReport:
     """How far the returned configuration is from the targets (errors after the last iteration)."""
 
     iterations: int  # steps taken in this call
-    converged: bool  # CoM and sole errors within the tolerances
+    converged: bool  # CoM, sole and torso errors within the tolerances
     com_error: float  # [m] |c* - c|
     left_position_error: float  # [m]
     left_orientation_error: float  # [rad]
@@ -235,6 +236,8 @@ class WholeBodyIK:
                 [config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3]
             )
         )
+        self._row_scale_yaw_free = self._row_scale.copy()
+        self._row_scale_yaw_free[17] = 0.0  # world-z row of the torso orientation error
         self._H_posture = np.zeros((self.n_reduced, self.n_reduced))
         np.add.at(self._H_posture, (self._posture_red, self._posture_red), config.weight_posture)
         self._diag = np.diag_indices(self.n_reduced)
@@ -281,8 +284,16 @@ class WholeBodyIK:
 
     # ------------------------------------------------------------------------------------------- solving
 
-    def _residuals(self, goal: tuple[np.ndarray, ...], with_jacobians: bool):
+    def _residuals(self, goal: tuple, with_jacobians: bool):
         """Task errors at the current iterate and, if asked, the normal equations (H, g) of the step."""
+        e, e_p = self._errors(goal, with_jacobians)
+        if not with_jacobians:
+            return e, e_p, None, None
+        H, g, cost = self._normal_equations(goal, e, e_p)
+        return e, e_p, (H, g), cost
+
+    def _errors(self, goal: tuple, with_jacobians: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The 18 task errors and the posture errors at the current iterate (after a kinematics update)."""
         rb, d = self.robot, self.robot.data
         rb.update(self._q, jacobians=with_jacobians)
         c, pl, Rl, pr, Rr, Rt = goal
@@ -293,18 +304,29 @@ class WholeBodyIK:
         e[6:9] = pin.log3(Rl @ Ml.rotation.T)
         e[9:12] = pr - Mr.translation
         e[12:15] = pin.log3(Rr @ Mr.rotation.T)
-        e[15:18] = pin.log3(Rt @ d.oMf[self._fid_t].rotation.T)
-        e_p = self._posture_target - self._q[self._posture_q]
-        if not with_jacobians:
-            return e.copy(), e_p, None, None
+        R_torso = d.oMf[self._fid_t].rotation
+        if Rt is None:  # upright with the current yaw; the yaw row has zero weight
+            e[15:18] = pin.log3(upright(_yaw_of(R_torso)) @ R_torso.T)
+        else:
+            e[15:18] = pin.log3(Rt @ R_torso.T)
+        return e.copy(), self._posture_target - self._q[self._posture_q]
+
+    def _normal_equations(
+        self, goal: tuple, e: np.ndarray, e_p: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """H = A^T A, g = A^T b of the weighted step problem, and the weighted squared error (needs the
+        Jacobians of the last update)."""
+        rb, d = self.robot, self.robot.data
+        Rt = goal[5]
         A = self._A
         A[0:3] = d.Jcom
         A[3:9] = pin.getFrameJacobian(rb.model, d, self._fid_l, pin.LOCAL_WORLD_ALIGNED)
         A[9:15] = pin.getFrameJacobian(rb.model, d, self._fid_r, pin.LOCAL_WORLD_ALIGNED)
         A[15:18] = pin.getFrameJacobian(rb.model, d, self._fid_t, pin.LOCAL_WORLD_ALIGNED)[3:]
         Ar = self.reduce(A)
-        Ar *= self._row_scale[:, None]
-        b = e * self._row_scale
+        scale = self._row_scale if Rt is not None else self._row_scale_yaw_free
+        Ar *= scale[:, None]
+        b = e * scale
         H = Ar.T @ Ar
         g = Ar.T @ b
         cost = float(b @ b)
@@ -314,13 +336,13 @@ class WholeBodyIK:
             H += self._H_posture
             np.add.at(g, self._posture_red, wp * e_task)
             cost += wp * float(e_task @ e_task)
-        return e.copy(), e_p, (H, g), cost
+        return H, g, cost
 
     def _converged(self, e: np.ndarray) -> bool:
-        """CoM and sole errors within the tolerances (e: the 18 task errors, in blocks of 3)."""
+        """CoM, sole and torso errors within the tolerances (e: the 18 task errors, in blocks of 3)."""
         n = _block_norms(e)
         tp, tr = self.config.tolerance_position, self.config.tolerance_orientation
-        return n[0] < tp and n[1] < tp and n[3] < tp and n[2] < tr and n[4] < tr
+        return n[0] < tp and n[1] < tp and n[3] < tp and n[2] < tr and n[4] < tr and n[5] < tr
 
     def step_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the reduced step u at the current iterate (base unbounded)."""
@@ -382,10 +404,11 @@ class WholeBodyIK:
         taken = constrained = 0
         while True:
             last = taken >= iters
-            e, e_p, normal, cost = self._residuals(goal, with_jacobians=not last)
-            if last or normal is None or self._converged(e):
+            e, e_p = self._errors(goal, with_jacobians=not last)
+            if last or self._converged(e):
                 break
-            u, active = self.solve_step(normal[0], normal[1], cost)
+            H, g, cost = self._normal_equations(goal, e, e_p)
+            u, active = self.solve_step(H, g, cost)
             constrained += active
             q = pin.integrate(model, self._q, self.expand(u))
             # Exact by construction; re-imposed so that rounding in integrate can never split a group, and the
