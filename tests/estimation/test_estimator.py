@@ -243,3 +243,27 @@ def test_configuration_errors_name_what_is_wrong(talos):
         EstimatorConfig(frames(ex), support_hysteresis=0.5)
     with pytest.raises(ConfigError, match="cannot be normalised"):
         quat_wxyz_to_matrix([0, 0, 0, 0])
+
+
+def test_floating_base_returns_world_points_on_the_feet_and_elsewhere(talos):
+    from walker.estimation import FloatingBaseEstimator
+
+    ex, rb = talos
+    q = true_configuration(ex, rb, np.random.default_rng(8))
+    names = ("left_fsr_FL", "imu_link", "right_fsr_RR", "torso_2_link", "left_fsr_RR")
+    rb.update(q, jacobians=False)
+    truth = np.array([rb.placement(n).translation for n in names])
+    p_r = rb.placement(ex.right_sole).translation
+    R_imu = rb.placement("imu_mounted").rotation
+    quat = pin.Quaternion(R_imu)
+    fb = FloatingBaseEstimator(rb, "imu_mounted", ex.left_sole, ex.right_sole, points=names)
+    base, soles, pts = fb.update(q[7:], [quat.w, quat.x, quat.y, quat.z], "right", p_r)
+    assert np.max(np.abs(pts - truth)) < 1e-9
+    assert np.max(np.abs(base.q[:3] - q[:3])) < 1e-9
+    assert np.allclose(soles["left"], world_placement(rb, q, ex.left_sole), atol=1e-9)
+    assert np.allclose(base.to_world(np.zeros(3)), q[:3], atol=1e-9)
+
+
+def world_placement(rb, q, frame):
+    rb.update(q, jacobians=False)
+    return rb.placement(frame).homogeneous

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from walker.errors import ConfigError, check_finite
+from walker.errors import ConfigError
 from walker.gait.footsteps import Side
 from walker.kinematics.robot import RobotKinematics
 
@@ -94,8 +94,26 @@ class FloatingBaseEstimator:
         self.robot = robot
         self._imu = robot.frame_id(imu_frame)
         self._sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
-        self._points = np.array([robot.frame_id(p) for p in points], dtype=int)
         self.point_names = tuple(points)
+        # Points on a sole's body (FSRs) are rigid in that sole frame: keep their offsets, so that their world
+        # positions are one matrix product per foot; any other point is looked up frame by frame.
+        frames = robot.model.frames
+        self._rigid: list[tuple[str, np.ndarray, np.ndarray]] = []  # (side, point rows, offsets (n, 3))
+        loose = []
+        for side, sid in self._sole.items():
+            sole = frames[sid]
+            rows = [
+                i for i, p in enumerate(points) if frames[robot.frame_id(p)].parentJoint == sole.parentJoint
+            ]
+            offsets = [
+                sole.placement.actInv(frames[robot.frame_id(points[i])].placement.translation) for i in rows
+            ]
+            if rows:
+                self._rigid.append((side, np.array(rows), np.array(offsets)))
+        taken = {int(i) for _, rows_, _ in self._rigid for i in rows_}
+        loose = [i for i in range(len(points)) if i not in taken]
+        self._loose_rows = np.array(loose, dtype=int)
+        self._loose_ids = [robot.frame_id(points[i]) for i in loose]
         self._q = robot.configuration()  # base at the origin, identity orientation
 
     def update(
@@ -120,7 +138,6 @@ class FloatingBaseEstimator:
         if support not in self._sole:
             raise ConfigError(f"support = {support!r}; valid choices: 'left', 'right'")
         p_sole = np.asarray(p_world_sole, dtype=float)
-        check_finite("p_world_sole", p_sole)
         q = self._q
         q[7:] = joints
         rb, d = self.robot, self.robot.data
@@ -131,12 +148,19 @@ class FloatingBaseEstimator:
         com = p_base + R @ d.com[0]
         soles = {}
         for side, fid in self._sole.items():
-            T = np.eye(4)
-            T[:3, :3] = R @ d.oMf[fid].rotation
-            T[:3, 3] = p_base + R @ d.oMf[fid].translation
+            M = d.oMf[fid]
+            T = np.empty((4, 4))
+            T[:3, :3] = R @ M.rotation
+            T[:3, 3] = p_base + R @ M.translation
+            T[3] = (0.0, 0.0, 0.0, 1.0)
             soles[side] = T
-        pts = np.array([d.oMf[int(f)].translation for f in self._points]).reshape(-1, 3)
-        pts = p_base + pts @ R.T
+        pts = np.empty((len(self.point_names), 3))
+        for side, rows, offsets in self._rigid:
+            T = soles[side]
+            pts[rows] = T[:3, 3] + offsets @ T[:3, :3].T
+        if self._loose_ids:
+            local = np.array([d.oMf[f].translation for f in self._loose_ids])
+            pts[self._loose_rows] = p_base + local @ R.T
         q_full = q.copy()
         q_full[:3] = p_base
         q_full[3:7] = pin.Quaternion(R).coeffs()

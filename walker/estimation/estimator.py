@@ -163,8 +163,8 @@ class StateEstimator:
     def update(self, record: SensorRecord, p_world_support: Sequence[float] | None = None) -> Estimate:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor."""
         joints = self._joints(record)
-        f_l = np.clip(np.asarray(record.fsr_left, dtype=float), 0.0, None)
-        f_r = np.clip(np.asarray(record.fsr_right, dtype=float), 0.0, None)
+        f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
+        f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
         support, changed = self._tracker.update(float(f_l.sum()), float(f_r.sum()))
         if changed and p_world_support is None and previous is not None:

@@ -51,7 +51,7 @@ class ZMPMeasurement:
 
 
 def _foot(forces: np.ndarray, points: np.ndarray, min_force: float) -> tuple[FootPressure, np.ndarray]:
-    f = np.clip(np.asarray(forces, dtype=float), 0.0, None)
+    f = np.maximum(np.asarray(forces, dtype=float), 0.0)
     if f.shape != (points.shape[0],):
         raise ConfigError(f"got {f.size} FSR readings for {points.shape[0]} FSR positions")
     F = float(f.sum())
