@@ -3,14 +3,14 @@
 A humanoid's base pose is not measured. It is rebuilt from three things the robot does know:
 
 * the joint angles (encoders), which give every frame relative to the base: ``base_T_frame(q_joints)``;
-* the IMU orientation ``R_world_imu`` (torso attitude), which fixes the base orientation through the IMU's mounting,
-  ``R_world_base = R_world_imu base_R_imu^T``;
-* the support sole's world position ``p_world_sole`` (where the foot was planned, or where it touched down), which
-  fixes the base position: ``p_world_base = p_world_sole - R_world_base base_p_sole``.
+* the IMU orientation ``R_world_imu`` (torso attitude), which fixes the base orientation through the IMU's
+  mounting, ``R_world_base = R_world_imu base_R_imu^T``;
+* the support sole's world position ``p_world_sole`` (where the foot was planned, or where it touched down),
+  which fixes the base position: ``p_world_base = p_world_sole - R_world_base base_p_sole``.
 
-Then every world position is ``p_world_x = p_world_base + R_world_base base_p_x``; in particular the measured CoM
-``c = p_world_base + R_world_base base_c(q_joints)``. One forward pass with the base at the origin gives all of it,
-so the reconstruction costs a single kinematics update.
+Then every world position is ``p_world_x = p_world_base + R_world_base base_p_x``; in particular the measured
+CoM ``c = p_world_base + R_world_base base_c(q_joints)``. One forward pass with the base at the origin gives
+all of it, so the reconstruction costs a single kinematics update.
 """
 
 from __future__ import annotations
@@ -21,13 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from walker.errors import ConfigError, check_finite
+from walker.errors import ConfigError
 from walker.gait.footsteps import Side
 from walker.kinematics.robot import RobotKinematics
 
 
-def quat_wxyz_to_matrix(quat_wxyz: Sequence[float]) -> np.ndarray:
-    """Rotation matrix of a (w, x, y, z) quaternion (the convention of :class:`walker.interfaces.SensorRecord`)."""
+def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Rotation matrix of a (w, x, y, z) quaternion (the convention of
+    :class:`walker.interfaces.SensorRecord`)."""
     q = np.asarray(quat_wxyz, dtype=float)
     if q.shape != (4,):
         raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got shape {q.shape}")
@@ -39,14 +40,16 @@ def quat_wxyz_to_matrix(quat_wxyz: Sequence[float]) -> np.ndarray:
 
 
 class JointMap:
-    """Maps a sensor record's joint order onto a robot's (missing joints are an error, extra ones are ignored)."""
+    """Maps a sensor record's joint order onto a robot's (missing joints: an error; extra ones: ignored)."""
 
     def __init__(self, robot: RobotKinematics, names: Sequence[str]) -> None:
         names = tuple(names)
         index = {n: i for i, n in enumerate(names)}
         missing = [j for j in robot.joint_names if j not in index]
         if missing:
-            raise ConfigError(f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}")
+            raise ConfigError(
+                f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}"
+            )
         self.names = names
         self.take = np.array([index[j] for j in robot.joint_names], dtype=int)
 
@@ -80,17 +83,46 @@ class FloatingBaseEstimator:
         points: names of further frames whose world positions every update should return (e.g. FSRs).
     """
 
-    def __init__(self, robot: RobotKinematics, imu_frame: str, left_sole: str, right_sole: str,
-                 points: Sequence[str] = ()) -> None:
+    def __init__(
+        self,
+        robot: RobotKinematics,
+        imu_frame: str,
+        left_sole: str,
+        right_sole: str,
+        points: Sequence[str] = (),
+    ) -> None:
         self.robot = robot
         self._imu = robot.frame_id(imu_frame)
         self._sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
-        self._points = np.array([robot.frame_id(p) for p in points], dtype=int)
         self.point_names = tuple(points)
+        # Points on a sole's body (FSRs) are rigid in that sole frame: keep their offsets, so that their world
+        # positions are one matrix product per foot; any other point is looked up frame by frame.
+        frames = robot.model.frames
+        self._rigid: list[tuple[str, np.ndarray, np.ndarray]] = []  # (side, point rows, offsets (n, 3))
+        loose = []
+        for side, sid in self._sole.items():
+            sole = frames[sid]
+            rows = [
+                i for i, p in enumerate(points) if frames[robot.frame_id(p)].parentJoint == sole.parentJoint
+            ]
+            offsets = [
+                sole.placement.actInv(frames[robot.frame_id(points[i])].placement.translation) for i in rows
+            ]
+            if rows:
+                self._rigid.append((side, np.array(rows), np.array(offsets)))
+        taken = {int(i) for _, rows_, _ in self._rigid for i in rows_}
+        loose = [i for i in range(len(points)) if i not in taken]
+        self._loose_rows = np.array(loose, dtype=int)
+        self._loose_ids = [robot.frame_id(points[i]) for i in loose]
         self._q = robot.configuration()  # base at the origin, identity orientation
 
-    def update(self, joints: np.ndarray, imu_quat_wxyz: Sequence[float], support: Side,
-               p_world_sole: Sequence[float]) -> tuple[BaseEstimate, dict[str, np.ndarray], np.ndarray]:
+    def update(
+        self,
+        joints: np.ndarray,
+        imu_quat_wxyz: Sequence[float] | np.ndarray,
+        support: Side,
+        p_world_sole: Sequence[float] | np.ndarray,
+    ) -> tuple[BaseEstimate, dict[str, np.ndarray], np.ndarray]:
         """Reconstruct the base with ``support``'s sole at ``p_world_sole``.
 
         Args:
@@ -106,7 +138,6 @@ class FloatingBaseEstimator:
         if support not in self._sole:
             raise ConfigError(f"support = {support!r}; valid choices: 'left', 'right'")
         p_sole = np.asarray(p_world_sole, dtype=float)
-        check_finite("p_world_sole", p_sole)
         q = self._q
         q[7:] = joints
         rb, d = self.robot, self.robot.data
@@ -117,12 +148,19 @@ class FloatingBaseEstimator:
         com = p_base + R @ d.com[0]
         soles = {}
         for side, fid in self._sole.items():
-            T = np.eye(4)
-            T[:3, :3] = R @ d.oMf[fid].rotation
-            T[:3, 3] = p_base + R @ d.oMf[fid].translation
+            M = d.oMf[fid]
+            T = np.empty((4, 4))
+            T[:3, :3] = R @ M.rotation
+            T[:3, 3] = p_base + R @ M.translation
+            T[3] = (0.0, 0.0, 0.0, 1.0)
             soles[side] = T
-        pts = np.array([d.oMf[int(f)].translation for f in self._points]).reshape(-1, 3)
-        pts = p_base + pts @ R.T
+        pts = np.empty((len(self.point_names), 3))
+        for side, rows, offsets in self._rigid:
+            T = soles[side]
+            pts[rows] = T[:3, 3] + offsets @ T[:3, :3].T
+        if self._loose_ids:
+            local = np.array([d.oMf[f].translation for f in self._loose_ids])
+            pts[self._loose_rows] = p_base + local @ R.T
         q_full = q.copy()
         q_full[:3] = p_base
         q_full[3:7] = pin.Quaternion(R).coeffs()
