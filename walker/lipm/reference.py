@@ -69,8 +69,10 @@ def zmp_waypoints(plan: FootstepPlan, shape: ZmpShape = ZmpShape()) -> tuple[np.
         frac = np.array([0.0, 1.0])
     for step in steps[:-1]:
         if step is steps[0] and step.t_end <= step.t_single:
-            # a standing foot that never carries the robot alone (the first swing foot of a planned walk):
-            # the ZMP stays between the feet until the next footstep's weight transfer
+            # a standing stance without single support (how walker.gait's planner starts a walk): the ZMP stays
+            # between the feet until the next footstep's weight transfer begins
+            times.append(step.t_end)
+            points.append(points[0])
             continue
         world = shape.world(step)
         if single_point:
