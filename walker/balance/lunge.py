@@ -1,0 +1,132 @@
+"""The paper's lunge, online: the observer's correction e triggers S(t, e) = G_e(t) e on the next footsteps.
+
+Every control tick whose observer correction is non-zero, while the measured CoM error is above the trigger
+threshold (with hysteresis: "lunges only for larger disturbances", paper section 4), the correction e(T) that
+enters x_hat(T + 1) is split over the next ``len(ratios)`` footsteps still reachable (landing at least three frames
+ahead and not about to touch down), with weights ``ratios`` (paper end of section 3), by
+:class:`walker.lipm.LungePlanner`. A share m for a lunge at frame F shifts the reference ZMP by m from F on (eqs.
+17-19) and moves the footstep landing at F, and all later ones, by m. The kinematic limits of the legs
+(:func:`walker.balance.limits.distribute`: largest change per step, reach, no crossing of the feet) clip what a
+footstep can take and carry the remainder to the next footstep (objective 6); the reference shift follows what
+the footsteps really took, so reference and feet stay together. The swing foot in the air is retargeted
+smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from walker.balance.limits import StepLimits, TriggerThreshold, distribute
+from walker.errors import ConfigError, check_choice, check_range
+from walker.lipm import Lunge
+from walker.lipm.lunge import T_MIN, LungePlanner
+
+
+@dataclass(frozen=True)
+class LungeParams:
+    ratios: tuple[float, ...] = (1.0,)  # split of each correction over the next len(ratios) footsteps
+    trigger: TriggerThreshold = TriggerThreshold(on=0.004, off=0.002)  # [m] on the measured CoM error
+    limits: StepLimits = StepLimits()
+    variant: str = "paper"  # "paper" (eq. 31) or "no_identity" (zero ZMP deviation at T + 2)
+    freeze_before_touchdown: float = 0.05  # [s] a swing this close to landing is no longer moved
+    max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
+    # exp(omega t dt) (x36 at 60 frames for a Nao), so a farther footstep would need an absurd shift
+    carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
+
+    def __post_init__(self) -> None:
+        check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
+        check_range("lunge carry_steps", self.carry_steps, 0, 10)
+        if not self.ratios or abs(sum(self.ratios) - 1.0) > 1e-9 or min(self.ratios) < 0:
+            raise ConfigError(f"lunge ratios = {list(self.ratios)} must be non-negative and sum to 1")
+        check_choice("lunge variant", self.variant, ("paper", "no_identity"))
+        check_range("lunge freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
+
+
+class LungeStrategy:
+    """The balance hook of :class:`walker.control.WalkingController` for the paper's lunge."""
+
+    name = "lunge"
+
+    def __init__(self, params: LungeParams | None = None) -> None:
+        self.params = params or LungeParams()
+        self._engaged = False
+        self._planners: dict[tuple[int, ...], LungePlanner] = {}
+        self._nominal: Any = None
+        self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
+        self.unapplied = np.zeros(2)
+
+    @property
+    def events(self) -> list[dict[str, Any]]:
+        """What the lunge did, one entry per modified footstep (for summaries and logs)."""
+        return [{"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
+                for i, s in sorted(self.steps.items())]
+
+    def _lunge_footsteps(self, controller: Any, T: int) -> list[int]:
+        plan, dt, t0 = controller.plan, controller.dt, controller.t0
+        t_now = controller.time(controller.k)
+        out = []
+        for i in range(2, len(plan)):
+            step = plan[i]
+            frame = round((step.t_begin - t0) / dt)
+            if frame < T + T_MIN or step.t_begin - t_now < self.params.freeze_before_touchdown:
+                continue
+            if frame > T + self.params.max_lookahead:
+                break
+            out.append(i)
+            if len(out) == len(self.params.ratios):
+                break
+        return out
+
+    def _planner(self, controller: Any, frames: tuple[int, ...]) -> LungePlanner:
+        planner = self._planners.get(frames)
+        if planner is None:
+            ratios = self.params.ratios[: len(frames)]
+            total = sum(ratios)
+            weights = [r / total for r in ratios] if total > 0 else [1.0 / len(frames)] * len(frames)
+            lunges = [Lunge(frame=f, weight=w) for f, w in zip(frames, weights, strict=True)]
+            planner = LungePlanner(controller.gains, lunges, variant=self.params.variant)
+            self._planners = {frames: planner}  # frames only move forward: keep the current one
+        return planner
+
+    def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
+        from walker.control.walking_controller import Modification
+
+        if self._nominal is None:
+            self._nominal = controller.plan
+        magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
+        self._engaged = self.params.trigger.engaged(magnitude, self._engaged)
+        if not self._engaged:
+            return None
+        indices = self._lunge_footsteps(controller, T)
+        if not indices:
+            return None
+        dt, t0 = controller.dt, controller.t0
+        frames = tuple(round((controller.plan[i].t_begin - t0) / dt) for i in indices)
+        frame_to_index = dict(zip(frames, indices, strict=True))
+        for share in self._planner(controller, frames).plan(T, e_now):
+            index = frame_to_index.get(share.requested_frame, indices[0])
+            request = (float(share.m[0]), float(share.m[1]))
+            adj = distribute(controller.plan, index, request, self.params.limits, nominal=self._nominal,
+                             horizon=1 + self.params.carry_steps)
+            plan = controller.plan
+            for s in adj.steps:
+                if s.applied == (0.0, 0.0):
+                    continue
+                plan = plan.shifted(s.index, *s.applied)
+                frame = share.frame if s.index == index else round((plan[s.index].t_begin - t0) / dt)
+                controller.apply(Modification(frame=frame, shift=np.array(s.applied), plan=plan,
+                                              requested=np.array(request), note=share.fallback))
+                rec = self.steps.setdefault(s.index, {"requested": np.zeros(2), "applied": np.zeros(2),
+                                                      "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0})
+                rec["applied"] = rec["applied"] + np.array(s.applied)
+                rec["ticks"] += 1
+            first = self.steps.setdefault(index, {"requested": np.zeros(2), "applied": np.zeros(2),
+                                                  "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0})
+            first["requested"] = first["requested"] + np.array(request)
+            first["clipped"] = first["clipped"] + np.array(adj.steps[0].clipped if adj.steps else request)
+            first["fallbacks"] += bool(share.fallback)
+            self.unapplied = self.unapplied + np.array(adj.unapplied)
+        return None

@@ -1,0 +1,158 @@
+"""Running a scenario: plan, controller, balance strategy, MuJoCo, push, log, metrics.
+
+:func:`run_scenario` never raises for what happens *in* the run: a fall or a divergence ends it with that status.
+It raises :class:`~walker.errors.ConfigError` / :class:`~walker.errors.ModelError` only for bad input, before the
+run starts.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from walker.errors import ConfigError
+from walker.experiments.metrics import push_metrics, walk_metrics
+from walker.experiments.scenario import Scenario
+from walker.logs import write_log
+from walker.provenance import provenance
+
+MEASURED = ("zmp_x", "zmp_y", "com_x", "com_y", "com_z")
+
+
+@dataclass
+class RunOutcome:
+    scenario: Scenario
+    status: str  # "recovered" (walked to the end), "fell" or "diverged"
+    reason: str
+    t_end: float  # [s]
+    push_time: float | None  # [s] start of the push, None without one
+    columns: dict[str, np.ndarray]
+    metrics: dict[str, float]
+    events: list[dict[str, Any]] = field(default_factory=list)  # what the balance strategy did, per decision
+
+    @property
+    def fell(self) -> bool:
+        return self.status == "fell"
+
+    @property
+    def diverged(self) -> bool:
+        return self.status == "diverged"
+
+    def metadata(self) -> dict[str, Any]:
+        return {"scenario": self.scenario.to_table(), "seed": self.scenario.seed, "status": self.status,
+                "reason": self.reason, "push_time": self.push_time, "metrics": self.metrics,
+                "balance_events": self.events, "provenance": provenance(),
+                "notes": "measured columns (zmp_x/y, com_x/y/z) are aligned to t: the sensor delay is undone"}
+
+    def write(self, path: str | Path) -> Path:
+        return write_log(path, self.columns, self.metadata())
+
+
+def build_plan(scenario: Scenario, left: np.ndarray, right: np.ndarray) -> Any:
+    """The footstep plan of the scenario's gait, from the standing soles, filling the run's duration."""
+    from walker.gait import FootstepPlanner
+
+    g = scenario.gait
+    planner = FootstepPlanner(standing_time=g.standing_time)
+    return planner.plan(g.command(), left=(float(left[0]), float(left[1]), 0.0),
+                        right=(float(right[0]), float(right[1]), 0.0), t_start=0.0,
+                        duration=scenario.duration).footsteps
+
+
+def push_start(scenario: Scenario, plan: Any) -> float:
+    """[s] when the push starts: ``push.at``, or the first ``push.phase`` at ``push.progress`` from then on."""
+    p = scenario.push
+    if not p.phase:
+        return p.at
+    for step in plan.steps[1:]:
+        if p.phase == "double":
+            t0, t1 = step.t_begin, step.t_single
+        else:
+            if step.side != p.phase.split("_")[0]:
+                continue
+            t0, t1 = step.t_single, step.t_end
+        if t1 <= t0:
+            continue
+        t = t0 + p.progress * (t1 - t0)
+        if t >= p.at - 1e-9:
+            return t
+    raise ConfigError(f"push.phase = {p.phase!r} at progress {p.progress} does not occur after push.at = {p.at} s "
+                      f"in this gait (plan ends at {plan.t_final:g} s)")
+
+
+def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
+    if delay <= 0:
+        return
+    for key in MEASURED:
+        if key in columns:
+            v = np.full_like(columns[key], np.nan)
+            v[:-delay] = columns[key][delay:]
+            columns[key] = v
+
+
+def run_scenario(scenario: Scenario, *, progress: bool = False) -> RunOutcome:
+    """Simulate ``scenario`` and return its log and metrics (module docstring)."""
+    from walker.balance.strategies import make_strategy
+    from walker.control import WalkingController, nao_like_setup
+    from walker.sim.closed_loop import LoopConfig, run_closed_loop
+    from walker.sim.mujoco_model import keyframe_data, load_mujoco
+    from walker.sim.push import Push
+
+    setup = nao_like_setup(scenario.sim.model)
+    soles = setup.sole_positions()
+    plan = build_plan(scenario, soles["left"], soles["right"])
+    push_t = None
+    pushes: tuple[Push, ...] = ()
+    if scenario.push.force > 0:
+        push_t = push_start(scenario, plan)
+        if push_t >= scenario.duration:
+            raise ConfigError(f"the push would start at {push_t:.3f} s, after the end of the run "
+                              f"(duration = {scenario.duration} s)")
+        pc = scenario.push
+        pushes = (Push(force=pc.force, direction=pc.direction, duration=pc.duration, t_start=push_t, body=pc.body,
+                       point=pc.point),)
+    strategy = make_strategy(scenario)
+    controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
+    model = load_mujoco(scenario.sim.model, servo=scenario.sim.servo)
+    data = keyframe_data(model)
+    loop = LoopConfig(physics_dt=scenario.sim.physics_dt, control_dt=scenario.walker.control_dt,
+                      duration=scenario.duration)
+    bar = _progress(loop.ticks, scenario.name) if progress else None
+    result = run_closed_loop(model, data, controller, config=loop, sensor_model=scenario.sensors,
+                             seed=scenario.seed, pushes=pushes,
+                             progress=(lambda _tick: bar.update(1)) if bar is not None else None)
+    if bar is not None:
+        bar.close()
+    columns = result.columns
+    _align_measurements(columns, int(scenario.walker.sensor_delay_frames))
+    status = {"ok": "recovered"}.get(result.status, result.status)
+    metrics = summary_metrics(columns, scenario, status, result.t_end, push_t)
+    events = list(getattr(strategy, "events", []))
+    return RunOutcome(scenario=scenario, status=status, reason=result.reason, t_end=result.t_end, push_time=push_t,
+                      columns=columns, metrics=metrics, events=events)
+
+
+def summary_metrics(columns: dict[str, np.ndarray], scenario: Scenario, status: str, t_end: float,
+                    push_t: float | None) -> dict[str, float]:
+    fell = status == "fell"
+    m: dict[str, float] = {"fell": fell, "diverged": status == "diverged", "duration_s": float(t_end)}
+    if len(columns.get("t", ())) < 2:
+        return m
+    m.update(walk_metrics(columns))
+    cx, cy = columns["com_true_x"], columns["com_true_y"]
+    m["distance_m"] = float(math.hypot(cx[-1] - cx[0], cy[-1] - cy[0]))
+    if push_t is not None:
+        pm = push_metrics(columns, fell=fell or status == "diverged", impulse_Ns=scenario.push.impulse)
+        m.update({k: v for k, v in pm.items() if k not in ("fell",)})
+    return {k: (float(v) if isinstance(v, float | np.floating) else v) for k, v in m.items()}
+
+
+def _progress(total: int, name: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=name, unit="tick", disable=not sys.stderr.isatty(), leave=False)

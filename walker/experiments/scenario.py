@@ -1,0 +1,227 @@
+"""Scenarios: everything one run needs, as a tree of validated frozen dataclasses, loadable from TOML.
+
+```toml
+[scenario]
+name = "paper-push"
+description = "..."
+duration = 8.0       # [s]
+seed = 0
+
+[gait]               # walker.gait.WalkCommand fields (+ standing_time)
+speed_x = 0.05
+step_duration = 1.0
+
+[push]               # force 0 = no push
+force = 1000.0       # [N]
+direction = 90.0     # [deg], 0 = forward, 90 = left
+duration = 0.01      # [s]
+at = 2.0             # [s] push time, or the earliest time for `phase`
+phase = ""           # "", "left_single", "right_single" or "double": start at `progress` into that phase
+progress = 0.4       # [-] 0..1 into the phase
+
+[balance]            # strategy and its parameters
+strategy = "lunge"
+
+[walker]             # walker.control.WalkerConfig fields
+[sensors]            # walker.sim.sensor_model.SensorModel fields
+[sim]                # physics step, servo model
+```
+
+Every table is optional (defaults are the paper's experiment) and unknown keys are rejected with the valid ones.
+Sweeps and the command line change any leaf by its dotted name (``push.force``, ``balance.strategy``).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from walker.config import flatten, from_dict, override, parameter_names, to_dict
+from walker.control.config import WalkerConfig
+from walker.errors import ConfigError, check_choice, check_range
+from walker.sim.sensor_model import SensorModel
+
+STRATEGIES = ("none", "lunge")  # capture_point and mpc join when they drive the MuJoCo walker
+PHASES = ("", "left_single", "right_single", "double")
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    """The walking command (see :class:`walker.gait.WalkCommand`, which validates the speeds against limits)."""
+
+    speed_x: float = 0.05  # [m/s]
+    speed_y: float = 0.0  # [m/s]
+    turn_rate: float = 0.0  # [rad/s]
+    step_duration: float = 1.0  # [s]
+    double_support: float = 0.2  # [-] share of each step on both feet
+    step_width: float = 0.10  # [m]
+    standing_time: float = 0.5  # [s] standing still before the first weight transfer
+
+    def __post_init__(self) -> None:
+        check_range("gait.standing_time", self.standing_time, 0.0, 10.0, lo_open=True, unit="s")
+        self.command()  # validate the speeds and timing now, with the command's messages
+
+    def command(self) -> Any:
+        from walker.gait import WalkCommand
+
+        return WalkCommand(speed_x=self.speed_x, speed_y=self.speed_y, turn_rate=self.turn_rate,
+                           step_duration=self.step_duration, double_support=self.double_support,
+                           step_width=self.step_width)
+
+
+@dataclass(frozen=True)
+class PushConfig:
+    """A horizontal push (:class:`walker.sim.push.Push`); ``force = 0`` means no push."""
+
+    force: float = 0.0  # [N]
+    direction: float = 90.0  # [deg] 0 = forward, 90 = left
+    duration: float = 0.01  # [s]
+    at: float = 2.0  # [s] start time, or the earliest start when a phase is given
+    phase: str = ""  # "" (use `at`), "left_single", "right_single", "double"
+    progress: float = 0.4  # [-] how far into the phase the push starts
+    body: str = "torso"
+    point: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] in the body frame
+
+    def __post_init__(self) -> None:
+        check_range("push.force", self.force, 0.0, 1e5, unit="N")
+        check_range("push.direction", self.direction, -360.0, 360.0, unit="deg")
+        check_range("push.duration", self.duration, 0.0, 10.0, lo_open=True, unit="s")
+        check_range("push.at", self.at, 0.0, 3600.0, unit="s")
+        check_choice("push.phase", self.phase, PHASES)
+        check_range("push.progress", self.progress, 0.0, 1.0, hi_open=True)
+        if not isinstance(self.body, str) or not self.body:
+            raise ConfigError(f"push.body must be a body name, got {self.body!r}")
+
+    @property
+    def impulse(self) -> float:
+        """[N s]"""
+        return self.force * self.duration
+
+
+@dataclass(frozen=True)
+class BalanceConfig:
+    """Which balance strategy reacts to disturbances, and the kinematic limits every strategy shares."""
+
+    strategy: str = "lunge"  # one of STRATEGIES
+    ratios: tuple[float, ...] = (1.0,)  # lunge: split over the next len(ratios) steps (sum 1)
+    threshold: float = 0.004  # [m] trigger: react only when the measured CoM error exceeds this
+    release: float = 0.002  # [m] ... and stop when it falls below this (hysteresis)
+    variant: str = "paper"  # lunge gain: "paper" (eq. 31) or "no_identity"
+    max_dx: float = 0.05  # [m] largest change of a step, forward component (stance-foot frame)
+    max_dy: float = 0.05  # [m] largest change of a step, lateral component
+    min_width: float = 0.085  # [m] feet never closer laterally (no crossing; Nao soles are 0.09 m wide)
+    max_width: float = 0.20  # [m]
+    max_length: float = 0.10  # [m] largest step length
+    freeze_before_touchdown: float = 0.05  # [s] the swing foot is not moved in the last moments of its swing
+
+    def __post_init__(self) -> None:
+        check_choice("balance.strategy", self.strategy, STRATEGIES)
+        check_choice("balance.variant", self.variant, ("paper", "no_identity"))
+        if not self.ratios or any(not 0.0 <= float(r) <= 1.0 for r in self.ratios):
+            raise ConfigError(f"balance.ratios = {list(self.ratios)}: each ratio must lie in [0, 1]")
+        if abs(sum(self.ratios) - 1.0) > 1e-9:
+            raise ConfigError(f"balance.ratios = {list(self.ratios)} must sum to 1 (sum {sum(self.ratios):g})")
+        check_range("balance.threshold", self.threshold, 0.0, 0.5, unit="m")
+        check_range("balance.release", self.release, 0.0, self.threshold, unit="m")
+        for name in ("max_dx", "max_dy", "min_width", "max_length"):
+            check_range(f"balance.{name}", getattr(self, name), 0.0, 0.5, unit="m")
+        check_range("balance.max_width", self.max_width, self.min_width, 0.5, unit="m")
+        check_range("balance.freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    physics_dt: float = 0.002  # [s] MuJoCo step (implicitfast)
+    servo: str = "pd"  # "pd" (stall-torque clipped PD) or "dc_motor" (torque falls with speed)
+    model: str = "nao_like"
+
+    def __post_init__(self) -> None:
+        check_range("sim.physics_dt", self.physics_dt, 0.0005, 0.005, unit="s")
+        check_choice("sim.servo", self.servo, ("pd", "dc_motor"))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str = "custom"
+    description: str = ""
+    duration: float = 8.0  # [s]
+    seed: int = 0
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    push: PushConfig = field(default_factory=PushConfig)
+    balance: BalanceConfig = field(default_factory=BalanceConfig)
+    walker: WalkerConfig = field(default_factory=WalkerConfig)
+    sensors: SensorModel = field(default_factory=SensorModel)
+    sim: SimConfig = field(default_factory=SimConfig)
+
+    def __post_init__(self) -> None:
+        check_range("duration", self.duration, 0.0, 3600.0, lo_open=True, unit="s")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed = {self.seed!r} must be an integer >= 0")
+        if self.push.force > 0 and self.push.at >= self.duration:
+            raise ConfigError(f"push.at = {self.push.at} s is after the end of the run (duration = "
+                              f"{self.duration} s); valid range is [0, {self.duration})")
+        if abs(self.walker.control_dt / self.sim.physics_dt - round(self.walker.control_dt / self.sim.physics_dt)) \
+                > 1e-9:
+            raise ConfigError(f"walker.control_dt = {self.walker.control_dt} s must be a multiple of "
+                              f"sim.physics_dt = {self.sim.physics_dt} s")
+
+    def with_params(self, params: dict[str, Any]) -> Scenario:
+        """A copy with dotted-name overrides (``{"push.force": 500}``), validated."""
+        return override(self, params)
+
+    def to_table(self) -> dict[str, Any]:
+        return to_dict(self)
+
+    def flat(self) -> dict[str, Any]:
+        return flatten(self)
+
+
+def parameters() -> list[str]:
+    """Every dotted parameter a scenario accepts (what a sweep or ``--set`` may change)."""
+    return parameter_names(Scenario)
+
+
+def scenario_from_table(table: dict[str, Any], *, source: str = "<table>") -> Scenario:
+    table = dict(table)
+    head = table.pop("scenario", {})
+    if not isinstance(head, dict):
+        raise ConfigError(f"[scenario] in {source} must be a table")
+    merged = {**head, **table}
+    try:
+        return from_dict(Scenario, merged)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def experiments_dir() -> Path:
+    """The scenario folder: ``experiments/`` of the repository, or the copy inside an installed package."""
+    here = Path(__file__).resolve()
+    for candidate in (here.parents[2] / "experiments", here.parents[1] / "_experiments"):
+        if candidate.is_dir():
+            return candidate
+    raise ConfigError("cannot find the experiments/ folder with the scenario files")
+
+
+def available_scenarios() -> list[str]:
+    return sorted(p.stem for p in experiments_dir().glob("*.toml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A scenario by name (``experiments/NAME.toml``) or by path."""
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        path = experiments_dir() / f"{name_or_path}.toml"
+        if not path.is_file():
+            raise ConfigError(f"unknown scenario {str(name_or_path)!r}; available: {', '.join(available_scenarios())}")
+    elif not path.is_file():
+        raise ConfigError(f"scenario file not found: {path}")
+    try:
+        table = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"scenario {path} is not valid TOML: {exc}") from None
+    scenario = scenario_from_table(table, source=str(path))
+    if scenario.name == "custom":
+        scenario = replace(scenario, name=path.stem)
+    return scenario
