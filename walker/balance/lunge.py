@@ -14,7 +14,7 @@ smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -28,8 +28,8 @@ from walker.lipm.lunge import T_MIN, LungePlanner
 @dataclass(frozen=True)
 class LungeParams:
     ratios: tuple[float, ...] = (1.0,)  # split of each correction over the next len(ratios) footsteps
-    trigger: TriggerThreshold = TriggerThreshold(on=0.004, off=0.002)  # [m] on the measured CoM error
-    limits: StepLimits = StepLimits()
+    trigger: TriggerThreshold = field(default_factory=lambda: TriggerThreshold(on=0.004, off=0.002))  # [m] CoM
+    limits: StepLimits = field(default_factory=StepLimits)
     variant: str = "paper"  # "paper" (eq. 31) or "no_identity" (zero ZMP deviation at T + 2)
     freeze_before_touchdown: float = 0.05  # [s] a swing this close to landing is no longer moved
     max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like

@@ -20,6 +20,8 @@ SUBCOMMANDS: tuple[str, ...] = (
     "walker.cli.sweep",
     "walker.cli.report",
     "walker.cli.compare",
+    "walker.cli.walk",
+    "walker.cli.push",
 )
 
 

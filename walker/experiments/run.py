@@ -33,7 +33,8 @@ class RunOutcome:
     push_time: float | None  # [s] start of the push, None without one
     columns: dict[str, np.ndarray]
     metrics: dict[str, float]
-    events: list[dict[str, Any]] = field(default_factory=list)  # what the balance strategy did, per decision
+    events: list[dict[str, Any]] = field(default_factory=list)  # what the balance strategy did, per footstep
+    plan: Any = None  # the footstep plan at the end of the run (with every modification)
 
     @property
     def fell(self) -> bool:
@@ -51,17 +52,6 @@ class RunOutcome:
 
     def write(self, path: str | Path) -> Path:
         return write_log(path, self.columns, self.metadata())
-
-
-def build_plan(scenario: Scenario, left: np.ndarray, right: np.ndarray) -> Any:
-    """The footstep plan of the scenario's gait, from the standing soles, filling the run's duration."""
-    from walker.gait import FootstepPlanner
-
-    g = scenario.gait
-    planner = FootstepPlanner(standing_time=g.standing_time)
-    return planner.plan(g.command(), left=(float(left[0]), float(left[1]), 0.0),
-                        right=(float(right[0]), float(right[1]), 0.0), t_start=0.0,
-                        duration=scenario.duration).footsteps
 
 
 def push_start(scenario: Scenario, plan: Any) -> float:
@@ -95,7 +85,7 @@ def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
             columns[key] = v
 
 
-def run_scenario(scenario: Scenario, *, progress: bool = False) -> RunOutcome:
+def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None) -> RunOutcome:
     """Simulate ``scenario`` and return its log and metrics (module docstring)."""
     from walker.balance.strategies import make_strategy
     from walker.control import WalkingController, nao_like_setup
@@ -105,7 +95,7 @@ def run_scenario(scenario: Scenario, *, progress: bool = False) -> RunOutcome:
 
     setup = nao_like_setup(scenario.sim.model)
     soles = setup.sole_positions()
-    plan = build_plan(scenario, soles["left"], soles["right"])
+    plan = scenario.plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
     push_t = None
     pushes: tuple[Push, ...] = ()
     if scenario.push.force > 0:
@@ -123,18 +113,28 @@ def run_scenario(scenario: Scenario, *, progress: bool = False) -> RunOutcome:
     loop = LoopConfig(physics_dt=scenario.sim.physics_dt, control_dt=scenario.walker.control_dt,
                       duration=scenario.duration)
     bar = _progress(loop.ticks, scenario.name) if progress else None
-    result = run_closed_loop(model, data, controller, config=loop, sensor_model=scenario.sensors,
-                             seed=scenario.seed, pushes=pushes,
-                             progress=(lambda _tick: bar.update(1)) if bar is not None else None)
-    if bar is not None:
-        bar.close()
+    recorder = None
+    if video is not None:
+        from walker.sim.video import VideoRecorder
+
+        recorder = VideoRecorder(model, video)
+    try:
+        result = run_closed_loop(model, data, controller, config=loop, sensor_model=scenario.sensors,
+                                 seed=scenario.seed, pushes=pushes,
+                                 progress=(lambda _tick: bar.update(1)) if bar is not None else None,
+                                 on_tick=recorder.capture if recorder is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+        if recorder is not None:
+            recorder.close()
     columns = result.columns
     _align_measurements(columns, int(scenario.walker.sensor_delay_frames))
     status = {"ok": "recovered"}.get(result.status, result.status)
     metrics = summary_metrics(columns, scenario, status, result.t_end, push_t)
     events = list(getattr(strategy, "events", []))
     return RunOutcome(scenario=scenario, status=status, reason=result.reason, t_end=result.t_end, push_time=push_t,
-                      columns=columns, metrics=metrics, events=events)
+                      columns=columns, metrics=metrics, events=events, plan=controller.plan)
 
 
 def summary_metrics(columns: dict[str, np.ndarray], scenario: Scenario, status: str, t_end: float,

@@ -58,6 +58,7 @@ class GaitConfig:
     double_support: float = 0.2  # [-] share of each step on both feet
     step_width: float = 0.10  # [m]
     standing_time: float = 0.5  # [s] standing still before the first weight transfer
+    stop_at_end: bool = True  # the walk ends standing within the run; False: it walks on past the end
 
     def __post_init__(self) -> None:
         check_range("gait.standing_time", self.standing_time, 0.0, 10.0, lo_open=True, unit="s")
@@ -166,6 +167,25 @@ class Scenario:
                 > 1e-9:
             raise ConfigError(f"walker.control_dt = {self.walker.control_dt} s must be a multiple of "
                               f"sim.physics_dt = {self.sim.physics_dt} s")
+        preview = self.walker.horizon * self.walker.control_dt
+        if self.gait.step_duration > preview + 1e-9:
+            raise ConfigError(f"gait.step_duration = {self.gait.step_duration} s is longer than the preview "
+                              f"horizon (walker.horizon x walker.control_dt = {preview:g} s): the controller would "
+                              f"not see where the next foot lands; valid range is (0, {preview:g}] s, or raise "
+                              f"walker.horizon")
+        self.plan()  # the gait must fit the run (raises with the planner's message otherwise)
+
+    def plan(self, left: tuple[float, float] | None = None, right: tuple[float, float] | None = None) -> Any:
+        """The footstep plan of this scenario from standing soles at ``left`` / ``right`` (x, y) [m]."""
+        from walker.gait import FootstepPlanner
+
+        g = self.gait
+        w = g.step_width / 2
+        lx, ly = left if left is not None else (0.0, w)
+        rx, ry = right if right is not None else (0.0, -w)
+        horizon = self.duration if g.stop_at_end else self.duration + 2 * g.step_duration + 2.0
+        return FootstepPlanner(standing_time=g.standing_time).plan(
+            g.command(), left=(lx, ly, 0.0), right=(rx, ry, 0.0), t_start=0.0, duration=horizon).footsteps
 
     def with_params(self, params: dict[str, Any]) -> Scenario:
         """A copy with dotted-name overrides (``{"push.force": 500}``), validated."""

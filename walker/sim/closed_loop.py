@@ -103,11 +103,12 @@ def _actuator_map(model: mujoco.MjModel, joint_names: tuple[str, ...]) -> tuple[
 def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller, *,
                     config: LoopConfig, sensor_model: SensorModel, seed: int,
                     pushes: tuple[Push, ...] = (), fall: FallCriteria | None = None,
-                    progress: Callable[[int], None] | None = None) -> LoopResult:
+                    progress: Callable[[int], None] | None = None,
+                    on_tick: Callable[[mujoco.MjData], None] | None = None) -> LoopResult:
     """Run ``controller`` on the model from the state in ``data`` for ``config.duration`` seconds.
 
     The run ends early, with status ``fell`` or ``diverged`` and a reason, instead of raising: a sweep must record
-    the outcome and go on.
+    the outcome and go on. ``on_tick(data)`` is called after every control tick (e.g. a video recorder).
     """
     if abs(model.opt.timestep - config.physics_dt) > 1e-12:
         model.opt.timestep = config.physics_dt
@@ -164,6 +165,8 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
         if problem:
             status, reason = "fell", problem
             break
+        if on_tick is not None:
+            on_tick(data)
         if progress is not None:
             progress(tick)
     return LoopResult(status=status, reason=reason, t_end=t_good, columns=rec.finish())

@@ -18,6 +18,7 @@ STATUSES = ("recovered", "fell", "diverged", "error")
 
 REGISTRY: dict[str, str] = {
     "synthetic": "walker.sweep.synthetic:TARGET",
+    "push": "walker.experiments.sweep_target:TARGET",
 }
 
 

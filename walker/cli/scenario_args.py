@@ -1,0 +1,59 @@
+"""Command-line options shared by ``walker walk`` and ``walker push``: a scenario plus overrides."""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from typing import Any
+
+from walker.errors import ConfigError
+
+# option dest -> dotted scenario parameter
+GAIT_OPTIONS = {
+    "speed_x": "gait.speed_x", "speed_y": "gait.speed_y", "turn": "gait.turn_rate",
+    "step_duration": "gait.step_duration", "duration": "duration", "seed": "seed",
+}
+
+
+def add_gait_options(p: argparse.ArgumentParser, *, duration_dest: str = "duration") -> None:
+    p.add_argument("--scenario", default=None, help="scenario name (experiments/NAME.toml) or a .toml path")
+    p.add_argument("--speed-x", dest="speed_x", type=float, default=None, help="forward speed [m/s]")
+    p.add_argument("--speed-y", dest="speed_y", type=float, default=None, help="lateral speed [m/s], + = left")
+    p.add_argument("--turn", type=float, default=None, help="turn rate [rad/s], + = counter-clockwise")
+    p.add_argument("--step-duration", dest="step_duration", type=float, default=None, help="step duration [s]")
+    p.add_argument(f"--{duration_dest.replace('_', '-')}", dest=duration_dest, type=float, default=None,
+                   help="length of the run [s]")
+    p.add_argument("--seed", type=int, default=None, help="seed of the sensor noise")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
+                   help="override any scenario parameter, e.g. --set walker.R=1e-5 (repeatable)")
+    p.add_argument("--out", required=True, help="output folder")
+
+
+def parse_value(text: str) -> Any:
+    """A TOML literal (number, boolean, string, array), else the plain string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def overrides(args: argparse.Namespace, mapping: dict[str, str]) -> dict[str, Any]:
+    changes: dict[str, Any] = {}
+    for dest, name in mapping.items():
+        value = getattr(args, dest, None)
+        if value is not None:
+            changes[name] = value
+    for item in args.overrides:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise ConfigError(f"--set {item!r} must look like NAME=VALUE, e.g. --set walker.R=1e-5")
+        changes[name.strip()] = parse_value(value.strip())
+    return changes
+
+
+def build_scenario(args: argparse.Namespace, mapping: dict[str, str], base: dict[str, Any] | None = None) -> Any:
+    from walker.experiments.scenario import Scenario, load_scenario
+
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario()
+    changes = {**(base or {}), **overrides(args, mapping)}
+    return scenario.with_params(changes) if changes else scenario
