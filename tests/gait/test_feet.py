@@ -65,6 +65,8 @@ def test_early_touch_down_freezes_the_foot_and_the_next_swing_starts_there(plan)
     z_c = feet.poses(t_c)[sw.side].z
     assert z_c > 0.0
     assert feet.touch_down("right" if sw.side == "left" else "left", t_c) is None  # not the swinging foot
+    side, tr = feet.swinging(t_c)
+    assert side == sw.side and tr.is_descending(t_c) and feet.swinging(sw.t_touchdown + 0.05) is None
     pose = feet.touch_down(sw.side, t_c)
     assert pose is not None and pose.z == pytest.approx(z_c)
     for t in (t_c + 0.01, sw.t_touchdown, sw.t_touchdown + 0.5):

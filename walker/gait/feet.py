@@ -76,6 +76,17 @@ class FeetTrajectory:
                 out[side] = SwingState(pose, rest, rest)
         return out
 
+    def swinging(self, t: float) -> tuple[Side, SwingTrajectory] | None:
+        """The foot in the air at ``t`` and its trajectory, or None in double support.
+
+        An early touch-down is the swinging foot's FSRs reporting load while ``trajectory.is_descending(t)``;
+        report it with :meth:`touch_down`.
+        """
+        ph = phase_at(self._plan, t)
+        if ph.swing is None:
+            return None
+        return ph.swing.side, self._swing(ph.swing)
+
     def poses(self, t: float) -> dict[Side, FootPose]:
         return {side: st.pose for side, st in self.states(t).items()}
 
