@@ -14,7 +14,8 @@ LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
 * CoM position: e = c* - c (3).
 * each sole pose: e = (p* - p, log3(R* R^T)) (6).
 * torso orientation: e = log3(R* R^T) (3), R* upright with a given yaw; or, by default, *upright with its
-  yaw free*: R* = upright(current torso yaw) and the yaw row weighted zero, so only roll and pitch are held.
+  yaw free*: e = angle (z x e_z) / |z x e_z| with z the torso's z axis (the tilt, a horizontal rotation
+  vector), the world-z row weighted zero, so only roll and pitch are held.
   A robot with a coupled hip-yaw joint (the Nao) has one degree of freedom fewer than these tasks: it cannot
   choose its torso yaw once both soles are placed, so a prescribed yaw would fight the soles.
 * posture of the held joints (arms, head): by default (``posture_mode="fixed"``) they are not variables at
@@ -43,6 +44,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -117,10 +119,6 @@ def upright(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def _yaw_of(R: np.ndarray) -> float:
-    return math.atan2(R[1, 0], R[0, 0])
-
-
 @dataclass(frozen=True)
 class IKTarget:
     """What the IK should reach at one tick (world frame)."""
@@ -162,7 +160,34 @@ class IKResult:
     q: np.ndarray  # full configuration (base pose + joints), the warm start of the next call
     joint_names: tuple[str, ...]
     joint_targets: np.ndarray  # [rad] in joint_names order: the servo targets
-    report: IKReport
+    converged: bool  # CoM, sole and torso errors within the tolerances
+    iterations: int  # steps taken in this call
+    constrained_steps: int  # of which with an active joint-limit or step bound
+    task_errors: np.ndarray = field(repr=False)  # (18,) CoM, left sole (p, R), right sole (p, R), torso
+    posture_errors: np.ndarray = field(repr=False)  # [rad] held joints
+    lower_limits: np.ndarray = field(repr=False)
+    upper_limits: np.ndarray = field(repr=False)
+
+    @cached_property
+    def report(self) -> IKReport:
+        """The errors in detail (computed on first access: the control loop rarely needs it every tick)."""
+        n = _block_norms(self.task_errors)
+        j = self.joint_targets
+        near = np.flatnonzero((j - self.lower_limits < 1e-9) | (self.upper_limits - j < 1e-9))
+        e_p = self.posture_errors
+        return IKReport(
+            iterations=self.iterations,
+            converged=self.converged,
+            com_error=n[0],
+            left_position_error=n[1],
+            left_orientation_error=n[2],
+            right_position_error=n[3],
+            right_orientation_error=n[4],
+            torso_error=n[5],
+            posture_error=float(np.max(np.abs(e_p))) if len(e_p) else 0.0,
+            constrained_steps=self.constrained_steps,
+            at_limits=tuple(self.joint_names[i] for i in near),
+        )
 
     def targets_by_name(self) -> dict[str, float]:
         return dict(zip(self.joint_names, (float(v) for v in self.joint_targets), strict=True))
@@ -305,8 +330,13 @@ class WholeBodyIK:
         e[9:12] = pr - Mr.translation
         e[12:15] = pin.log3(Rr @ Mr.rotation.T)
         R_torso = d.oMf[self._fid_t].rotation
-        if Rt is None:  # upright with the current yaw; the yaw row has zero weight
-            e[15:18] = pin.log3(upright(_yaw_of(R_torso)) @ R_torso.T)
+        if Rt is None:
+            # Upright, yaw free: the rotation (about a horizontal world axis) that takes the torso's z axis to
+            # the world's, angle * (z x e_z) / |z x e_z|; its world-z component is zero (and weighted zero).
+            zx, zy, zz = float(R_torso[0, 2]), float(R_torso[1, 2]), float(R_torso[2, 2])
+            sin_tilt = math.hypot(zx, zy)
+            k = math.atan2(sin_tilt, zz) / sin_tilt if sin_tilt > 1e-15 else 1.0
+            e[15], e[16], e[17] = k * zy, -k * zx, 0.0
         else:
             e[15:18] = pin.log3(Rt @ R_torso.T)
         return e.copy(), self._posture_target - self._q[self._posture_q]
@@ -405,7 +435,8 @@ class WholeBodyIK:
         while True:
             last = taken >= iters
             e, e_p = self._errors(goal, with_jacobians=not last)
-            if last or self._converged(e):
+            converged = self._converged(e)
+            if last or converged:
                 break
             H, g, cost = self._normal_equations(goal, e, e_p)
             u, active = self.solve_step(H, g, cost)
@@ -416,29 +447,26 @@ class WholeBodyIK:
             self._project(q[7:])
             self._q = q
             taken += 1
-        result = self._result(e, e_p, taken, constrained)
-        self._history = [*self._history[-1:], self._q.copy()] if result.report.converged else []
+        result = self._result(e, e_p, taken, constrained, converged)
+        self._history = [*self._history[-1:], result.q] if converged else []
         return result
 
-    def _result(self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int) -> IKResult:
-        joints = self._q[7:].copy()
+    def _result(
+        self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int, converged: bool
+    ) -> IKResult:
         rb = self.robot
-        near = np.flatnonzero((joints - rb.lower_limits < 1e-9) | (rb.upper_limits - joints < 1e-9))
-        n = _block_norms(e)
-        report = IKReport(
-            iterations=taken,
-            converged=self._converged(e),
-            com_error=n[0],
-            left_position_error=n[1],
-            left_orientation_error=n[2],
-            right_position_error=n[3],
-            right_orientation_error=n[4],
-            torso_error=n[5],
-            posture_error=float(np.max(np.abs(e_p))) if len(e_p) else 0.0,
-            constrained_steps=constrained,
-            at_limits=tuple(rb.joint_names[i] for i in near),
+        return IKResult(
+            self._q.copy(),
+            rb.joint_names,
+            self._q[7:].copy(),
+            converged,
+            taken,
+            constrained,
+            e,
+            e_p,
+            rb.lower_limits,
+            rb.upper_limits,
         )
-        return IKResult(self._q.copy(), rb.joint_names, joints, report)
 
 
 def posture_of(robot: RobotKinematics, q: np.ndarray, joints: Sequence[str]) -> tuple[tuple[str, float], ...]:
