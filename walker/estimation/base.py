@@ -27,16 +27,13 @@ from walker.kinematics.robot import RobotKinematics
 
 
 def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Rotation matrix of a (w, x, y, z) quaternion (the convention of
-    :class:`walker.interfaces.SensorRecord`)."""
-    q = np.asarray(quat_wxyz, dtype=float)
-    if q.shape != (4,):
-        raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got shape {q.shape}")
-    n = float(np.linalg.norm(q))
-    if not np.isfinite(n) or n < 1e-9:
-        raise ConfigError(f"quaternion {q.tolist()} cannot be normalised")
-    w, x, y, z = q / n
-    return pin.Quaternion(w, x, y, z).toRotationMatrix()
+    """Rotation matrix of a (w, x, y, z) quaternion (:class:`walker.interfaces.SensorRecord` convention)."""
+    if len(quat_wxyz) != 4:
+        raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got {len(quat_wxyz)}")
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    if not w * w + x * x + y * y + z * z > 1e-18:  # also false for NaN
+        raise ConfigError(f"quaternion {[w, x, y, z]} cannot be normalised")
+    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
 
 
 class JointMap:
@@ -98,8 +95,10 @@ class FloatingBaseEstimator:
         # Points on a sole's body (FSRs) are rigid in that sole frame: keep their offsets, so that their world
         # positions are one matrix product per foot; any other point is looked up frame by frame.
         frames = robot.model.frames
-        self._rigid: list[tuple[str, np.ndarray, np.ndarray]] = []  # (side, point rows, offsets (n, 3))
-        loose = []
+        self._rigid: list[
+            tuple[str, slice | np.ndarray, np.ndarray]
+        ] = []  # (side, point rows, offsets (n, 3))
+        taken: set[int] = set()
         for side, sid in self._sole.items():
             sole = frames[sid]
             rows = [
@@ -109,8 +108,10 @@ class FloatingBaseEstimator:
                 sole.placement.actInv(frames[robot.frame_id(points[i])].placement.translation) for i in rows
             ]
             if rows:
-                self._rigid.append((side, np.array(rows), np.array(offsets)))
-        taken = {int(i) for _, rows_, _ in self._rigid for i in rows_}
+                contiguous = rows == list(range(rows[0], rows[0] + len(rows)))
+                index = slice(rows[0], rows[0] + len(rows)) if contiguous else np.array(rows)
+                self._rigid.append((side, index, np.array(offsets)))
+                taken.update(rows)
         loose = [i for i in range(len(points)) if i not in taken]
         self._loose_rows = np.array(loose, dtype=int)
         self._loose_ids = [robot.frame_id(points[i]) for i in loose]
@@ -146,18 +147,13 @@ class FloatingBaseEstimator:
         R = R_world_imu @ d.oMf[self._imu].rotation.T
         p_base = p_sole - R @ d.oMf[self._sole[support]].translation
         com = p_base + R @ d.com[0]
-        soles = {}
-        for side, fid in self._sole.items():
-            M = d.oMf[fid]
-            T = np.empty((4, 4))
-            T[:3, :3] = R @ M.rotation
-            T[:3, 3] = p_base + R @ M.translation
-            T[3] = (0.0, 0.0, 0.0, 1.0)
-            soles[side] = T
+        M_world_base = pin.SE3(R, p_base)
+        placements = {side: M_world_base * d.oMf[fid] for side, fid in self._sole.items()}
+        soles = {side: M.homogeneous for side, M in placements.items()}
         pts = np.empty((len(self.point_names), 3))
         for side, rows, offsets in self._rigid:
-            T = soles[side]
-            pts[rows] = T[:3, 3] + offsets @ T[:3, :3].T
+            M = placements[side]
+            pts[rows] = M.translation + offsets @ M.rotation.T
         if self._loose_ids:
             local = np.array([d.oMf[f].translation for f in self._loose_ids])
             pts[self._loose_rows] = p_base + local @ R.T
