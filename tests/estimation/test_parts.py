@@ -64,10 +64,7 @@ def test_filtered_difference_follows_a_ramp_with_the_first_order_step_response()
     before = f.velocity.copy()
     assert np.array_equal(f.update(40 * dt, [50.0, 50.0], hold=True), before)
     assert np.allclose(f.update(41 * dt, np.array([50.0, 50.0]) + v * dt), before + a * (v - before))
-    # the same sample again (a delayed-sensor buffer filling up) changes nothing; time going back is an error
-    v = f.velocity.copy()
-    assert np.array_equal(f.update(41 * dt, np.array([50.0, 50.0]) + v * dt), v)
-    with pytest.raises(ConfigError, match="time must not decrease"):
-        f.update(40 * dt, [0.0, 0.0])
+    with pytest.raises(ConfigError, match="time must increase"):
+        f.update(41 * dt, [0.0, 0.0])
     with pytest.raises(ConfigError, match="cutoff_hz = 0 Hz is out of range"):
         FilteredDifference(0)

@@ -6,8 +6,7 @@
 a first-order (RC) low-pass of the difference quotient with cut-off f_c, written with the actual step dt_k so
 that irregular sampling is handled. A ramp x = v t is followed with the error decaying as prod (1 - a_k).
 ``hold`` skips one difference (the filter keeps v and takes the new sample as reference): used when the
-position jumps for a reason other than motion, e.g. when the floating-base reference foot changes. A sample
-repeated at the same time (a delayed-sensor buffer filling up at start) changes nothing.
+position jumps for a reason other than motion, e.g. when the floating-base reference foot changes.
 """
 
 from __future__ import annotations
@@ -39,14 +38,10 @@ class FilteredDifference:
             self._t, self._x, self.velocity = t, x, np.zeros_like(x)
             return self.velocity.copy()
         dt = t - self._t
-        if dt < 0.0 or not np.isfinite(dt):
-            raise ConfigError(
-                f"FilteredDifference: time must not decrease, got t = {t:g} s after {self._t:g}"
-            )
-        if dt == 0.0:
-            # A repeated sample (a sensor buffer filling up, a frame delivered twice) carries no new motion.
-            self._x = x
-            return self.velocity.copy()
+        if dt == 0.0 and np.array_equal(x, self._x):
+            return self.velocity.copy()  # the same record again (a delay line filling up): nothing new
+        if not dt > 0.0:
+            raise ConfigError(f"FilteredDifference: time must increase, got t = {t:g} s after {self._t:g} s")
         if not hold:
             a = dt / (dt + self.tau)
             self.velocity = self.velocity + a * ((x - self._x) / dt - self.velocity)
