@@ -68,3 +68,24 @@ def test_filtered_difference_follows_a_ramp_with_the_first_order_step_response()
         f.update(41 * dt, [0.0, 0.0])
     with pytest.raises(ConfigError, match="cutoff_hz = 0 Hz is out of range"):
         FilteredDifference(0)
+
+
+def test_splitting_a_force_over_the_fsrs_inverts_the_cop():
+    from walker.estimation import split_force_over_fsrs
+
+    nao_left = np.array([[0.07025, 0.0299], [0.07025, -0.0231], [-0.03025, 0.0299], [-0.02965, -0.0191]])
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        cop = rng.uniform([-0.02, -0.012], [0.06, 0.022])  # inside the FSR quadrilateral
+        f = split_force_over_fsrs(25.0, cop, nao_left)
+        assert np.all(f >= 0) and f.sum() == pytest.approx(25.0)
+        pts = np.column_stack([nao_left, np.zeros(4)])
+        m = measure_zmp(f, np.zeros(4), pts, pts)
+        assert np.allclose(m.left.cop[:2], cop, atol=1e-12)
+    # beyond the toes the CoP saturates at the front edge of the FSRs
+    f = split_force_over_fsrs(10.0, np.array([0.12, 0.0]), nao_left)
+    cop = (f @ nao_left) / f.sum()
+    assert np.all(f >= 0) and cop[0] == pytest.approx(0.07025, abs=1e-9)
+    assert np.array_equal(split_force_over_fsrs(0.0, np.zeros(2), nao_left), np.zeros(4))
+    with pytest.raises(ConfigError, match="at least 3 FSR points"):
+        split_force_over_fsrs(1.0, np.zeros(2), nao_left[:2])

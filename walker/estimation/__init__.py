@@ -4,7 +4,7 @@ from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, JointMap
 from walker.estimation.estimator import Estimate, EstimatorConfig, SensorFrames, StateEstimator
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
-from walker.estimation.zmp import FootPressure, ZMPMeasurement, measure_zmp
+from walker.estimation.zmp import FootPressure, ZMPMeasurement, measure_zmp, split_force_over_fsrs
 
 __all__ = [
     "BaseEstimate",
@@ -20,4 +20,5 @@ __all__ = [
     "ZMPMeasurement",
     "measure_zmp",
     "quat_wxyz_to_matrix",
+    "split_force_over_fsrs",
 ]

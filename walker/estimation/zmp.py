@@ -76,3 +76,41 @@ def measure_zmp(
         # F_L CoP_L + F_R CoP_R = sum of f_j p_j over both feet, defined even when one foot is below threshold
         zmp = ((m_l + m_r) / F)[:2]
     return ZMPMeasurement(zmp, left, right)
+
+
+def split_force_over_fsrs(force: float, cop: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """FSR readings [N] that sum to ``force`` and put the centre of pressure at ``cop`` (the CoP's inverse).
+
+    For a simulator that knows each foot's contact force and centre of pressure (e.g. MuJoCo's per-foot
+    contact sensor) and emulates the FSRs from them, so that the FSR-measured CoP equals the contact CoP
+    wherever the latter lies inside the FSRs' polygon. With n >= 3 FSR points p_j (sole frame or world, x-y),
+    the weights w solve, closest to the even split w_j = 1/n,
+
+        min |w - 1/n|^2   s.t.   sum_j w_j p_j = cop,   sum_j w_j = 1,
+
+    whose solution w = 1/n + A^T (A A^T)^-1 (b - A 1/n), A = [p^T; 1^T], is used when it is nonnegative (the
+    CoP well inside the polygon). Otherwise (near or beyond an edge) the nonnegative least-squares weights are
+    used: the CoP is then the closest point of the polygon, as on a real foot whose sensors cannot report a
+    pressure centre outside themselves.
+
+    Args:
+        force: [N] total normal force of the foot (>= 0).
+        cop: [m] (2,) centre of pressure, in the frame of ``points``.
+        points: [m] (n, 2) or (n, 3) FSR positions (only x and y are used).
+    """
+    from scipy.optimize import nnls
+
+    P = np.asarray(points, dtype=float)[:, :2]
+    n = P.shape[0]
+    if n < 3:
+        raise ConfigError(f"split_force_over_fsrs needs at least 3 FSR points, got {n}")
+    if not force > 0.0:
+        return np.zeros(n)
+    A = np.vstack([P.T, np.ones(n)])
+    b = np.array([float(cop[0]), float(cop[1]), 1.0])
+    w0 = np.full(n, 1.0 / n)
+    w = w0 + A.T @ np.linalg.solve(A @ A.T, b - A @ w0)
+    if np.any(w < 0.0):
+        w, _ = nnls(A, b)
+        w /= w.sum()
+    return float(force) * w
