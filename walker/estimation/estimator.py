@@ -15,9 +15,8 @@ height (flat ground): the estimate is then continuous across the switch, and the
 really landed, not where they were planned. A caller that prefers the plan can pass the sole position
 explicitly (``update(record, p_world_support=...)``) or call :meth:`StateEstimator.set_anchor`.
 
-The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With no
-load on the feet there is no ZMP and the measurement is ``None``; the observer should then predict without
-correcting.
+The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With
+no load on the feet there is no ZMP and the measurement is ``None``: the observer then predicts only.
 """
 
 from __future__ import annotations

@@ -84,8 +84,7 @@ def _check_speed(
 ) -> None:
     """Range check of a speed against its speed limit and the per-step limit at this step duration.
 
-    ``per_step`` is how many times ``speed * step_duration`` one step covers (1 forward, 2 for a leading
-    step).
+    ``per_step``: how many times ``speed * step_duration`` one step covers (1 forward, 2 leading a step).
     """
     lo = max(speed_lo, step_lo / (per_step * step_duration))
     hi = min(speed_hi, step_hi / (per_step * step_duration))
@@ -100,8 +99,7 @@ def _check_speed(
 
 @dataclass(frozen=True)
 class WalkCommand:
-    """A walking command: body twist in the body frame (x forward, y left, yaw counter-clockwise) and step
-    timing.
+    """A walking command: body twist (x forward, y left, yaw counter-clockwise) and step timing.
 
     ``double_support`` is the share of each step spent on both feet, during which the ZMP moves onto the new
     support foot; the swing foot is in the air for ``(1 - double_support) * step_duration``.

@@ -176,8 +176,8 @@ class FootstepPlanner:
         Args:
             command: one command, or a schedule ``[(t, command), ...]`` (increasing t; the first applies from
                 the start whatever its time).
-            left, right: standing sole poses (x, y, yaw); default side by side at the origin, one step width
-                apart.
+            left, right: standing sole poses (x, y, yaw); default side by side at the origin, one step
+                width apart.
             t_start: [s] time the start double support begins.
             n_steps: number of walking footsteps (>= 1), excluding the standing feet and the closing step.
             duration: [s] alternatively, the longest walk whose plan (start to ``t_final``) fits in

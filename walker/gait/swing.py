@@ -190,8 +190,7 @@ class SwingTrajectory:
         return replace(self, target=target, corrections=(*self.corrections, c))
 
     def touched_down(self, t: float) -> SwingTrajectory:
-        """This swing stopped at its pose at time ``t`` (clamped to the swing): no further descent, sole
-        parallel.
+        """This swing stopped at its pose at ``t`` (clamped to the swing): no further descent, sole flat.
 
         A second report keeps the first contact time.
         """

@@ -1,5 +1,4 @@
-"""Humanoids shipped by example-robot-data, for robot-agnostic checks of the kinematics (URDF kinematics
-only).
+"""Humanoids shipped by example-robot-data (URDF kinematics only), for robot-agnostic kinematics checks.
 
 example-robot-data installs only files (no Python loader), under the ``cmeel.prefix`` share folder of the
 environment. :func:`example_robot` loads one of the humanoids below with a free-flyer root and returns it with

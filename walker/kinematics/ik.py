@@ -1,15 +1,16 @@
-"""Whole-body inverse kinematics for walking: CoM, both soles, torso orientation, held posture, limits,
-couplings.
+"""Whole-body inverse kinematics for walking: CoM, soles, torso, held posture, joint limits, couplings.
 
-Each iteration linearises the tasks at q and solves the damped, weighted, box-constrained least-squares
-problem
+Each iteration linearises the tasks at q and solves the damped, weighted, box-constrained least squares
 
     min_u   sum_i w_i |J_i M u - e_i|^2 + lambda |u|^2      s.t.   lb <= u_joint <= ub
-    lambda = lambda_0 + lambda_LM * sum_i w_i |e_i|^2        (Levenberg-Marquardt damping: vanishes at the
-    solution)
+    lambda = lambda_0 + lambda_LM * sum_i w_i |e_i|^2        (Levenberg-Marquardt: vanishes at the solution)
 
-then moves q <- integrate(q, M u). The tasks and their errors e_i (all world-frame differences, matched to the
-LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
+then moves q <- integrate(q, M u). A control tick runs at most ``max_iterations`` of them, warm-started from
+the previous tick's solution extrapolated at constant velocity (targets move smoothly, so the start error is
+second order in the tick), and stops as soon as the errors are within the tolerances.
+
+The tasks and their errors e_i (all world-frame differences, matched to the LOCAL_WORLD_ALIGNED Jacobians of
+:mod:`walker.kinematics.robot`):
 
 * CoM position: e = c* - c (3).
 * each sole pose: e = (p* - p, log3(R* R^T)) (6).
@@ -24,8 +25,8 @@ LOCAL_WORLD_ALIGNED Jacobians of :mod:`walker.kinematics.robot`):
   the soft task e = q*_j - q_j, free to help the CoM.
 
 **Couplings** (pairs of joints that are one motor, e.g. the Nao's two HipYawPitch joints) are exact by
-construction: u holds one velocity per coupled group and M copies it to every joint of the group, so q_a ==
-q_b bit for bit at every iterate.
+construction: u holds one velocity per coupled group and M copies it to every joint of the group, so
+q_a == q_b bit for bit at every iterate.
 
 **Why a QP-in-disguise rather than plain DLS with clamping:** clamping after the step breaks the descent
 direction whenever a limit is active, and the iteration then stalls or chatters at the limit. The joint-limit
@@ -34,9 +35,8 @@ so the unconstrained solution (one Cholesky solve) is used whenever it satisfies
 bounded QP is solved by DAQP (a dense active-set solver; with bounds only, it needs a handful of iterations).
 Both give the same step when no bound is active.
 
-Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over a posture task (0.1). On a
-robot that can meet all tasks at once (the usual case) the weights do not change the solution, only the path
-to it.
+Weights order the tasks: soles and CoM (hard, 10) over torso orientation (1) over a posture task (0.1).
+On a robot that can meet all tasks at once (the usual case) the weights change the path, not the solution.
 """
 
 from __future__ import annotations
