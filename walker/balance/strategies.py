@@ -23,5 +23,9 @@ def make_strategy(scenario: Any) -> Any:
     if b.strategy == "none":
         return None
     trigger = TriggerThreshold(on=b.threshold, off=b.release)
+    if b.strategy == "capture_point":
+        from walker.balance.capture_point_strategy import CapturePointStrategy
+
+        return CapturePointStrategy(step_limits(b), trigger, b.freeze_before_touchdown)
     return LungeStrategy(LungeParams(ratios=tuple(b.ratios), trigger=trigger, limits=step_limits(b),
                                      variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown))

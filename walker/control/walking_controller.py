@@ -45,7 +45,9 @@ class Modification:
     """A change of the plan decided by a balance strategy at one tick."""
 
     frame: int  # first reference frame the shift applies to
-    shift: np.ndarray  # [m] (2,) added to the reference ZMP from ``frame`` on (x, y)
+    shift: np.ndarray  # [m] (2,): added to the reference ZMP from ``frame`` on (x, y), the paper's step p^m
+    # (eqs. 17-18); or (n, 2): per-frame additions from ``frame`` on, the last row holding to the end
+    # (a strategy whose reference follows the moved footsteps' own ZMP path, e.g. the capture point)
     plan: FootstepPlan  # the plan with the footsteps moved accordingly
     requested: np.ndarray  # [m] (2,) what the strategy asked for before limits
     note: str = ""
@@ -119,8 +121,15 @@ class WalkingController:
 
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
-        self.ref[mod.frame:] += mod.shift
-        self.step_shift = self.step_shift + mod.shift
+        shift = np.asarray(mod.shift, dtype=float)
+        if shift.ndim == 1:
+            self.ref[mod.frame:] += shift
+        else:
+            n = min(len(shift), len(self.ref) - mod.frame)
+            self.ref[mod.frame:mod.frame + n] += shift[:n]
+            self.ref[mod.frame + n:] += shift[n - 1]
+            shift = shift[n - 1]
+        self.step_shift = self.step_shift + shift
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
 

@@ -43,7 +43,7 @@ from walker.control.config import WalkerConfig
 from walker.errors import ConfigError, check_choice, check_range
 from walker.sim.sensor_model import SensorModel
 
-STRATEGIES = ("none", "lunge")  # capture_point and mpc join when they drive the MuJoCo walker
+STRATEGIES = ("none", "lunge", "capture_point")  # mpc joins when it drives the MuJoCo walker
 PHASES = ("", "left_single", "right_single", "double")
 
 
