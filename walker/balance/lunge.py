@@ -1,10 +1,13 @@
 """The paper's lunge, online: the observer's correction e triggers S(t, e) = G_e(t) e on the next footsteps.
 
-Every control tick whose observer correction is non-zero, while the measured CoM error is above the trigger
-threshold (with hysteresis: "lunges only for larger disturbances", paper section 4), the correction e(T) that
-enters x_hat(T + 1) is split over the next ``len(ratios)`` footsteps still reachable (landing at least three frames
-ahead and not about to touch down), with weights ``ratios`` (paper end of section 3), by
-:class:`walker.lipm.LungePlanner`. A share m for a lunge at frame F shifts the reference ZMP by m from F on (eqs.
+A lunge engages when the measured CoM error exceeds the trigger threshold ("lunges only for larger
+disturbances", paper section 4) and stays engaged until that error falls below the release threshold or the
+first lunge footstep lands, whichever comes first; a new one needs the error to have fallen below the release
+first. While engaged, every tick's observer correction e(T) that enters x_hat(T + 1), less its slow bias in
+normal walking (the robot never follows the commanded CoM exactly, so the corrections are never zero), is
+split over the next ``len(ratios)`` footsteps still reachable (landing at least three frames ahead, at most
+``max_lookahead`` frames ahead, and not about to touch down), with weights ``ratios`` (paper end of section 3),
+by :class:`walker.lipm.LungePlanner`. A share m for a lunge at frame F shifts the reference ZMP by m from F on (eqs.
 17-19) and moves the footstep landing at F, and all later ones, by m. The kinematic limits of the legs
 (:func:`walker.balance.limits.distribute`: largest change per step, reach, no crossing of the feet) clip what a
 footstep can take and carry the remainder to the next footstep (objective 6); the reference shift follows what
@@ -35,10 +38,14 @@ class LungeParams:
     max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
     # exp(omega t dt) (x36 at 60 frames for a Nao), so a farther footstep would need an absurd shift
     carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
+    bias_time_constant: float = 1.0  # [s] the observer's corrections have a bias in normal walking (the robot
+    # never follows the commanded CoM exactly); a low-pass of them with this time constant, frozen while a lunge
+    # is engaged, is subtracted so that only the disturbance is turned into a lunge (0 disables)
 
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
         check_range("lunge carry_steps", self.carry_steps, 0, 10)
+        check_range("lunge bias_time_constant", self.bias_time_constant, 0.0, 100.0, unit="s")
         if not self.ratios or abs(sum(self.ratios) - 1.0) > 1e-9 or min(self.ratios) < 0:
             raise ConfigError(f"lunge ratios = {list(self.ratios)} must be non-negative and sum to 1")
         check_choice("lunge variant", self.variant, ("paper", "no_identity"))
@@ -53,6 +60,9 @@ class LungeStrategy:
     def __init__(self, params: LungeParams | None = None) -> None:
         self.params = params or LungeParams()
         self._engaged = False
+        self._armed = True  # a new lunge may start (after the last one's error has fallen below the release)
+        self._window_end: float | None = None  # [s] the engaged lunge ends when its first footstep lands
+        self._bias: np.ndarray | None = None
         self._planners: dict[tuple[int, ...], LungePlanner] = {}
         self._nominal: Any = None
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
@@ -97,12 +107,27 @@ class LungeStrategy:
         if self._nominal is None:
             self._nominal = controller.plan
         magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
-        self._engaged = self.params.trigger.engaged(magnitude, self._engaged)
+        t_now = controller.time(controller.k)
+        p = self.params
+        if self._bias is None:
+            self._bias = np.zeros_like(e_now)
         if not self._engaged:
+            if p.bias_time_constant > 0:
+                self._bias += min(1.0, controller.dt / p.bias_time_constant) * (e_now - self._bias)
+            if not self._armed:
+                self._armed = magnitude < p.trigger.release
+            if not (self._armed and p.trigger.engaged(magnitude, False)):
+                return None
+            self._engaged, self._armed, self._window_end = True, False, None
+        elif not p.trigger.engaged(magnitude, True) or (self._window_end is not None and t_now >= self._window_end):
+            self._engaged = False
             return None
+        e_now = e_now - self._bias
         indices = self._lunge_footsteps(controller, T)
         if not indices:
             return None
+        if self._window_end is None:
+            self._window_end = controller.plan[indices[0]].t_begin
         dt, t0 = controller.dt, controller.t0
         frames = tuple(round((controller.plan[i].t_begin - t0) / dt) for i in indices)
         frame_to_index = dict(zip(frames, indices, strict=True))
