@@ -42,6 +42,8 @@ class WalkerConfig:
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
+    servo_feedforward: float = 1.0  # [-] share of the servo-compliance feedforward tau / kp added to the IK
+    # targets (walker.control.compliance; 0 = plain IK angles); needs RobotSetup.servo_stiffness
 
     def __post_init__(self) -> None:
         check_range("walker.com_height", self.com_height, 0.05, 2.0, unit="m")
@@ -58,6 +60,7 @@ class WalkerConfig:
         check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
+        check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)
         if len(self.observer_Ql) != 3 or len(self.observer_Ro) != 2:
             raise ConfigError("walker.observer_Ql needs 3 values and walker.observer_Ro 2 (diagonals)")
         for i, v in enumerate(self.observer_Ql):

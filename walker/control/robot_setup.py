@@ -23,6 +23,9 @@ class RobotSetup:
     coupled_joints: tuple[tuple[str, str], ...]  # joints driven by one motor (q_a == q_b)
     held_joints: tuple[str, ...]  # arms and head: held at their stand angles during walking
     q_stand: np.ndarray  # Pinocchio configuration of the stand pose, soles on the ground at z = 0
+    # [N m/rad] (n_joints,) position-servo stiffness kp per joint (kinematics joint order; 0 = no own motor),
+    # from the robot's spec: the walker's compliance feedforward divides the expected joint torques by it
+    servo_stiffness: np.ndarray | None = None
 
     def ik_config(self, iterations: int) -> IKConfig:
         posture = tuple((name, float(self.q_stand[7 + self.kinematics.joint_names.index(name)]))
@@ -61,5 +64,10 @@ def nao_like_setup(model: str = "nao_like") -> RobotSetup:
                           right_fsr=("RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"))
     legs = ("HipYawPitch", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
     held = tuple(n for n in kin.joint_names if not any(n.endswith(j) for j in legs))
+    from walker.model.generate import motor_of, servo_parameters
+    from walker.model.nao_like_spec import JOINTS
+
+    kp = np.array([servo_parameters(motor_of(n))["kp"] if JOINTS[n].actuated else 0.0 for n in kin.joint_names])
     return RobotSetup(kinematics=kin, frames=frames, torso_frame="torso",
-                      coupled_joints=(("LHipYawPitch", "RHipYawPitch"),), held_joints=held, q_stand=q)
+                      coupled_joints=(("LHipYawPitch", "RHipYawPitch"),), held_joints=held, q_stand=q,
+                      servo_stiffness=kp)

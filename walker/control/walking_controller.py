@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
@@ -98,6 +99,10 @@ class WalkingController:
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
         self.last_ik = None
+        self.compliance = None
+        if cfg.servo_feedforward and robot.servo_stiffness is not None:
+            self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
+                                                    robot.frames.right_sole, robot.coupled_joints)
 
     # --------------------------------------------------------------------------------------------- plan
 
@@ -180,6 +185,10 @@ class WalkingController:
                           right_sole=sole_placement(right.x, right.y, right.z, right.yaw))
         result = self.ik.solve(target)
         self.last_ik = result
+        q_target = result.joint_targets
+        if self.compliance is not None:
+            tau = self.compliance.torques(result.q, ph.support, x_next[2], x_next[0], cfg.gravity, cfg.com_height)
+            q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         ref_now = self.ref[min(k, len(self.ref) - 1)]
         zmp_meas = est.zmp.zmp if has_measurement else (np.nan, np.nan)
@@ -198,4 +207,4 @@ class WalkingController:
             "ik_iterations": float(result.report.iterations), "ik_com_error": float(result.report.com_error),
         }
         self.k += 1
-        return JointCommand(self.joint_names, result.joint_targets, info)
+        return JointCommand(self.joint_names, q_target, info)

@@ -1,0 +1,117 @@
+"""Servo-compliance feedforward: the joint torques the planned motion needs, divided by the servo stiffness.
+
+A position servo delivers ``tau = kp (q_target - q) - kv dq``. Holding a load ``tau`` it therefore settles at
+``q = q_target - tau / kp``: the Nao's legs (kp = stall torque / 0.1 rad) sag by up to a degree per joint under
+the body weight, the CoM height drops by ~7 mm during a walk, and in single support the stance hip and ankle
+roll joints give way laterally, the body tilts towards the swing foot and the swing foot scuffs the ground
+before its touch-down. Sending ``q_target = q_ik + tau / kp`` instead puts the joints where the IK wants them.
+
+The torque is the quasi-static inverse dynamics of the IK configuration q with the contact wrenches the plan
+expects (no joint accelerations: the swing and CoM accelerations are small next to gravity for the Nao):
+
+    tau = g(q) - sum_i J_i(q)^T w_i                                                   (joint rows of)
+
+where g is the generalised gravity (Pinocchio ``computeGeneralizedGravity``), J_i the sole frame Jacobian
+(LOCAL_WORLD_ALIGNED, origin at the sole frame) and w_i = (f_i, (r_i - o_i) x f_i) the ground wrench on foot i:
+a force f_i acting at its centre of pressure r_i. The total ground force is the LIPM's, f = m (omega^2 (c - p),
+g) with omega^2 = g / z_c, at the LIPM ZMP p. In single support the support foot takes all of it at p; in double
+support p is split between the feet by its projection on the segment between the sole frames (load share
+alpha for the left foot), each foot's centre of pressure being its sole origin plus the part of p off that
+segment. For a joint pair driven by one motor (the Nao's HipYawPitch) the motor holds both torques.
+
+The stiffness ``kp`` of each joint comes from the robot's model spec (:class:`RobotSetup`), never from the
+simulator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from walker.errors import ConfigError
+from walker.kinematics.robot import RobotKinematics
+
+
+class ComplianceFeedforward:
+    """Joint-target offsets tau / kp for a configuration and the expected ground reaction (module docstring).
+
+    Args:
+        robot: the robot's kinematics (a private Pinocchio data is used, the robot's own is left untouched).
+        stiffness: [N m/rad] (n_joints,) servo stiffness per joint in ``robot.joint_names`` order; 0 for a joint
+            without its own motor (driven through ``coupled_joints``).
+        left_sole, right_sole: sole frame names.
+        coupled_joints: (driver, follower) pairs: the driver's motor holds the follower's torque too.
+    """
+
+    def __init__(self, robot: RobotKinematics, stiffness: np.ndarray, left_sole: str, right_sole: str,
+                 coupled_joints: tuple[tuple[str, str], ...] = ()) -> None:
+        kp = np.asarray(stiffness, dtype=float)
+        if kp.shape != (robot.n_joints,):
+            raise ConfigError(f"servo stiffness has shape {kp.shape}; expected ({robot.n_joints},) in the order "
+                              f"of RobotKinematics.joint_names")
+        if np.any(kp < 0.0) or not np.all(np.isfinite(kp)):
+            raise ConfigError(f"servo stiffness must be finite and >= 0 N m/rad, got {kp.tolist()}")
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
+        self.pairs = [(robot.joint_index(a), robot.joint_index(b)) for a, b in coupled_joints]
+        for a, b in self.pairs:
+            if kp[a] <= 0.0:
+                raise ConfigError(f"coupled joint driver {robot.joint_names[a]!r} needs a servo stiffness > 0")
+            kp[b] = 0.0
+        self.inv_kp = np.divide(1.0, kp, out=np.zeros_like(kp), where=kp > 0.0)
+        self.mass = robot.mass
+
+    def wrenches(self, q_sole: dict[str, np.ndarray], support: str | None, zmp: np.ndarray,
+                 force: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Ground force and centre of pressure per loaded foot: side -> (f (3,), r (3,))."""
+        p = np.array([zmp[0], zmp[1], 0.0])
+        if support is not None:
+            p[2] = q_sole[support][2]
+            return {support: (force, p)}
+        o_l, o_r = q_sole["left"], q_sole["right"]
+        seg = o_l[:2] - o_r[:2]
+        n2 = float(seg @ seg)
+        alpha = 0.5 if n2 < 1e-12 else float(np.clip((p[:2] - o_r[:2]) @ seg / n2, 0.0, 1.0))
+        off = p[:2] - (alpha * o_l[:2] + (1.0 - alpha) * o_r[:2])
+        out = {}
+        for side, share, o in (("left", alpha, o_l), ("right", 1.0 - alpha, o_r)):
+            if share > 0.0:
+                out[side] = (share * force, np.array([o[0] + off[0], o[1] + off[1], o[2]]))
+        return out
+
+    def torques(self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray,
+                gravity: float, com_height: float) -> np.ndarray:
+        """Joint torques [N m] (n_joints,) holding configuration ``q`` against gravity and the ground reaction.
+
+        Args:
+            q: full configuration (IK solution).
+            support: the only foot on the ground, or None in double support.
+            zmp: [m] (2,) LIPM ZMP (where the total ground force acts).
+            com: [m] (2,) LIPM CoM, for the horizontal force m omega^2 (c - p).
+            gravity: [m/s^2]; com_height: [m] LIPM height.
+        """
+        m, d = self.model, self.data
+        tau = pin.computeGeneralizedGravity(m, d, q).copy()
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        w2 = gravity / com_height
+        force = self.mass * np.array([w2 * (com[0] - zmp[0]), w2 * (com[1] - zmp[1]), gravity])
+        origins = {side: d.oMf[fid].translation for side, fid in self.sole.items()}
+        for side, (f, r) in self.wrenches(origins, support, zmp, force).items():
+            J = pin.getFrameJacobian(m, d, self.sole[side], pin.LOCAL_WORLD_ALIGNED)
+            wrench = np.concatenate([f, np.cross(r - origins[side], f)])
+            tau -= J.T @ wrench
+        return tau[6:]
+
+    def offsets(self, tau: np.ndarray) -> np.ndarray:
+        """Target offsets tau / kp [rad]; a coupled pair's torques both go to the driver's target."""
+        t = np.array(tau, dtype=float)
+        for a, b in self.pairs:
+            t[a] += t[b]
+            t[b] = 0.0
+        out = t * self.inv_kp
+        for a, b in self.pairs:
+            out[b] = out[a]  # keeps the command consistent with the coupling (the follower has no motor)
+        return out
