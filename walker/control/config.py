@@ -30,13 +30,18 @@ class WalkerConfig:
     # noise; and on a position-controlled robot the measured ZMP lags the model's p by a few frames (servos,
     # contact). With Ql[p] = 1 the observer corrects p from that lagged ZMP and the loop diverges for one frame
     # of unmodelled lag (LIPM check: walker/control/README or tests/control); with 1e-6 it stays stable to 5.
-    observer_Ro: tuple[float, float] = (1.0, 1.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
+    observer_Ro: tuple[float, float] = (100.0, 100.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
+    # Why 100: the measured CoM carries the IMU's orientation noise times the CoM height (~0.5 mm) and the
+    # encoder quantisation, the measured ZMP the legs' multibody ZMP; with Ro = 1 the corrections make the
+    # preview controller's CoM target jitter by ~0.7 mm per tick (3x the planned CoM acceleration), which
+    # shakes the ZMP (walk at 5 cm/s: median ZMP error 20 mm with Ro = 1, 10 mm with Ro = 100)
     sensor_delay_frames: int = 3  # [frames] age of the sensor data; measurements are compared with the observer
     # state of that many frames ago (Nao Devils' delay compensation)
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
-    zmp_inward: float = 0.0  # [m] lateral offset of that path towards the other foot
+    zmp_inward: float = 0.02  # [m] lateral offset of that path towards the other foot (a narrower lateral ZMP
+    # swing needs smaller CoM accelerations: at 5 cm/s p99 ZMP error 40 -> 30 mm from 0 to 0.02 m)
     touchdown_force: float = 0.25  # [-] share of the body weight on a descending swing foot that counts as an
     # early touch-down (the swing stops descending, sole parallel: paper section 4)
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)

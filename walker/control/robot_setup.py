@@ -59,9 +59,14 @@ def nao_like_setup(model: str = "nao_like") -> RobotSetup:
     kin.update(q)
     sole_z = kin.placement("l_sole").translation[2]
     q[2] -= sole_z
+    from walker.model.nao_like_spec import fsr_load_points
+
+    # The model's FSR touch volumes catch the sole-box corner contacts: their readings act at the corners
+    # (model card, "How the FSRs split the load"), so the ZMP is computed from the corners.
     frames = SensorFrames(imu="imu", left_sole="l_sole", right_sole="r_sole",
                           left_fsr=("LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR"),
-                          right_fsr=("RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"))
+                          right_fsr=("RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"),
+                          left_fsr_points=fsr_load_points("L"), right_fsr_points=fsr_load_points("R"))
     legs = ("HipYawPitch", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
     held = tuple(n for n in kin.joint_names if not any(n.endswith(j) for j in legs))
     from walker.model.generate import motor_of, servo_parameters

@@ -116,6 +116,27 @@ class FloatingBaseEstimator:
         self._loose_ids = [robot.frame_id(points[i]) for i in loose]
         self._q = robot.configuration()  # base at the origin, identity orientation
 
+    def set_sole_points(self, side: Side, rows: np.ndarray, offsets: np.ndarray) -> None:
+        """Make points ``rows`` rigid on sole ``side`` at ``offsets`` (n, 3) in the sole frame, replacing where
+        their frames are (e.g. where a simulated sole really carries the load an FSR reads)."""
+        if side not in self._sole:
+            raise ConfigError(f"side = {side!r}; valid choices: 'left', 'right'")
+        rows = np.asarray(rows, dtype=int)
+        offsets = np.asarray(offsets, dtype=float).reshape(len(rows), 3)
+        if np.any(rows < 0) or np.any(rows >= len(self.point_names)):
+            raise ConfigError(f"point rows {rows.tolist()} out of range 0..{len(self.point_names) - 1}")
+        keep = set(rows.tolist())
+        rigid = []
+        for s, r, o in self._rigid:
+            mask = np.array([i not in keep for i in r], dtype=bool)
+            if mask.any():
+                rigid.append((s, r[mask], o[mask]))
+        rigid.append((side, rows, offsets))
+        self._rigid = rigid
+        loose = [(i, f) for i, f in zip(self._loose_rows, self._loose_ids, strict=True) if int(i) not in keep]
+        self._loose_rows = np.array([i for i, _ in loose], dtype=int)
+        self._loose_ids = [f for _, f in loose]
+
     def update(
         self,
         joints: np.ndarray,

@@ -46,6 +46,11 @@ class SensorFrames:
     right_sole: str
     left_fsr: tuple[str, str, str, str]  # in walker.interfaces.FSR_ORDER (FL, FR, RL, RR)
     right_fsr: tuple[str, str, str, str]
+    # [m] optional (4, 3) points in the sole frame, FSR_ORDER, where each FSR's reading acts when that is not the
+    # FSR frame itself (a simulated sole whose contact loads its corners, e.g. the nao_like model; see
+    # walker.model.nao_like_spec.fsr_load_points). None: the FSR frames' positions.
+    left_fsr_points: tuple[tuple[float, float, float], ...] | None = None
+    right_fsr_points: tuple[tuple[float, float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         for name in ("left_fsr", "right_fsr"):
@@ -56,6 +61,17 @@ class SensorFrames:
                     f"{', '.join(FSR_ORDER)}; got {len(value)}"
                 )
             object.__setattr__(self, name, value)
+        for name in ("left_fsr_points", "right_fsr_points"):
+            pts = getattr(self, name)
+            if pts is None:
+                continue
+            arr = np.asarray(pts, dtype=float)
+            if arr.shape != (len(FSR_ORDER), 3) or not np.all(np.isfinite(arr)):
+                raise ConfigError(
+                    f"SensorFrames.{name} needs {len(FSR_ORDER)} finite (x, y, z) points in the sole frame "
+                    f"in the order {', '.join(FSR_ORDER)}; got shape {arr.shape}"
+                )
+            object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in arr))
 
 
 @dataclass(frozen=True)
@@ -139,6 +155,10 @@ class StateEstimator:
         self._base = FloatingBaseEstimator(
             robot, fr.imu, fr.left_sole, fr.right_sole, points=(*fr.left_fsr, *fr.right_fsr)
         )
+        for side, pts in (("left", fr.left_fsr_points), ("right", fr.right_fsr_points)):
+            if pts is not None:
+                offset = 0 if side == "left" else len(FSR_ORDER)
+                self._base.set_sole_points(side, np.arange(offset, offset + len(FSR_ORDER)), np.asarray(pts))
         self.anchors: dict[str, np.ndarray] = {}
         self.set_anchor("left", left_sole)
         self.set_anchor("right", right_sole)

@@ -322,6 +322,20 @@ def _fsr_sites() -> list[Site]:
     return sites
 
 
+def fsr_load_points(side: str) -> tuple[Vec3, Vec3, Vec3, Vec3]:
+    """Where the force each FSR of foot ``side`` ("L"/"R") reads acts, in the sole frame, order FL, FR, RL, RR.
+
+    MuJoCo's box-on-plane contact loads the sole box at its corners, and each FSR's touch volume catches the corner
+    of its quadrant (:func:`_fsr_sites`), so in this model an FSR reading is the force at that corner, not at the
+    sensor's nominal position. A ZMP estimator that weights the corners by the readings recovers the contact
+    centre of pressure exactly; weighting the nominal FSR positions gives a contracted image of it.
+    """
+    sy = 1.0 if side == "L" else -1.0
+    x = (_SOLE_CENTRE_X + _SOLE_HALF[0], _SOLE_CENTRE_X - _SOLE_HALF[0])  # front, rear
+    y = (sy * _SOLE_CENTRE_Y + _SOLE_HALF[1], sy * _SOLE_CENTRE_Y - _SOLE_HALF[1])  # left, right
+    return ((x[0], y[0], 0.0), (x[0], y[1], 0.0), (x[1], y[0], 0.0), (x[1], y[1], 0.0))
+
+
 SITES: tuple[Site, ...] = (
     Site("imu", "torso", (-0.008, 0.00606, 0.027), (0.005, 0.005, 0.005)),  # accelerometer, URDF5 / URDF6 (G16)
     Site("l_sole", "l_foot", (0.0, 0.0, -FOOT_HEIGHT), (0.005, 0.005, 0.001)),
