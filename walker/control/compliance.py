@@ -83,7 +83,15 @@ class ComplianceFeedforward:
 
     def torques(self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray,
                 gravity: float, com_height: float) -> np.ndarray:
-        """Joint torques [N m] (n_joints,) holding configuration ``q`` against gravity and the ground reaction.
+        """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`."""
+        return self.generalized(q, support, zmp, com, gravity, com_height)[6:]
+
+    def generalized(self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray,
+                    gravity: float, com_height: float) -> np.ndarray:
+        """Generalised forces (nv,) g(q) - sum J_i^T w_i holding ``q`` against gravity and the ground reaction.
+
+        The first six (free-flyer) rows are the unbalanced wrench on the base: zero when the ground force and
+        its point balance gravity at the configuration's CoM (a consistency check of the signs).
 
         Args:
             q: full configuration (IK solution).
@@ -103,7 +111,7 @@ class ComplianceFeedforward:
             J = pin.getFrameJacobian(m, d, self.sole[side], pin.LOCAL_WORLD_ALIGNED)
             wrench = np.concatenate([f, np.cross(r - origins[side], f)])
             tau -= J.T @ wrench
-        return tau[6:]
+        return tau
 
     def offsets(self, tau: np.ndarray) -> np.ndarray:
         """Target offsets tau / kp [rad]; a coupled pair's torques both go to the driver's target."""

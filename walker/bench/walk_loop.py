@@ -1,0 +1,129 @@
+"""The whole-body walker in MuJoCo for tests and benchmarks: one call from a walking command to a log and its
+balance metrics (issue 4, "Must show").
+
+:class:`TruthProbe` wraps a controller and adds ground-truth columns that only the simulator knows (sole tilt,
+each loaded foot's contact centre of pressure in its sole frame and its distance to the sole's edge); the
+controller itself never sees them. :func:`walk_metrics` turns a log into the numbers the issue asks for.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from walker.control import WalkerConfig, WalkingController, nao_like_setup
+from walker.gait import FootstepPlanner, WalkCommand
+from walker.interfaces import JointCommand, SensorRecord
+from walker.model.nao_like_spec import fsr_load_points
+from walker.sim.closed_loop import LoopConfig, LoopResult, run_closed_loop
+from walker.sim.mujoco_model import keyframe_data, load_mujoco
+from walker.sim.mujoco_sensors import MujocoSensors
+from walker.sim.sensor_model import SensorModel
+
+CONTACT_FORCE = 5.0  # [N] a foot with more vertical load than this is "on the ground" for tilt, slip and CoP
+
+
+def _sole_box(side: str) -> tuple[float, float, float, float]:
+    pts = np.array(fsr_load_points("L" if side == "left" else "R"))
+    return float(pts[:, 0].min()), float(pts[:, 0].max()), float(pts[:, 1].min()), float(pts[:, 1].max())
+
+
+class TruthProbe:
+    """A controller wrapper adding simulator-truth columns to each tick's info (for metrics, never fed back).
+
+    Columns: ``tilt_left/right`` [deg] angle between the sole normal and the world z; ``cop_margin_left/right``
+    [m] distance of the foot's contact CoP inside its sole rectangle (negative: outside; NaN when the foot
+    carries less than ``CONTACT_FORCE``).
+    """
+
+    def __init__(self, controller: WalkingController, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        self.controller, self.data = controller, data
+        self.sensors = MujocoSensors(model)
+        self.sites = {s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
+                      for s, n in (("left", "l_sole"), ("right", "r_sole"))}
+        self.boxes = {s: _sole_box(s) for s in self.sites}
+
+    def step(self, record: SensorRecord) -> JointCommand:
+        cmd = self.controller.step(record)
+        truth = self.sensors.truth(self.data)
+        for i, (side, sid) in enumerate(self.sites.items()):
+            R = self.data.site_xmat[sid].reshape(3, 3)
+            cmd.info[f"tilt_{side}"] = float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
+            margin = np.nan
+            if truth.foot_force[i] > CONTACT_FORCE:
+                local = R.T @ (truth.foot_cop[i] - self.data.site_xpos[sid])
+                x0, x1, y0, y1 = self.boxes[side]
+                margin = float(min(local[0] - x0, x1 - local[0], local[1] - y0, y1 - local[1]))
+            cmd.info[f"cop_margin_{side}"] = margin
+        return cmd
+
+
+def plan_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], duration: float,
+              t_start: float = 0.5):
+    """The footstep plan of a walk from the stand pose that ends standing within ``duration``."""
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    walk = FootstepPlanner().plan(command, left=(soles["left"][0], soles["left"][1], 0.0),
+                                  right=(soles["right"][0], soles["right"][1], 0.0),
+                                  t_start=t_start, duration=duration - t_start)
+    return setup, walk.footsteps
+
+
+def run_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], duration: float, *,
+             physics_dt: float = 0.002, seed: int = 0, config: WalkerConfig | None = None,
+             sensor_model: SensorModel | None = None, probe: bool = True) -> tuple[LoopResult, WalkingController]:
+    """Walk ``command`` (or a schedule) in MuJoCo for ``duration`` seconds from the stand keyframe."""
+    setup, plan = plan_walk(command, duration)
+    ctrl = WalkingController(setup, plan, config)
+    model = load_mujoco("nao_like")
+    data = keyframe_data(model)
+    runner = TruthProbe(ctrl, model, data) if probe else ctrl
+    res = run_closed_loop(model, data, runner, config=LoopConfig(physics_dt=physics_dt, duration=duration),
+                          sensor_model=SensorModel() if sensor_model is None else sensor_model, seed=seed)
+    return res, ctrl
+
+
+@dataclass(frozen=True)
+class WalkMetrics:
+    zmp_error_median: float  # [m] |measured ZMP - reference|, measurement realigned by the sensor delay
+    zmp_error_p99: float  # [m]
+    tilt_max: float  # [deg] largest sole tilt of a loaded foot
+    slip_max: float  # [m] largest horizontal sole travel during one ground contact
+    cop_margin_min: float  # [m] smallest distance of a loaded foot's contact CoP inside its sole
+    distance: float  # [m] true CoM travel in the plane
+
+
+def _slip(x: np.ndarray, y: np.ndarray, loaded: np.ndarray) -> float:
+    worst, start = 0.0, None
+    for i, on in enumerate(loaded):
+        if on and start is None:
+            start = i
+        if on:
+            worst = max(worst, float(np.hypot(x[i] - x[start], y[i] - y[start])))
+        else:
+            start = None
+    return worst
+
+
+def walk_metrics(c: dict[str, np.ndarray], delay: int = 3, skip: float = 0.0) -> WalkMetrics:
+    """Metrics of a log from :func:`run_walk` (columns of :class:`LoopResult`), ignoring the first ``skip`` s."""
+    t = c["t"]
+    k0 = int(np.searchsorted(t, skip))
+    ex = c["zmp_x"][k0 + delay:] - c["zmp_ref_x"][k0:len(t) - delay]
+    ey = c["zmp_y"][k0 + delay:] - c["zmp_ref_y"][k0:len(t) - delay]
+    err = np.hypot(ex, ey)
+    err = err[np.isfinite(err)]
+    tilt, slip = 0.0, 0.0
+    for side in ("left", "right"):
+        loaded = c[f"force_{side}"] > CONTACT_FORCE
+        if np.any(loaded):
+            tilt = max(tilt, float(np.max(c[f"tilt_{side}"][loaded])))
+        slip = max(slip, _slip(c[f"foot_{side}_x"], c[f"foot_{side}_y"], loaded))
+    margins = np.concatenate([c["cop_margin_left"], c["cop_margin_right"]])
+    margins = margins[np.isfinite(margins)]
+    dist = float(np.hypot(c["com_true_x"][-1] - c["com_true_x"][0], c["com_true_y"][-1] - c["com_true_y"][0]))
+    return WalkMetrics(float(np.median(err)), float(np.percentile(err, 99)), tilt, slip,
+                       float(margins.min()) if len(margins) else np.nan, dist)
