@@ -10,4 +10,5 @@ from __future__ import annotations
 
 SECTIONS: tuple[str, ...] = (
     "walker.bench.lipm_tick",
+    "walker.bench.walking",
 )

@@ -62,6 +62,8 @@ class ComplianceFeedforward:
             kp[b] = 0.0
         self.inv_kp = np.divide(1.0, kp, out=np.zeros_like(kp), where=kp > 0.0)
         self.mass = robot.mass
+        self._zero = np.zeros(robot.model.nv)
+        self._fext = [pin.Force.Zero() for _ in range(robot.model.njoints)]
 
     def wrenches(self, q_sole: dict[str, np.ndarray], support: str | None, zmp: np.ndarray,
                  force: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
@@ -101,16 +103,23 @@ class ComplianceFeedforward:
             gravity: [m/s^2]; com_height: [m] LIPM height.
         """
         m, d = self.model, self.data
-        tau = pin.computeGeneralizedGravity(m, d, q).copy()
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacements(m, d)
+        # One recursive Newton-Euler pass with the ground wrenches as external forces (Pinocchio subtracts
+        # J^T f_ext): the same torques as g(q) - sum J_i^T w_i without building any Jacobian.
+        pin.forwardKinematics(m, d, q)
         w2 = gravity / com_height
         force = self.mass * np.array([w2 * (com[0] - zmp[0]), w2 * (com[1] - zmp[1]), gravity])
-        origins = {side: d.oMf[fid].translation for side, fid in self.sole.items()}
+        origins = {}
+        for side, fid in self.sole.items():
+            frame = m.frames[fid]
+            origins[side] = d.oMi[frame.parentJoint].act(frame.placement).translation
+        fext = self._fext
+        for f in fext:
+            f.setZero()
         for side, (f, r) in self.wrenches(origins, support, zmp, force).items():
-            J = pin.getFrameJacobian(m, d, self.sole[side], pin.LOCAL_WORLD_ALIGNED)
-            wrench = np.concatenate([f, np.cross(r - origins[side], f)])
-            tau -= J.T @ wrench
+            joint = m.frames[self.sole[side]].parentJoint
+            # the wrench in the world frame about the world origin, then in the joint's local frame
+            fext[joint] = d.oMi[joint].actInv(pin.Force(f, np.cross(r, f)))
+        tau = pin.rnea(m, d, q, self._zero, self._zero, fext).copy()
         return tau
 
     def offsets(self, tau: np.ndarray) -> np.ndarray:
