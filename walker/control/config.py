@@ -47,6 +47,13 @@ class WalkerConfig:
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
+    plan_anchors: bool = True  # estimation references the support sole to its planned (or early-landed) pose
+    # rather than to where the kinematics put it at the support change. Why: the IK places CoM and feet in the
+    # plan's frame; an estimate anchored at the real landing points drifts from it by the accumulated landing
+    # errors (~5 mm per step at 10 cm/s), the observer pulls the CoM target along and the 10 cm/s walk falls
+    # after 8.5 s. The price: the estimated CoM is in the plan's frame, off MuJoCo's world CoM by the feet's
+    # drift (see the report / bench). Moving the plan by the estimated landing errors instead was tried: the
+    # estimate at the support change is biased by ~1 cm per step and the plan ran away.
     servo_feedforward: float = 1.0  # [-] share of the servo-compliance feedforward tau / kp added to the IK
     # targets (walker.control.compliance; 0 = plain IK angles); needs RobotSetup.servo_stiffness
 

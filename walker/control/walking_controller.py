@@ -129,13 +129,18 @@ class WalkingController:
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
 
+    def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
+        """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
+        poses = self.feet.poses(max(t, self.t0))
+        return {side: np.array([p.x, p.y, p.z]) for side, p in poses.items()}
+
     # --------------------------------------------------------------------------------------------- tick
 
     def step(self, record: SensorRecord) -> JointCommand:
         cfg, k = self.config, self.k
         t_next = self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
-        est = self.estimator.update(record)
+        est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         delta = np.zeros((2, 2))
         has_measurement = est.zmp.zmp is not None

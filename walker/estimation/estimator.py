@@ -180,13 +180,18 @@ class StateEstimator:
             self._map = JointMap(self.robot, record.joint_names)
         return self._map(record.q)
 
-    def update(self, record: SensorRecord, p_world_support: Sequence[float] | None = None) -> Estimate:
-        """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor."""
+    def update(self, record: SensorRecord, p_world_support: Sequence[float] | None = None,
+               p_world_soles: dict[str, np.ndarray] | None = None) -> Estimate:
+        """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
+        ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
+        walker that references everything to its footstep plan)."""
         joints = self._joints(record)
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
         f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
         support, changed = self._tracker.update(float(f_l.sum()), float(f_r.sum()))
+        if p_world_soles is not None and p_world_support is None:
+            p_world_support = p_world_soles[support]
         if changed and p_world_support is None and previous is not None:
             # Continuity across the switch: place the new support sole where the old reference puts it now.
             _, soles, _ = self._base.update(joints, record.imu_quat, previous, self.anchors[previous])
