@@ -30,18 +30,32 @@ class WalkerConfig:
     # noise; and on a position-controlled robot the measured ZMP lags the model's p by a few frames (servos,
     # contact). With Ql[p] = 1 the observer corrects p from that lagged ZMP and the loop diverges for one frame
     # of unmodelled lag (LIPM check: walker/control/README or tests/control); with 1e-6 it stays stable to 5.
-    observer_Ro: tuple[float, float] = (1.0, 1.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
+    observer_Ro: tuple[float, float] = (100.0, 100.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
+    # Why 100: the measured CoM carries the IMU's orientation noise times the CoM height (~0.5 mm) and the
+    # encoder quantisation, the measured ZMP the legs' multibody ZMP; with Ro = 1 the corrections make the
+    # preview controller's CoM target jitter by ~0.7 mm per tick (3x the planned CoM acceleration), which
+    # shakes the ZMP (walk at 5 cm/s: median ZMP error 20 mm with Ro = 1, 10 mm with Ro = 100)
     sensor_delay_frames: int = 3  # [frames] age of the sensor data; measurements are compared with the observer
     # state of that many frames ago (Nao Devils' delay compensation)
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
-    zmp_inward: float = 0.0  # [m] lateral offset of that path towards the other foot
+    zmp_inward: float = 0.02  # [m] lateral offset of that path towards the other foot (a narrower lateral ZMP
+    # swing needs smaller CoM accelerations: at 5 cm/s p99 ZMP error 40 -> 30 mm from 0 to 0.02 m)
     touchdown_force: float = 0.25  # [-] share of the body weight on a descending swing foot that counts as an
     # early touch-down (the swing stops descending, sole parallel: paper section 4)
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
+    plan_anchors: bool = True  # estimation references the support sole to its planned (or early-landed) pose
+    # rather than to where the kinematics put it at the support change. Why: the IK places CoM and feet in the
+    # plan's frame; an estimate anchored at the real landing points drifts from it by the accumulated landing
+    # errors (~5 mm per step at 10 cm/s), the observer pulls the CoM target along and the 10 cm/s walk falls
+    # after 8.5 s. The price: the estimated CoM is in the plan's frame, off MuJoCo's world CoM by the feet's
+    # drift (see the report / bench). Moving the plan by the estimated landing errors instead was tried: the
+    # estimate at the support change is biased by ~1 cm per step and the plan ran away.
+    servo_feedforward: float = 1.0  # [-] share of the servo-compliance feedforward tau / kp added to the IK
+    # targets (walker.control.compliance; 0 = plain IK angles); needs RobotSetup.servo_stiffness
 
     def __post_init__(self) -> None:
         check_range("walker.com_height", self.com_height, 0.05, 2.0, unit="m")
@@ -58,6 +72,7 @@ class WalkerConfig:
         check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
+        check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)
         if len(self.observer_Ql) != 3 or len(self.observer_Ro) != 2:
             raise ConfigError("walker.observer_Ql needs 3 values and walker.observer_Ro 2 (diagonals)")
         for i, v in enumerate(self.observer_Ql):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
@@ -100,6 +101,10 @@ class WalkingController:
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
         self.last_ik = None
+        self.compliance = None
+        if cfg.servo_feedforward and robot.servo_stiffness is not None:
+            self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
+                                                    robot.frames.right_sole, robot.coupled_joints)
 
     # --------------------------------------------------------------------------------------------- plan
 
@@ -133,13 +138,18 @@ class WalkingController:
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
 
+    def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
+        """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
+        poses = self.feet.poses(max(t, self.t0))
+        return {side: np.array([p.x, p.y, p.z]) for side, p in poses.items()}
+
     # --------------------------------------------------------------------------------------------- tick
 
     def step(self, record: SensorRecord) -> JointCommand:
         cfg, k = self.config, self.k
         t_next = self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
-        est = self.estimator.update(record)
+        est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         delta = np.zeros((2, 2))
         has_measurement = est.zmp.zmp is not None
@@ -189,6 +199,10 @@ class WalkingController:
                           right_sole=sole_placement(right.x, right.y, right.z, right.yaw))
         result = self.ik.solve(target)
         self.last_ik = result
+        q_target = result.joint_targets
+        if self.compliance is not None:
+            tau = self.compliance.torques(result.q, ph.support, x_next[2], x_next[0], cfg.gravity, cfg.com_height)
+            q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         ref_now = self.ref[min(k, len(self.ref) - 1)]
         zmp_meas = est.zmp.zmp if has_measurement else (np.nan, np.nan)
@@ -207,4 +221,4 @@ class WalkingController:
             "ik_iterations": float(result.report.iterations), "ik_com_error": float(result.report.com_error),
         }
         self.k += 1
-        return JointCommand(self.joint_names, result.joint_targets, info)
+        return JointCommand(self.joint_names, q_target, info)
