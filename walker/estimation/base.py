@@ -129,6 +129,8 @@ class FloatingBaseEstimator:
         keep = set(rows.tolist())
         rigid = []
         for s, r, o in self._rigid:
+            if isinstance(r, slice):
+                r = np.arange(r.start, r.stop)
             mask = np.array([i not in keep for i in r], dtype=bool)
             if mask.any():
                 rigid.append((s, r[mask], o[mask]))
