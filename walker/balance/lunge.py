@@ -83,6 +83,8 @@ class LungeStrategy:
             frame = round((step.t_begin - t0) / dt)
             if frame < T + T_MIN or step.t_begin - t_now < self.params.freeze_before_touchdown:
                 continue
+            if controller.feet.has_landed(i):  # an early touch-down fixed this foot where it hit the ground
+                continue
             if frame > T + self.params.max_lookahead:
                 break
             out.append(i)

@@ -143,6 +143,24 @@ class WalkingController:
         poses = self.feet.poses(max(t, self.t0))
         return {side: np.array([p.x, p.y, p.z]) for side, p in poses.items()}
 
+    def _follow_landing(self, index: int, landed: object, frame: int) -> None:
+        """After an early touch-down, footstep ``index`` is where the foot stopped: move it there in the plan
+        (later footsteps keep their places) and let the reference ZMP follow, so that the reference stays on
+        the real support foot (paper section 4: the swing foot must not be moved further once it hit the
+        ground)."""
+        step = self.plan[index]
+        dx, dy = float(landed.x) - step.x, float(landed.y) - step.y  # type: ignore[attr-defined]
+        if abs(dx) < 1e-4 and abs(dy) < 1e-4:
+            return
+        plan = self.plan.shifted(index, dx, dy)
+        if index + 1 < len(plan):
+            plan = plan.shifted(index + 1, -dx, -dy)
+        new_ref = self._reference(plan)
+        frame = min(frame, len(self.ref) - 1)
+        self.ref[frame:] = new_ref[frame:len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
+        self.plan = plan
+        self.feet.replan(plan, self.time(self.k))
+
     # --------------------------------------------------------------------------------------------- tick
 
     def step(self, record: SensorRecord) -> JointCommand:
@@ -188,8 +206,10 @@ class WalkingController:
         ph = phase_at(self.plan, t_next)
         if ph.swing is not None and ph.swing.progress(t_next) > 0.5:
             fsr = record.fsr_left if ph.swing.side == "left" else record.fsr_right
-            if float(np.sum(fsr)) > cfg.touchdown_force * self.weight:
-                self.feet.touch_down(ph.swing.side, t_next)
+            if float(np.sum(fsr)) > cfg.touchdown_force * self.weight and not self.feet.has_landed(ph.swing.index):
+                landed = self.feet.touch_down(ph.swing.side, t_next)
+                if landed is not None:
+                    self._follow_landing(ph.swing.index, landed, k + 1)
         poses = self.feet.poses(t_next)
         com_target = np.array([x_next[0, 0], x_next[0, 1], self.com_z])
         if cfg.com_feedforward:

@@ -118,6 +118,10 @@ class FeetTrajectory:
             if not tr.landed and target != tr.target:
                 self._swings[ph.swing.index] = tr.retargeted(t, target)
 
+    def has_landed(self, index: int) -> bool:
+        """Whether the swing onto footstep ``index`` ended by an early touch-down (its pose is then fixed)."""
+        return index in self._landed
+
     def touch_down(self, side: Side, t: float) -> FootPose | None:
         """Report that the ``side`` foot touched the ground at ``t``.
 
