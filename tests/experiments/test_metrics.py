@@ -23,13 +23,13 @@ def _log(error_by_step: dict[int, float], n_steps: int = 8, push_at: float = 2.0
 
 
 def test_steps_to_stabilize_counts_support_phases_after_the_push():
-    log = _log({2: 0.05, 3: 0.03, 4: 0.02})  # pushed in step 2, steps 3 and 4 still above 1.5 cm
+    log = _log({2: 0.05, 3: 0.04, 4: 0.03})  # pushed in step 2, steps 3 and 4 still above 2.5 cm RMS
     m = push_metrics(log, fell=False, impulse_Ns=10.0)
     assert m["steps_to_stabilize"] == 3 and m["time_to_stabilize_s"] == pytest.approx(3.0)
     quick = push_metrics(_log({2: 0.05}), fell=False, impulse_Ns=10.0)
     assert quick["steps_to_stabilize"] == 1 and quick["time_to_stabilize_s"] == pytest.approx(1.0)
     assert quick["zmp_error_integral_after_push"] == pytest.approx(0.05 * 1.0)
-    assert m["zmp_error_integral_after_push"] == pytest.approx(0.10)
+    assert m["zmp_error_integral_after_push"] == pytest.approx(0.12)
     assert m["max_step_modification_m"] == pytest.approx(0.03)
     assert push_window(log) == pytest.approx((2.0, 2.01))
 
@@ -42,7 +42,7 @@ def test_a_fall_or_an_unfinished_recovery_never_counts_as_stabilized():
 
 def test_velocity_error_also_gates_stability():
     log = _log({2: 0.05})
-    log["com_y"] = np.clip(0.1 * (log["t"] - 3.0), 0.0, 0.09)  # 0.1 m/s drift in step 3, still from 3.9 s
+    log["com_y"] = np.clip(0.1 * (log["t"] - 3.0), 0.0, 0.09)  # 0.1 m/s drift in step 3 (RMS ~0.095), still from 3.9 s
     m = push_metrics(log, fell=False, impulse_Ns=1.0, criteria=StabilityCriteria(com_velocity_error=0.05))
     assert m["steps_to_stabilize"] == 2
 

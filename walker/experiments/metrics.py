@@ -5,10 +5,14 @@ modifications), ``zmp_x/y`` (measured), ``com_x/y`` (estimated), ``com_ref_x/y``
 footstep) and ``push_fx/fy``; ``step_mod_x/y`` (the modification applied to the footsteps so far) where a balance
 strategy moved footsteps.
 
-**Stabilized.** A support phase (one footstep's ``step_index``) is *stable* when, at every frame in it,
-the ZMP tracking error ``|zmp - zmp_ref|`` (both planes, Euclidean) is at most
-``StabilityCriteria.zmp_error`` and the CoM velocity error ``|d/dt com - d/dt com_ref|`` (finite differences of
-the logged positions over ``velocity_window`` frames) is at most ``StabilityCriteria.com_velocity_error``. The
+**Stabilized.** A support phase (one footstep's ``step_index``) is *stable* when, over the whole phase, the RMS
+of the ZMP tracking error ``|zmp - zmp_ref|`` (both planes, Euclidean) is at most ``StabilityCriteria.zmp_error``
+and the RMS of the CoM velocity error ``|d/dt com - d/dt com_ref|`` (finite differences of the logged positions
+over ``velocity_window`` frames) is at most ``StabilityCriteria.com_velocity_error``. The bounds are the levels of
+normal walking: unpushed, the nao_like walker's steps have ZMP-error RMS 0.8-2.1 cm and CoM-velocity-error RMS
+0.02-0.04 m/s (paper gait and 0.5 s steps), so the defaults 2.5 cm and 0.05 m/s hold for every unpushed step,
+and "stabilized" means "walking as if never pushed". An RMS, not a maximum: every touch-down spikes the measured
+ZMP for a frame or two even without a push. The
 robot has *stabilized* at the start of the first stable support phase that begins after the push ends, provided
 it did not fall. ``steps_to_stabilize`` counts support phases from the one in which the push started (0) to that
 stable one: 1 means "stable in the next step", the paper's result with a lunge. ``time_to_stabilize_s`` is the
@@ -27,8 +31,8 @@ from walker.errors import ConfigError, check_range
 
 @dataclass(frozen=True)
 class StabilityCriteria:
-    zmp_error: float = 0.015  # [m] ZMP tracking error bound over a whole step
-    com_velocity_error: float = 0.05  # [m/s] CoM velocity error bound over a whole step
+    zmp_error: float = 0.025  # [m] bound on the RMS ZMP tracking error over a whole step
+    com_velocity_error: float = 0.05  # [m/s] bound on the RMS CoM velocity error over a whole step
     velocity_window: int = 5  # [frames] span of the finite difference for velocities
 
     def __post_init__(self) -> None:
@@ -50,6 +54,11 @@ def _velocity(x: np.ndarray, dt: float, window: int) -> np.ndarray:
     if len(x) > window:
         v[window:] = (x[window:] - x[:-window]) / (window * dt)
     return v
+
+
+def _rms(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
 
 
 def check_columns(log: Any) -> None:
@@ -122,8 +131,8 @@ def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
             if t_begin < t1:
                 continue
             complete = bool(np.flatnonzero(in_step)[-1] < len(t) - 1)  # the log saw this step end
-            ok = (np.all(err[in_step] <= criteria.zmp_error)
-                  and np.all(np.nan_to_num(vel_err[in_step], nan=0.0) <= criteria.com_velocity_error))
+            ok = (_rms(err[in_step]) <= criteria.zmp_error
+                  and _rms(vel_err[in_step]) <= criteria.com_velocity_error)
             if ok and complete:
                 out["steps_to_stabilize"] = float(s - push_step)
                 out["time_to_stabilize_s"] = t_begin - t0
