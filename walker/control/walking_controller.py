@@ -144,17 +144,16 @@ class WalkingController:
         return {side: np.array([p.x, p.y, p.z]) for side, p in poses.items()}
 
     def _follow_landing(self, index: int, landed: object, frame: int) -> None:
-        """After an early touch-down, footstep ``index`` is where the foot stopped: move it there in the plan
-        (later footsteps keep their places) and let the reference ZMP follow, so that the reference stays on
-        the real support foot (paper section 4: the swing foot must not be moved further once it hit the
-        ground)."""
+        """After an early touch-down, footstep ``index`` is where the foot stopped: move it there in the plan,
+        and every later footstep with it (their steps relative to the real stance foot stay as planned, so the
+        limits the plan respected still hold: a lunge cut short must not leave the next step crossing), and let
+        the reference ZMP follow, so that it stays on the real support foot (paper section 4: the swing foot is
+        not moved further once it hit the ground)."""
         step = self.plan[index]
         dx, dy = float(landed.x) - step.x, float(landed.y) - step.y  # type: ignore[attr-defined]
         if abs(dx) < 1e-4 and abs(dy) < 1e-4:
             return
         plan = self.plan.shifted(index, dx, dy)
-        if index + 1 < len(plan):
-            plan = plan.shifted(index + 1, -dx, -dy)
         new_ref = self._reference(plan)
         frame = min(frame, len(self.ref) - 1)
         self.ref[frame:] = new_ref[frame:len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
