@@ -29,7 +29,7 @@ def test_steps_to_stabilize_counts_support_phases_after_the_push():
     quick = push_metrics(_log({2: 0.05}), fell=False, impulse_Ns=10.0)
     assert quick["steps_to_stabilize"] == 1 and quick["time_to_stabilize_s"] == pytest.approx(1.0)
     assert quick["zmp_error_integral_after_push"] == pytest.approx(0.05 * 1.0)
-    assert m["zmp_error_integral_after_push"] == pytest.approx(0.12)
+    assert m["zmp_error_integral_after_push"] == pytest.approx(0.09)  # 2 s window: steps 2 and 3
     assert m["max_step_modification_m"] == pytest.approx(0.03)
     assert push_window(log) == pytest.approx((2.0, 2.01))
 

@@ -38,6 +38,8 @@ class LungeParams:
     max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
     # exp(omega t dt) (x36 at 60 frames for a Nao), so a farther footstep would need an absurd shift
     carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
+    end_at_landing: bool = True  # an engaged lunge ends when its first footstep lands (else: when the error
+    # falls below the release threshold)
     bias_time_constant: float = 1.0  # [s] the observer's corrections have a bias in normal walking (the robot
     # never follows the commanded CoM exactly); a low-pass of them with this time constant, frozen while a lunge
     # is engaged, is subtracted so that only the disturbance is turned into a lunge (0 disables)
@@ -121,7 +123,8 @@ class LungeStrategy:
             if not (self._armed and p.trigger.engaged(magnitude, False)):
                 return None
             self._engaged, self._armed, self._window_end = True, False, None
-        elif not p.trigger.engaged(magnitude, True) or (self._window_end is not None and t_now >= self._window_end):
+        elif not p.trigger.engaged(magnitude, True) or (
+                p.end_at_landing and self._window_end is not None and t_now >= self._window_end):
             self._engaged = False
             return None
         e_now = e_now - self._bias

@@ -28,4 +28,6 @@ def make_strategy(scenario: Any) -> Any:
 
         return CapturePointStrategy(step_limits(b), trigger, b.freeze_before_touchdown)
     return LungeStrategy(LungeParams(ratios=tuple(b.ratios), trigger=trigger, limits=step_limits(b),
-                                     variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown))
+                                     variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown,
+                                     max_lookahead=int(b.lookahead), carry_steps=int(b.carry_steps),
+                                     bias_time_constant=b.bias_time_constant, end_at_landing=b.end_at_landing))

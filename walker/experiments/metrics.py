@@ -16,7 +16,8 @@ ZMP for a frame or two even without a push. The
 robot has *stabilized* at the start of the first stable support phase that begins after the push ends, provided
 it did not fall. ``steps_to_stabilize`` counts support phases from the one in which the push started (0) to that
 stable one: 1 means "stable in the next step", the paper's result with a lunge. ``time_to_stabilize_s`` is the
-time from the push start to the start of that phase.
+time from the push start to the start of that phase. ``zmp_error_integral_after_push`` integrates the ZMP
+tracking error over ``integral_window`` (2 s) from the push start, so runs of different lengths compare.
 """
 
 from __future__ import annotations
@@ -34,11 +35,13 @@ class StabilityCriteria:
     zmp_error: float = 0.025  # [m] bound on the RMS ZMP tracking error over a whole step
     com_velocity_error: float = 0.05  # [m/s] bound on the RMS CoM velocity error over a whole step
     velocity_window: int = 5  # [frames] span of the finite difference for velocities
+    integral_window: float = 2.0  # [s] the ZMP error integral runs over this long from the push start
 
     def __post_init__(self) -> None:
         check_range("metrics.zmp_error", self.zmp_error, 0.0, 1.0, lo_open=True, unit="m")
         check_range("metrics.com_velocity_error", self.com_velocity_error, 0.0, 10.0, lo_open=True, unit="m/s")
         check_range("metrics.velocity_window", self.velocity_window, 1, 100, unit="frames")
+        check_range("metrics.integral_window", self.integral_window, 0.0, 3600.0, lo_open=True, unit="s")
 
 
 REQUIRED = ("t", "zmp_ref_x", "zmp_ref_y", "zmp_x", "zmp_y", "com_x", "com_y", "com_ref_x", "com_ref_y",
@@ -115,7 +118,8 @@ def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
         return out
     t0, t1 = window
     after = t >= t0
-    out["zmp_error_integral_after_push"] = float(np.nansum(err[after]) * dt)
+    window_mask = after & (t < t0 + criteria.integral_window)
+    out["zmp_error_integral_after_push"] = float(np.nansum(err[window_mask]) * dt)
     out["max_zmp_error_after_push_m"] = float(np.nanmax(err[after])) if after.any() else float("nan")
     w = criteria.velocity_window
     vel_err = np.hypot(_velocity(_col(log, "com_x"), dt, w) - _velocity(_col(log, "com_ref_x"), dt, w),

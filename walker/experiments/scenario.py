@@ -116,6 +116,10 @@ class BalanceConfig:
     max_width: float = 0.20  # [m]
     max_length: float = 0.10  # [m] largest step length
     freeze_before_touchdown: float = 0.05  # [s] the swing foot is not moved in the last moments of its swing
+    lookahead: int = 60  # [frames] lunge: only footsteps landing this soon (G_e grows like exp(omega t))
+    carry_steps: int = 1  # lunge: later footsteps that may take what the limits clip
+    bias_time_constant: float = 1.0  # [s] lunge: low-pass of the observer corrections removed as walking bias
+    end_at_landing: bool = True  # lunge: an engaged lunge ends when its first footstep lands
 
     def __post_init__(self) -> None:
         check_choice("balance.strategy", self.strategy, STRATEGIES)
@@ -130,6 +134,9 @@ class BalanceConfig:
             check_range(f"balance.{name}", getattr(self, name), 0.0, 0.5, unit="m")
         check_range("balance.max_width", self.max_width, self.min_width, 0.5, unit="m")
         check_range("balance.freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
+        check_range("balance.lookahead", self.lookahead, 3, 1000, unit="frames")
+        check_range("balance.carry_steps", self.carry_steps, 0, 10)
+        check_range("balance.bias_time_constant", self.bias_time_constant, 0.0, 100.0, unit="s")
 
 
 @dataclass(frozen=True)
