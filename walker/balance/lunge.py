@@ -25,7 +25,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, LungePlanner
+from walker.lipm.lunge import T_MIN, LungePlanner, lunge_gain_profile
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,9 @@ class LungeParams:
     max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
     # exp(omega t dt) (x36 at 60 frames for a Nao), so a farther footstep would need an absurd shift
     carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
+    shape: str = "ramp"  # "step": p^m jumps by m at the landing (eqs. 17-18, LungePlanner); "ramp": p^m rises to m
+    # over the lunge step's double support, as the walker's reference does when a footstep moves (the ZMP can only
+    # reach the new foot as the weight moves onto it); eq. 15 holds for both (lunge_gain_profile)
     end_at_landing: bool = True  # an engaged lunge ends when its first footstep lands (else: when the error
     # falls below the release threshold)
     bias_time_constant: float = 1.0  # [s] the observer's corrections have a bias in normal walking (the robot
@@ -51,6 +54,7 @@ class LungeParams:
         if not self.ratios or abs(sum(self.ratios) - 1.0) > 1e-9 or min(self.ratios) < 0:
             raise ConfigError(f"lunge ratios = {list(self.ratios)} must be non-negative and sum to 1")
         check_choice("lunge variant", self.variant, ("paper", "no_identity"))
+        check_choice("lunge shape", self.shape, ("step", "ramp"))
         check_range("lunge freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
 
 
@@ -105,6 +109,49 @@ class LungeStrategy:
             self._planners = {frames: planner}  # frames only move forward: keep the current one
         return planner
 
+    def _record(self, index: int) -> dict[str, Any]:
+        return self.steps.setdefault(index, {"requested": np.zeros(2), "applied": np.zeros(2),
+                                             "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0})
+
+    def _ds_frames(self, controller: Any, index: int) -> tuple[int, int]:
+        step, dt, t0 = controller.plan[index], controller.dt, controller.t0
+        return round((step.t_begin - t0) / dt), round((step.t_single - t0) / dt)
+
+    def _reference_change(self, controller: Any, plan: Any, index: int, applied: np.ndarray) -> tuple[int, Any]:
+        """Frame and shift of the reference for footstep ``index`` (and all later ones) moved by ``applied``."""
+        f0, f1 = self._ds_frames(controller, index)
+        if self.params.shape == "step" or f1 <= f0:
+            return f0, applied
+        ramp = (np.arange(f1 - f0 + 1) / (f1 - f0))[:, None] * applied[None, :]
+        return f0, ramp
+
+    def _ramp_requests(self, controller: Any, T: int, e: np.ndarray,
+                       indices: list[int]) -> list[tuple[int, tuple[float, float], str]]:
+        """Each footstep's share alpha_i of e as a ramp over its double support (lunge_gain_profile)."""
+        ratios = self.params.ratios[: len(indices)]
+        remaining, out = 1.0, []
+        for n, (index, ratio) in enumerate(zip(indices, ratios, strict=False)):
+            alpha = remaining if n == len(indices) - 1 else ratio
+            remaining -= alpha
+            f0, f1 = self._ds_frames(controller, index)
+            if f1 > f0:
+                t = np.arange(f0 + 1, f1 + 1) - T
+                w = np.full(len(t), 1.0 / len(t))
+            else:
+                t, w = np.array([f0 - T]), np.array([1.0])
+            gain = lunge_gain_profile(controller.gains, t, w, self.params.variant)
+            m = alpha * (gain @ e)
+            out.append((index, (float(m[0]), float(m[1])), ""))
+        return out
+
+    def _step_requests(self, controller: Any, T: int, e: np.ndarray,
+                       indices: list[int]) -> list[tuple[int, tuple[float, float], str]]:
+        """The paper's steps at the landing frames, split by :class:`walker.lipm.LungePlanner`."""
+        frames = tuple(self._ds_frames(controller, i)[0] for i in indices)
+        frame_to_index = dict(zip(frames, indices, strict=True))
+        return [(frame_to_index.get(share.requested_frame, indices[0]), (float(share.m[0]), float(share.m[1])),
+                 share.fallback) for share in self._planner(controller, frames).plan(T, e)]
+
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
         from walker.control.walking_controller import Modification
 
@@ -133,30 +180,27 @@ class LungeStrategy:
             return None
         if self._window_end is None:
             self._window_end = controller.plan[indices[0]].t_begin
-        dt, t0 = controller.dt, controller.t0
-        frames = tuple(round((controller.plan[i].t_begin - t0) / dt) for i in indices)
-        frame_to_index = dict(zip(frames, indices, strict=True))
-        for share in self._planner(controller, frames).plan(T, e_now):
-            index = frame_to_index.get(share.requested_frame, indices[0])
-            request = (float(share.m[0]), float(share.m[1]))
-            adj = distribute(controller.plan, index, request, self.params.limits, nominal=self._nominal,
-                             horizon=1 + self.params.carry_steps)
+        if p.shape == "ramp":
+            requests = self._ramp_requests(controller, T, e_now, indices)
+        else:
+            requests = self._step_requests(controller, T, e_now, indices)
+        for index, request, note in requests:
+            adj = distribute(controller.plan, index, request, p.limits, nominal=self._nominal,
+                             horizon=1 + p.carry_steps)
             plan = controller.plan
             for s in adj.steps:
                 if s.applied == (0.0, 0.0):
                     continue
                 plan = plan.shifted(s.index, *s.applied)
-                frame = share.frame if s.index == index else round((plan[s.index].t_begin - t0) / dt)
-                controller.apply(Modification(frame=frame, shift=np.array(s.applied), plan=plan,
-                                              requested=np.array(request), note=share.fallback))
-                rec = self.steps.setdefault(s.index, {"requested": np.zeros(2), "applied": np.zeros(2),
-                                                      "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0})
+                frame, shift = self._reference_change(controller, plan, s.index, np.array(s.applied))
+                controller.apply(Modification(frame=frame, shift=shift, plan=plan, requested=np.array(request),
+                                              note=note))
+                rec = self._record(s.index)
                 rec["applied"] = rec["applied"] + np.array(s.applied)
                 rec["ticks"] += 1
-            first = self.steps.setdefault(index, {"requested": np.zeros(2), "applied": np.zeros(2),
-                                                  "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0})
+            first = self._record(index)
             first["requested"] = first["requested"] + np.array(request)
             first["clipped"] = first["clipped"] + np.array(adj.steps[0].clipped if adj.steps else request)
-            first["fallbacks"] += bool(share.fallback)
+            first["fallbacks"] += bool(note)
             self.unapplied = self.unapplied + np.array(adj.unapplied)
         return None

@@ -198,3 +198,37 @@ class LungePlanner:
             m = alpha * (self._rows[t] @ e)
             shares.append(LungeShare(T, i, frame, T + t, t, alpha, m, reason))
         return shares
+
+
+def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, variant: Variant = "paper") -> np.ndarray:
+    """G_e for a modification of any shape: p^m = m w_j added from frame T + t_j on (w_j increments, sum 1).
+
+    Eqs. 24-25 only need the sum of G_d over the modifier, so eq. 15 holds for any shape whose increments start
+    at t >= 3: with S(t) the tail sums of :func:`preview_tail_sums`, m = C (A0 + I - b G_I C - b G_x) e /
+    (C b sum_j w_j S(t_j)). A ramp over a double support (the ZMP moving onto the shifted foot as the weight
+    moves, which is how a walker's reference follows a moved footstep) is the case the MuJoCo walker uses; the
+    paper's step is w = (1,) at t_0. Increments past the preview (t_j > N + 2) have no weight.
+
+    Args:
+        t: (n,) frames relative to T of the increments, each >= 3.
+        w: (n,) increments, summing to 1.
+    Returns:
+        (3,) gain; m = G @ e.
+    """
+    check_choice("lunge_gain_profile.variant", variant, VARIANTS)
+    t = np.asarray(t, dtype=int)
+    w = np.asarray(w, dtype=float)
+    if t.shape != w.shape or t.ndim != 1 or t.size == 0:
+        raise ConfigError(f"lunge_gain_profile: t {t.shape} and w {w.shape} must be equal non-empty 1-D arrays")
+    if t.min() < T_MIN:
+        raise ConfigError(f"lunge_gain_profile: t = {t.min()} < {T_MIN}; valid range is t >= {T_MIN}")
+    if abs(w.sum() - 1.0) > 1e-9:
+        raise ConfigError(f"lunge_gain_profile: increments w must sum to 1, got {w.sum():g}")
+    m = gains.model
+    dt = float(m.C @ m.b)
+    identity = 1.0 if variant == "paper" else 0.0
+    row = m.C @ m.A0 + identity * m.C - dt * gains.GI * m.C - dt * gains.Gx
+    tail = np.concatenate([np.cumsum(gains.Gd[::-1])[::-1], [0.0]])  # tail[i] = sum_{j=i}^{N} G_d(j); 0 past N
+    idx = np.minimum(np.maximum(t - 2, 0), gains.horizon + 1)
+    denom = dt * float(np.sum(w * tail[idx]))
+    return row / denom

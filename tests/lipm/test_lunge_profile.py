@@ -1,0 +1,57 @@
+"""Eq. 15 for a shaped modification (a ramp over a double support), via lunge_gain_profile."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from walker.errors import ConfigError
+from walker.lipm import LipmParams, ObserverWeights, PreviewWeights, lunge_gain, observer_gain, preview_gains
+from walker.lipm.controller import ObservedPreviewController
+from walker.lipm.lunge import lunge_gain_profile
+
+LIPM = LipmParams(dt=0.01, com_height=0.26)
+GAINS = preview_gains(LIPM, PreviewWeights())
+L = observer_gain(LIPM, ObserverWeights(Ql=np.eye(3), Ro=np.eye(2)))
+T = 200
+
+
+def _run(ref, e=None, profile=None):
+    """Observed preview walk; at frame T the correction e enters the state and the modification the reference."""
+    ctrl = ObservedPreviewController(GAINS, L)
+    N = GAINS.horizon
+    buf = np.concatenate([ref, np.repeat(ref[-1:], N + 2)])[:, None].copy()
+    x = np.array([[ref[0]], [0.0], [ref[0]]])
+    integral = np.zeros(1)
+    zmp = []
+    for k in range(len(ref)):
+        zmp.append(x[2, 0])
+        _, x, integral, _, _ = ctrl.step(x, integral, buf[k: k + N + 2], np.zeros((2, 1)), k)
+        if k == T and e is not None:
+            x[:, 0] += e
+            for frame, shift in profile:
+                buf[frame:] += shift
+    return np.array(zmp)
+
+
+@pytest.mark.parametrize(("t0", "n"), [(3, 1), (10, 20), (25, 10), (40, 5), (95, 10)])
+def test_eq15_holds_for_a_ramp_modification(t0, n):
+    frames = 400
+    ref = 0.05 * np.sin(np.arange(frames) * 0.03)
+    e = L @ np.array([0.005, 0.0])
+    t = t0 + np.arange(n)  # increments at T + t0 ... T + t0 + n - 1 (the last ones may lie beyond the horizon)
+    w = np.full(n, 1.0 / n)
+    m = lunge_gain_profile(GAINS, t, w) @ e
+    dev = _run(ref, e, [(T + tj, m * wj) for tj, wj in zip(t, w, strict=True)]) - _run(ref)
+    assert np.abs(dev[: T + 1]).max() == 0.0
+    assert dev[T + 1] == pytest.approx(e[2], abs=1e-9)
+    assert dev[T + 2] == pytest.approx(-e[2], abs=1e-9)  # eq. 15
+    if n == 1:
+        assert np.allclose(lunge_gain_profile(GAINS, t, w), lunge_gain(GAINS, t0))
+
+
+def test_profile_input_errors():
+    with pytest.raises(ConfigError, match="t = 2 < 3"):
+        lunge_gain_profile(GAINS, np.array([2, 3]), np.array([0.5, 0.5]))
+    with pytest.raises(ConfigError, match="must sum to 1"):
+        lunge_gain_profile(GAINS, np.array([3, 4]), np.array([0.5, 0.4]))
