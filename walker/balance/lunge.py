@@ -38,6 +38,8 @@ class LungeParams:
     max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
     # exp(omega t dt) (x36 at 60 frames for a Nao), so a farther footstep would need an absurd shift
     carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
+    fraction: float = 1.0  # share of each correction turned into lunges; the preview controller balances the rest
+    # (by linearity, eqs. 24-25: the remainder is a share with no lunge). 1 is the paper: the whole error is stepped
     shape: str = "ramp"  # "step": p^m jumps by m at the landing (eqs. 17-18, LungePlanner); "ramp": p^m rises to m
     # over the lunge step's double support, as the walker's reference does when a footstep moves (the ZMP can only
     # reach the new foot as the weight moves onto it); eq. 15 holds for both (lunge_gain_profile)
@@ -55,6 +57,7 @@ class LungeParams:
             raise ConfigError(f"lunge ratios = {list(self.ratios)} must be non-negative and sum to 1")
         check_choice("lunge variant", self.variant, ("paper", "no_identity"))
         check_choice("lunge shape", self.shape, ("step", "ramp"))
+        check_range("lunge fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("lunge freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
 
 
@@ -174,7 +177,7 @@ class LungeStrategy:
                 p.end_at_landing and self._window_end is not None and t_now >= self._window_end):
             self._engaged = False
             return None
-        e_now = e_now - self._bias
+        e_now = p.fraction * (e_now - self._bias)
         indices = self._lunge_footsteps(controller, T)
         if not indices:
             return None

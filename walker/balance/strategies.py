@@ -31,4 +31,4 @@ def make_strategy(scenario: Any) -> Any:
                                      variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown,
                                      max_lookahead=int(b.lookahead), carry_steps=int(b.carry_steps),
                                      bias_time_constant=b.bias_time_constant, end_at_landing=b.end_at_landing,
-                                     shape=b.shape))
+                                     shape=b.shape, fraction=b.fraction))

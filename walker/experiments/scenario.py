@@ -120,6 +120,7 @@ class BalanceConfig:
     carry_steps: int = 1  # lunge: later footsteps that may take what the limits clip
     bias_time_constant: float = 1.0  # [s] lunge: low-pass of the observer corrections removed as walking bias
     end_at_landing: bool = True  # lunge: an engaged lunge ends when its first footstep lands
+    fraction: float = 1.0  # lunge: share of each error stepped; the preview controller balances the rest
     shape: str = "ramp"  # lunge: reference modification "ramp" (over the double support) or "step" (eqs. 17-18)
 
     def __post_init__(self) -> None:
@@ -137,6 +138,7 @@ class BalanceConfig:
         check_range("balance.freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
         check_range("balance.lookahead", self.lookahead, 3, 1000, unit="frames")
         check_choice("balance.shape", self.shape, ("ramp", "step"))
+        check_range("balance.fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("balance.carry_steps", self.carry_steps, 0, 10)
         check_range("balance.bias_time_constant", self.bias_time_constant, 0.0, 100.0, unit="s")
 

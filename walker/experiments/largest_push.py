@@ -1,0 +1,73 @@
+"""The largest survived push of each balance strategy, side by side (issue 5): ``python -m
+walker.experiments.largest_push --out results/push/largest_push.md``.
+
+For each gait (step duration), push direction and strategy, :func:`walker.experiments.bisect_push.largest_survived`
+bisects the impulse of a 0.01 s push (the paper's duration) delivered at a fixed gait phase. All bisections run in
+one invocation, in parallel worker processes, so the numbers compare.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from walker.experiments.bisect_push import bisect_many
+
+DIRECTIONS = {"lateral (left, 90 deg)": 90.0, "lateral (right, 270 deg)": 270.0, "sagittal (forward, 0 deg)": 0.0,
+              "sagittal (backward, 180 deg)": 180.0}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", type=Path, default=Path("results/push/largest_push.md"))
+    parser.add_argument("--step-durations", type=float, nargs="+", default=[1.0, 0.5])
+    parser.add_argument("--strategies", nargs="+", default=["none", "lunge"])
+    parser.add_argument("--phase", default="left_single")
+    parser.add_argument("--progress", type=float, default=0.3)
+    parser.add_argument("--tolerance", type=float, default=0.1, help="bisection tolerance [N s]")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    configs = [{"gait.step_duration": T, "push.phase": args.phase, "push.progress": args.progress,
+                "push.direction": d, "push.duration": 0.01, "balance.strategy": s, "duration": 8.0}
+               for T in args.step_durations for d in DIRECTIONS.values() for s in args.strategies]
+    t0 = time.perf_counter()
+    results = bisect_many("paper-push", configs, workers=args.workers, lo=0.0, hi=1.0,
+                          tolerance=args.tolerance, max_impulse=12.0)
+    wall = time.perf_counter() - t0
+    table = {(c["gait.step_duration"], c["push.direction"], c["balance.strategy"]): r
+             for c, r in zip(configs, results, strict=True)}
+    lines = [
+        "# Largest survived push, by strategy",
+        "",
+        f"`python -m walker.experiments.largest_push --out {args.out}` ({wall:.0f} s on {args.workers} workers). "
+        f"Paper gait speed (5 cm/s), 0.01 s pushes at the torso CoM, starting {100 * args.progress:.0f} % into a "
+        f"{args.phase.replace('_', ' ')} support after 2 s; bisection to {args.tolerance:g} N s on the impulse. "
+        "A run survives when it walks on to the end (8 s) without a fall.",
+        "",
+        "| step duration | push | " + " | ".join(f"{s} [N s]" for s in args.strategies)
+        + (" | lunge / none |" if {"lunge", "none"} <= set(args.strategies) else " |"),
+        "|---|---|" + "---|" * len(args.strategies) + ("---|" if {"lunge", "none"} <= set(args.strategies) else ""),
+    ]
+    for T in args.step_durations:
+        for name, d in DIRECTIONS.items():
+            cells = [f"{table[(T, d, s)].largest_survived_Ns:.2f}" for s in args.strategies]
+            row = f"| {T:g} s | {name} | " + " | ".join(cells) + " |"
+            if {"lunge", "none"} <= set(args.strategies):
+                none = table[(T, d, "none")].largest_survived_Ns
+                lunge = table[(T, d, "lunge")].largest_survived_Ns
+                row += f" {lunge / none:.2f}x |" if none > 0 else " - |"
+            lines.append(row)
+    lines += ["", "How the smallest failing push of each bisection ended:", ""]
+    for (T, d, s), r in table.items():
+        lines.append(f"- {T:g} s steps, {d:g} deg, {s}: survived {r.largest_survived_Ns:.2f} N s, fell at "
+                     f"{r.smallest_failed_Ns:.2f} N s ({r.failure or 'no failure up to the maximum'}); {r.runs} runs")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines[:6 + 1 + len(args.step_durations) * len(DIRECTIONS) + 1]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
