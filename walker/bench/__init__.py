@@ -11,4 +11,5 @@ from __future__ import annotations
 SECTIONS: tuple[str, ...] = (
     "walker.bench.lipm_tick",
     "walker.bench.walking",
+    "walker.bench.walk_gaits",
 )

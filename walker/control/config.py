@@ -54,6 +54,12 @@ class WalkerConfig:
     # after 8.5 s. The price: the estimated CoM is in the plan's frame, off MuJoCo's world CoM by the feet's
     # drift (see the report / bench). Moving the plan by the estimated landing errors instead was tried: the
     # estimate at the support change is biased by ~1 cm per step and the plan ran away.
+    foot_mass: float = 1.2  # [kg] each foot as a point mass on its planned trajectory, the LIPM carries the rest
+    # (walker.control.foot_masses; 0 = whole-body LIPM). An effective, tuned value, not the foot's 0.31 kg: it
+    # stands for the whole swing leg (1.2 kg) and lets the IK move the CoM with the swing instead of throwing the
+    # upper body against it. 10 cm/s walk, 10 s: median / p99 ZMP error 21 / 53 mm at 0, 13 / 38 at 0.6,
+    # 9.4 / 29 at 1.2, 8.6 / 41 at 1.5; the 5 cm/s walk barely changes (8.7 / 30 -> 7.6 / 30)
+    foot_mass_height: float = 0.03  # [m] height of that point mass above the sole
     servo_feedforward: float = 1.0  # [-] share of the servo-compliance feedforward tau / kp added to the IK
     # targets (walker.control.compliance; 0 = plain IK angles); needs RobotSetup.servo_stiffness
 
@@ -73,6 +79,8 @@ class WalkerConfig:
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
         check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)
+        check_range("walker.foot_mass", self.foot_mass, 0.0, 2.0, unit="kg")
+        check_range("walker.foot_mass_height", self.foot_mass_height, 0.0, 0.3, unit="m")
         if len(self.observer_Ql) != 3 or len(self.observer_Ro) != 2:
             raise ConfigError("walker.observer_Ql needs 3 values and walker.observer_Ro 2 (diagonals)")
         for i, v in enumerate(self.observer_Ql):

@@ -29,6 +29,7 @@ import numpy as np
 
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
+from walker.control.foot_masses import feet_samples, foot_mass_terms
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
@@ -86,10 +87,16 @@ class WalkingController:
         self.estimator = StateEstimator(kin, EstimatorConfig(robot.frames), soles["left"], soles["right"])
         com0 = robot.com()
         self.com_z = float(com0[2])
-        # observer state x_hat (3, 2): rows (c, dc/dt, p), columns (x, y); at rest with the ZMP under the CoM
-        self.x_hat = np.array([com0[:2], [0.0, 0.0], com0[:2]])
+        self.mass = kin.mass
+        self.m_foot = float(cfg.foot_mass)
+        self.m_body = self.mass - 2.0 * self.m_foot
+        self._foot_terms(plan)
+        # observer state x_hat (3, 2): rows (c, dc/dt, p), columns (x, y) of the LIPM body (the whole robot
+        # when foot_mass = 0); at rest with the ZMP under the CoM
+        c_body = self._body_com(com0[:2], self.samples[0, :, :2])
+        self.x_hat = np.array([c_body, [0.0, 0.0], c_body])
         self.preview = PreviewController(self.gains)
-        self.integral = self.preview.rest_integral(self.x_hat, self.ref[0])
+        self.integral = self.preview.rest_integral(self.x_hat, self.window(0)[0])
         self.A0 = self.gains.model.A0
         self.delay = int(cfg.sensor_delay_frames)
         self.x_obs = self.x_hat.copy()  # observer state on the delayed time line, x_obs(k - d)
@@ -119,8 +126,46 @@ class WalkingController:
         return self.t0 + (self.k if k is None else k) * self.dt
 
     def window(self, k: int) -> np.ndarray:
+        """The reference the preview tracks over frames k .. k + N + 1: the LIPM body's ZMP reference
+        (walker.control.foot_masses; equal to ``ref`` when foot_mass = 0)."""
         k = min(k, len(self.ref) - self.N - 2)
-        return self.ref[k:k + self.N + 2]
+        ref = self.ref[k:k + self.N + 2]
+        if not self.m_foot:
+            return ref
+        sl = slice(k, k + self.N + 2)
+        return (self.D[sl, None] * ref - self.S[sl]) / (self.m_body * self.config.gravity)
+
+    def _foot_terms(self, plan: FootstepPlan) -> None:
+        """Planned feet samples and the foot-mass terms D, S for every frame of ``plan``."""
+        cfg = self.config
+        self.samples = feet_samples(plan, self.t0, self.dt, len(self.ref), cfg.step_height)
+        if self.m_foot:
+            D, self.S = foot_mass_terms(self.samples, self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
+            self.D = self.mass * cfg.gravity + D
+
+    def _frame(self, t: float) -> int:
+        return min(max(round((t - self.t0) / self.dt), 0), len(self.ref) - 1)
+
+    def _body_com(self, com: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+        """LIPM body CoM from the whole-body CoM and the feet (x, y) rows."""
+        if not self.m_foot:
+            return np.asarray(com, dtype=float)
+        return (self.mass * np.asarray(com) - self.m_foot * feet_xy.sum(axis=0)) / self.m_body
+
+    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+        if not self.m_foot:
+            return c_body
+        return (self.m_body * c_body + self.m_foot * feet_xy.sum(axis=0)) / self.mass
+
+    def _whole_zmp(self, p_body: np.ndarray, j: int) -> np.ndarray:
+        if not self.m_foot:
+            return p_body
+        return (self.m_body * self.config.gravity * p_body + self.S[j]) / self.D[j]
+
+    def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
+        if not self.m_foot:
+            return p
+        return (self.D[j] * p - self.S[j]) / (self.m_body * self.config.gravity)
 
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
@@ -128,6 +173,8 @@ class WalkingController:
         self.step_shift = self.step_shift + mod.shift
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
+        if self.m_foot:
+            self._foot_terms(mod.plan)
 
     def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
         """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
@@ -145,8 +192,9 @@ class WalkingController:
         delta = np.zeros((2, 2))
         has_measurement = est.zmp.zmp is not None
         if has_measurement and cfg.observer_feedback:
-            delta[0] = est.com[:2] - self.x_obs[0]
-            delta[1] = np.asarray(est.zmp.zmp[:2]) - self.x_obs[2]
+            j = self._frame(record.t)
+            delta[0] = self._body_com(est.com[:2], self.samples[j, :, :2]) - self.x_obs[0]
+            delta[1] = self._body_zmp(np.asarray(est.zmp.zmp[:2]), j) - self.x_obs[2]
         e = self.L @ delta
         if self.delay:
             x = self.A0 @ self.x_obs + e
@@ -182,17 +230,20 @@ class WalkingController:
             if float(np.sum(fsr)) > cfg.touchdown_force * self.weight:
                 self.feet.touch_down(ph.swing.side, t_next)
         poses = self.feet.poses(t_next)
-        com_target = np.array([x_next[0, 0], x_next[0, 1], self.com_z])
+        left, right = poses["left"], poses["right"]
+        feet_xy = np.array([[left.x, left.y], [right.x, right.y]])
+        com_xy = self._whole_com(x_next[0], feet_xy)
+        zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
+        com_target = np.array([com_xy[0], com_xy[1], self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
-        left, right = poses["left"], poses["right"]
         target = IKTarget(com=com_target, left_sole=sole_placement(left.x, left.y, left.z, left.yaw),
                           right_sole=sole_placement(right.x, right.y, right.z, right.yaw))
         result = self.ik.solve(target)
         self.last_ik = result
         q_target = result.joint_targets
         if self.compliance is not None:
-            tau = self.compliance.torques(result.q, ph.support, x_next[2], x_next[0], cfg.gravity, cfg.com_height)
+            tau = self.compliance.torques(result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height)
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         ref_now = self.ref[min(k, len(self.ref) - 1)]
@@ -203,8 +254,8 @@ class WalkingController:
             "zmp_ref_x": ref_now[0], "zmp_ref_y": ref_now[1],
             "zmp_x": float(zmp_meas[0]), "zmp_y": float(zmp_meas[1]),
             "com_x": float(est.com[0]), "com_y": float(est.com[1]), "com_z": float(est.com[2]),
-            "com_ref_x": float(x_next[0, 0]), "com_ref_y": float(x_next[0, 1]),
-            "obs_zmp_x": float(x_next[2, 0]), "obs_zmp_y": float(x_next[2, 1]),
+            "com_ref_x": float(com_xy[0]), "com_ref_y": float(com_xy[1]),
+            "obs_zmp_x": float(zmp_next[0]), "obs_zmp_y": float(zmp_next[1]),
             "obs_com_vel_x": float(x_next[1, 0]), "obs_com_vel_y": float(x_next[1, 1]),
             "e_com_x": float(e[0, 0]), "e_com_y": float(e[0, 1]),
             "step_index": float(ph.index), "support": float(SUPPORT_CODES[support]),

@@ -1,0 +1,59 @@
+"""Issue 4's "Must show" gaits, 60 s each in MuJoCo: falls, ZMP tracking, flat and still feet, CoP inside."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from walker.bench.walk_loop import run_walk, walk_metrics
+from walker.gait import WalkCommand
+
+TITLE = "Whole-body walker: the issue's gaits, 60 s each"
+DURATION = 60.0  # [s]
+DESCRIPTION = """\
+Each row is one 60 s run of `walker.bench.walk_loop.run_walk` (nao_like, physics 2 ms, control 10 ms, sensors 3
+frames late with noise, seed 0), walking from the stand and ending standing. ZMP error: |measured (FSR) ZMP -
+reference|, the measurement realigned by the 3-frame sensor delay. Tilt and slip: of a foot carrying more than
+5 N (slip: largest horizontal sole travel during one ground contact). CoP margin: smallest distance of a loaded
+foot's contact-force centre of pressure inside its sole rectangle (negative: outside; -0.1 mm is the soft contact's
+penetration). CoM error: |estimated CoM - MuJoCo's CoM| (the estimate is referenced to the planned footsteps, so
+this includes the feet's drift from the plan). Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2
+deg, slip < 2 mm per step, CoP inside, CoM error <= 5 mm."""
+
+
+def gaits(duration: float = DURATION) -> dict[str, object]:
+    stand = WalkCommand(speed_x=0.0, step_duration=1.0)
+    return {
+        "5 cm/s, 1 s steps (paper)": WalkCommand(speed_x=0.05, step_duration=1.0),
+        "10 cm/s, 0.5 s steps": WalkCommand(speed_x=0.10, step_duration=0.5),
+        "sideways 3 cm/s, 1 s steps": WalkCommand(speed_y=0.03, step_duration=1.0),
+        "turning 0.2 rad/s, 1 s steps": WalkCommand(turn_rate=0.2, step_duration=1.0),
+        "stand -> 5 cm/s -> stand": [(0.0, stand), (5.0, WalkCommand(speed_x=0.05, step_duration=1.0)),
+                                     (duration - 10.0, stand)],
+    }
+
+
+def row(name: str, command: object, duration: float = DURATION) -> str:
+    t0 = time.perf_counter()
+    res, _ = run_walk(command, duration)
+    wall = time.perf_counter() - t0
+    c = res.columns
+    m = walk_metrics(c)
+    d = 3
+    com_err = np.hypot(c["com_x"][d:] - c["com_true_x"][:-d], c["com_y"][d:] - c["com_true_y"][:-d])[d:]
+    status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:.1f} s ({res.reason})"
+    return (f"| {name} | {status} | {1e3 * m.zmp_error_median:.1f} | {1e3 * m.zmp_error_p99:.1f} | "
+            f"{m.tilt_max:.2f} | {1e3 * m.slip_max:.1f} | {1e3 * m.cop_margin_min:.1f} | "
+            f"{1e3 * float(np.nanmax(com_err)):.1f} | {m.distance:.2f} | {res.t_end / wall:.1f} |")
+
+
+def run() -> str:
+    rows = [row(name, cmd) for name, cmd in gaits().items()]
+    return "\n".join([
+        DESCRIPTION, "",
+        "| gait | status | ZMP error median [mm] | p99 [mm] | max tilt [deg] | max slip [mm] | min CoP margin [mm] "
+        "| max CoM error [mm] | CoM travel [m] | real-time factor |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+        *rows,
+    ])

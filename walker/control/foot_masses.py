@@ -1,0 +1,57 @@
+"""Feet as point masses on their planned trajectories: the LIPM carries the rest of the body (a three-mass model).
+
+The whole-body LIPM ties the ZMP to the whole-body CoM. When a foot swings forward the IK keeps that CoM on its
+path by moving the upper body back, and the upper body (high) and the swing leg (low) accelerating in opposite
+directions produce a ZMP swing of several centimetres that the LIPM does not see (10 cm/s walk: the measured ZMP
+moves from 3 cm behind to 5 cm ahead of the reference in each single support). Modelling each foot as a point
+mass m_f at height h_f above its sole, moving on the swing trajectory the plan already fixes, and the LIPM as the
+body without the feet (m_b = M - 2 m_f, CoM c_b at constant height z_c), the ZMP of all masses is
+
+    p (M g + m_f sum_i zdd_i) = m_b g p_b + m_f sum_i [ x_i (g + zdd_i) - z_i xdd_i ]
+
+(moments of the point masses about the ZMP; p_b = c_b - z_c / g cdd_b is the body's LIPM ZMP; per plane, x_i the
+foot's coordinate, z_i = sole height + h_f). So the body's LIPM must track
+
+    p_b,ref = (D p_ref - S) / (m_b g),     D = M g + m_f sum_i zdd_i,    S = m_f sum_i [x_i (g + zdd_i) - z_i xdd_i]
+
+and the whole-body CoM the IK is given is (m_b c_b + m_f sum_i x_i) / M. Both D and S depend only on the plan's
+feet, so they are computed once per plan for every frame (accelerations by central differences of the sampled
+trajectory). With m_f = 0 this is the plain whole-body LIPM.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from walker.gait import FeetTrajectory, FootstepPlan
+
+
+def feet_samples(plan: FootstepPlan, t0: float, dt: float, n: int, step_height: float) -> np.ndarray:
+    """Planned sole positions of both feet at t0 + j dt, j = 0 .. n - 1: shape (n, 2 feet, 3)."""
+    feet = FeetTrajectory(plan, height=step_height)
+    out = np.empty((n, 2, 3))
+    for j in range(n):
+        poses = feet.poses(t0 + j * dt)
+        for i, side in enumerate(("left", "right")):
+            p = poses[side]
+            out[j, i] = (p.x, p.y, p.z)
+    return out
+
+
+def foot_mass_terms(samples: np.ndarray, dt: float, foot_mass: float, mass_height: float,
+                    gravity: float) -> tuple[np.ndarray, np.ndarray]:
+    """D (n,) [N / kg ... as in the module docstring, times 1] and S (n, 2) of the module docstring.
+
+    Args:
+        samples: (n, 2, 3) sole positions per frame (:func:`feet_samples`).
+        dt: [s] frame period; foot_mass: [kg] m_f per foot; mass_height: [m] h_f; gravity: [m/s^2].
+    """
+    p = samples
+    acc = np.zeros_like(p)
+    acc[1:-1] = (p[2:] - 2.0 * p[1:-1] + p[:-2]) / (dt * dt)
+    zdd = acc[:, :, 2]
+    z = p[:, :, 2] + mass_height
+    D = foot_mass * zdd.sum(axis=1)  # plus M g, added by the caller (it knows M)
+    S = foot_mass * np.stack([(p[:, :, k] * (gravity + zdd) - z * acc[:, :, k]).sum(axis=1) for k in (0, 1)],
+                             axis=1)
+    return D, S
