@@ -29,7 +29,8 @@ def test_base_rows_vanish_when_the_ground_force_balances_gravity_at_the_com(setu
     tau = ff.generalized(q, support, com[:2], com[:2], G, ZC)
     assert np.max(np.abs(tau[:6])) < 1e-9 * setup.kinematics.mass * G + 1e-9
     # a ZMP 2 cm ahead of the CoM leaves the moment m g * 0.02 about the y axis on the base
-    tau2 = ff.generalized(q, support, com[:2] + (0.02, 0.0), com[:2] + (0.02, 0.0), G, ZC)
+    ahead = com[:2] + np.array([0.02, 0.0])
+    tau2 = ff.generalized(q, support, ahead, ahead, G, ZC)
     assert abs(abs(tau2[4]) - setup.kinematics.mass * G * 0.02) < 0.05 * setup.kinematics.mass * G * 0.02 + 1e-3
 
 

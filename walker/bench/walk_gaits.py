@@ -27,6 +27,7 @@ def gaits(duration: float = DURATION) -> dict[str, object]:
     return {
         "5 cm/s, 1 s steps (paper)": WalkCommand(speed_x=0.05, step_duration=1.0),
         "10 cm/s, 0.5 s steps": WalkCommand(speed_x=0.10, step_duration=0.5),
+        "sideways 3 cm/s, 0.5 s steps": WalkCommand(speed_y=0.03, step_duration=0.5),
         "sideways 3 cm/s, 1 s steps": WalkCommand(speed_y=0.03, step_duration=1.0),
         "turning 0.2 rad/s, 1 s steps": WalkCommand(turn_rate=0.2, step_duration=1.0),
         "stand -> 5 cm/s -> stand": [(0.0, stand), (5.0, WalkCommand(speed_x=0.05, step_duration=1.0)),
