@@ -32,8 +32,7 @@ def feet_samples(plan: FootstepPlan, t0: float, dt: float, n: int, step_height: 
     out = np.empty((n, 2, 3))
     for j in range(n):
         poses = feet.poses(t0 + j * dt)
-        for i, side in enumerate(("left", "right")):
-            p = poses[side]
+        for i, p in enumerate((poses["left"], poses["right"])):
             out[j, i] = (p.x, p.y, p.z)
     return out
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -34,7 +35,7 @@ from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
-from walker.kinematics import IKTarget, WholeBodyIK, sole_placement
+from walker.kinematics import IKResult, IKTarget, WholeBodyIK, sole_placement
 from walker.lipm import LipmParams, observer_gain, preview_gains
 from walker.lipm.preview import PreviewController
 from walker.lipm.reference import ZmpShape, reference_zmp
@@ -53,6 +54,13 @@ class Modification:
     note: str = ""
 
 
+class BalanceStrategy(Protocol):
+    """The balance hook: called once per tick with a non-zero observer correction (see WalkingController)."""
+
+    def update(self, controller: WalkingController, frame: int, e: np.ndarray,
+               delta: np.ndarray) -> Modification | None: ...
+
+
 class WalkingController:
     """The walker (module docstring). Build once per run; call :meth:`step` once per control tick.
 
@@ -65,7 +73,7 @@ class WalkingController:
     """
 
     def __init__(self, robot: RobotSetup, plan: FootstepPlan, config: WalkerConfig | None = None,
-                 balance: object | None = None, t0: float = 0.0) -> None:
+                 balance: BalanceStrategy | None = None, t0: float = 0.0) -> None:
         config = WalkerConfig() if config is None else config
         self.robot, self.config, self.balance = robot, config, balance
         cfg = config
@@ -105,7 +113,7 @@ class WalkingController:
         self.weight = kin.mass * cfg.gravity
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
-        self.last_ik = None
+        self.last_ik: IKResult | None = None
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
@@ -190,11 +198,11 @@ class WalkingController:
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         delta = np.zeros((2, 2))
-        has_measurement = est.zmp.zmp is not None
-        if has_measurement and cfg.observer_feedback:
+        zmp_measured = est.zmp.zmp
+        if zmp_measured is not None and cfg.observer_feedback:
             j = self._frame(record.t)
             delta[0] = self._body_com(est.com[:2], self.samples[j, :, :2]) - self.x_obs[0]
-            delta[1] = self._body_zmp(np.asarray(est.zmp.zmp[:2]), j) - self.x_obs[2]
+            delta[1] = self._body_zmp(np.asarray(zmp_measured[:2]), j) - self.x_obs[2]
         e = self.L @ delta
         if self.delay:
             x = self.A0 @ self.x_obs + e
@@ -247,7 +255,7 @@ class WalkingController:
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         ref_now = self.ref[min(k, len(self.ref) - 1)]
-        zmp_meas = est.zmp.zmp if has_measurement else (np.nan, np.nan)
+        zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
         info = {
             "frame": float(k),
             "sensor_t": record.t,

@@ -146,8 +146,8 @@ class StateEstimator:
         self,
         robot: RobotKinematics,
         config: EstimatorConfig,
-        left_sole: Sequence[float],
-        right_sole: Sequence[float],
+        left_sole: Sequence[float] | np.ndarray,
+        right_sole: Sequence[float] | np.ndarray,
         initial_support: Side | None = None,
     ) -> None:
         fr = config.frames
@@ -155,7 +155,8 @@ class StateEstimator:
         self._base = FloatingBaseEstimator(
             robot, fr.imu, fr.left_sole, fr.right_sole, points=(*fr.left_fsr, *fr.right_fsr)
         )
-        for side, pts in (("left", fr.left_fsr_points), ("right", fr.right_fsr_points)):
+        sole_points: tuple[tuple[Side, object], ...] = (("left", fr.left_fsr_points), ("right", fr.right_fsr_points))
+        for side, pts in sole_points:
             if pts is not None:
                 offset = 0 if side == "left" else len(FSR_ORDER)
                 self._base.set_sole_points(side, np.arange(offset, offset + len(FSR_ORDER)), np.asarray(pts))
@@ -180,7 +181,7 @@ class StateEstimator:
             self._map = JointMap(self.robot, record.joint_names)
         return self._map(record.q)
 
-    def update(self, record: SensorRecord, p_world_support: Sequence[float] | None = None,
+    def update(self, record: SensorRecord, p_world_support: Sequence[float] | np.ndarray | None = None,
                p_world_soles: dict[str, np.ndarray] | None = None) -> Estimate:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
