@@ -37,8 +37,10 @@ def test_paper_gait_tracks_the_reference_zmp_with_flat_still_feet(paper_walk):
 
 def test_estimated_com_stays_within_5_mm_of_the_true_com_while_walking(paper_walk):
     c, d = paper_walk.columns, 3  # the estimate describes the record of 3 frames ago
-    err = np.hypot(c["com_x"][d:] - c["com_true_x"][:-d], c["com_y"][d:] - c["com_true_y"][:-d])
+    # com_odo: the world-frame estimate (leg odometry); com_x/y are in the plan's frame
+    err = np.hypot(c["com_odo_x"][d:] - c["com_true_x"][:-d], c["com_odo_y"][d:] - c["com_true_y"][:-d])
     assert np.max(err[d:]) < 0.005
+    assert np.max(err[d:]) > 0.0  # a real estimate, not a copy of the truth
 
 
 def test_turning_walk_keeps_its_feet_flat_and_still():

@@ -17,8 +17,8 @@ frames late with noise, seed 0), walking from the stand and ending standing. ZMP
 reference|, the measurement realigned by the 3-frame sensor delay. Tilt and slip: of a foot carrying more than
 5 N (slip: largest horizontal sole travel during one ground contact). CoP margin: smallest distance of a loaded
 foot's contact-force centre of pressure inside its sole rectangle (negative: outside; -0.1 mm is the soft contact's
-penetration). CoM error: |estimated CoM - MuJoCo's CoM| (the estimate is referenced to the planned footsteps, so
-this includes the feet's drift from the plan). Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2
+penetration). CoM error: |estimated CoM (world frame by leg odometry, `com_odo_x/y`) - MuJoCo's CoM|, the estimate realigned
+by the delay. Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2
 deg, slip < 2 mm per step, CoP inside, CoM error <= 5 mm."""
 
 
@@ -42,7 +42,7 @@ def row(name: str, command: object, duration: float = DURATION) -> str:
     c = res.columns
     m = walk_metrics(c)
     d = 3
-    com_err = np.hypot(c["com_x"][d:] - c["com_true_x"][:-d], c["com_y"][d:] - c["com_true_y"][:-d])[d:]
+    com_err = np.hypot(c["com_odo_x"][d:] - c["com_true_x"][:-d], c["com_odo_y"][d:] - c["com_true_y"][:-d])[d:]
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:.1f} s ({res.reason})"
     return (f"| {name} | {status} | {1e3 * m.zmp_error_median:.1f} | {1e3 * m.zmp_error_p99:.1f} | "
             f"{m.tilt_max:.2f} | {1e3 * m.slip_max:.1f} | {1e3 * m.cop_margin_min:.1f} | "

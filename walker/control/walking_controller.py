@@ -256,12 +256,16 @@ class WalkingController:
         support = "double" if ph.support is None else ph.support
         ref_now = self.ref[min(k, len(self.ref) - 1)]
         zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
+        odo = est.com if est.com_odometry is None else est.com_odometry
         info = {
             "frame": float(k),
             "sensor_t": record.t,
             "zmp_ref_x": ref_now[0], "zmp_ref_y": ref_now[1],
             "zmp_x": float(zmp_meas[0]), "zmp_y": float(zmp_meas[1]),
             "com_x": float(est.com[0]), "com_y": float(est.com[1]), "com_z": float(est.com[2]),
+            # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
+            # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
+            "com_odo_x": float(odo[0]), "com_odo_y": float(odo[1]),
             "com_ref_x": float(com_xy[0]), "com_ref_y": float(com_xy[1]),
             "obs_zmp_x": float(zmp_next[0]), "obs_zmp_y": float(zmp_next[1]),
             "obs_com_vel_x": float(x_next[1, 0]), "obs_com_vel_y": float(x_next[1, 1]),

@@ -110,6 +110,9 @@ class Estimate:
     com_velocity: np.ndarray  # [m/s] (3,)
     zmp: ZMPMeasurement
     soles: dict[str, np.ndarray]  # side -> (4, 4) world placement of the sole frame
+    # [m] (3,) the CoM by leg odometry (world frame): as ``com`` but with the support sole where the kinematics
+    # put it at each support change, whatever anchors the caller imposes (equal to ``com`` when it imposes none)
+    com_odometry: np.ndarray | None = None
 
     @property
     def q(self) -> np.ndarray:
@@ -163,6 +166,7 @@ class StateEstimator:
         self.anchors: dict[str, np.ndarray] = {}
         self.set_anchor("left", left_sole)
         self.set_anchor("right", right_sole)
+        self.odometry = {side: p.copy() for side, p in self.anchors.items()}  # world soles by leg odometry
         self._tracker = SupportTracker(config.support_hysteresis, config.min_contact_force, initial_support)
         self._velocity = FilteredDifference(config.com_velocity_cutoff)
         self._map: JointMap | None = None
@@ -205,6 +209,12 @@ class StateEstimator:
             hold = hold or not np.array_equal(p, self.anchors[support])
             self.set_anchor(support, p)
         base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
+        if changed and previous is not None:
+            # odometry: the new support sole sits where this reconstruction puts it relative to the old one
+            p_new = self.odometry[previous] + soles[support][:3, 3] - soles[previous][:3, 3]
+            p_new[2] = self.config.ground_height
+            self.odometry[support] = p_new
+        com_odometry = base.com + (self.odometry[support] - self.anchors[support])
         zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
-        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles)
+        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry)
