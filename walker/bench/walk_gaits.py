@@ -17,8 +17,8 @@ frames late with noise, seed 0), walking from the stand and ending standing. ZMP
 reference|, the measurement realigned by the 3-frame sensor delay. Tilt and slip: of a foot carrying more than
 5 N (slip: largest horizontal sole travel during one ground contact). CoP margin: smallest distance of a loaded
 foot's contact-force centre of pressure inside its sole rectangle (negative: outside; -0.1 mm is the soft
-contact's penetration). CoM error: |estimated CoM (world frame by leg odometry, `com_odo_x/y`) - MuJoCo's CoM|, the estimate realigned
-by the delay. Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2
+contact's penetration). CoM error: |estimated CoM (world frame by leg odometry, `com_odo_x/y`) - MuJoCo's
+CoM|, the estimate realigned by the delay. Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2
 deg, slip < 2 mm per step, CoP inside, CoM error <= 5 mm."""
 
 
