@@ -29,7 +29,8 @@ class WalkerConfig:
     # Why the ZMP state gets almost no weight: p is the integral of the controller's own input, so it has no process
     # noise; and on a position-controlled robot the measured ZMP lags the model's p by a few frames (servos,
     # contact). With Ql[p] = 1 the observer corrects p from that lagged ZMP and the loop diverges for one frame
-    # of unmodelled lag (LIPM check: walker/control/README or tests/control); with 1e-6 it stays stable to 5.
+    # of unmodelled lag; with 1e-6 it stays bounded (LIPM check: tests/control/test_delayed_observer.py; up to
+    # 3 frames with Ro = 1, 5 frames with the default Ro = 100).
     observer_Ro: tuple[float, float] = (100.0, 100.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
     # Why 100: the measured CoM carries the IMU's orientation noise times the CoM height (~0.5 mm) and the
     # encoder quantisation, the measured ZMP the legs' multibody ZMP; with Ro = 1 the corrections make the

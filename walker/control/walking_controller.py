@@ -3,26 +3,30 @@
 One tick at frame k (time ``t0 + k dt``) flows one way:
 
 1. **estimation**: support foot, floating base and CoM from encoders + IMU + the support sole, ZMP from the FSRs
-   (:class:`walker.estimation.StateEstimator`); the record is ``sensor_delay_frames`` old;
+   (:class:`walker.estimation.StateEstimator`); the record is ``sensor_delay_frames`` old. The support sole is
+   taken where the plan has it (``WalkerConfig.plan_anchors``: the IK's frame); the world-frame CoM by leg
+   odometry is logged next to it (``com_odo_x/y``);
 2. **observer** (eq. 14) with delay compensation: the measurement y(k - d) is ``d = sensor_delay_frames`` old, so
    the observer runs on the delayed time line, x_obs(k - d + 1) = A0 x_obs(k - d) + L delta + b u(k - d) with
    delta = y(k - d) - C_m x_obs(k - d), and the current state x_hat(k) is predicted from it through the inputs
    u(k - d + 1 .. k - 1) already sent (a Smith predictor). The observer error then decays with eig(A0 - L C_m)
    as without delay; comparing y(k - d) with a stored x_hat(k - d) and correcting x_hat(k) instead closes a
    delayed loop that diverges with the paper's gains. With d = 0 this is exactly eq. 14: e(k) = L delta(k)
-   enters x_hat(k + 1);
+   enters x_hat(k + 1) (:class:`walker.control.delayed_observer.DelayedObserver`). The LIPM here is the body
+   without the feet, which are point masses on their planned trajectories (``WalkerConfig.foot_mass``,
+   :mod:`walker.control.foot_masses`): measured CoM and ZMP are converted to the body's before the comparison;
 3. **balance strategy**: may modify the footsteps and the reference ZMP from the error (lunge, capture point);
-4. **reference ZMP**: the window p_ref(k .. k + 1 + N) of the (modified) plan;
+4. **reference ZMP**: the window p_ref(k .. k + 1 + N) of the (modified) plan, converted to the body's;
 5. **preview controller**: u(k) and x_hat(k + 1) for both planes (eq. 6, :class:`ObservedPreviewController`);
-6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down), CoM target
-   (x_hat(k + 1), constant height), torso upright; the IK solution's joint angles are the servo targets.
+6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down), whole-body CoM target
+   (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus the
+   servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
 
 The controller keeps the tick count itself (the robot's clock); it never reads MuJoCo.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -30,6 +34,7 @@ import numpy as np
 
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
+from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import feet_samples, foot_mass_terms
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
@@ -102,13 +107,12 @@ class WalkingController:
         # observer state x_hat (3, 2): rows (c, dc/dt, p), columns (x, y) of the LIPM body (the whole robot
         # when foot_mass = 0); at rest with the ZMP under the CoM
         c_body = self._body_com(com0[:2], self.samples[0, :, :2])
-        self.x_hat = np.array([c_body, [0.0, 0.0], c_body])
+        x0 = np.array([c_body, [0.0, 0.0], c_body])
         self.preview = PreviewController(self.gains)
-        self.integral = self.preview.rest_integral(self.x_hat, self.window(0)[0])
+        self.integral = self.preview.rest_integral(x0, self.window(0)[0])
         self.A0 = self.gains.model.A0
         self.delay = int(cfg.sensor_delay_frames)
-        self.x_obs = self.x_hat.copy()  # observer state on the delayed time line, x_obs(k - d)
-        self.inputs: deque[np.ndarray] = deque([np.zeros(2)] * self.delay, maxlen=max(self.delay, 1))
+        self.observer = DelayedObserver(self.A0, self.dt, self.L, self.delay, x0)
         self.k = 0
         self.weight = kin.mass * cfg.gravity
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
@@ -118,6 +122,20 @@ class WalkingController:
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
                                                     robot.frames.right_sole, robot.coupled_joints)
+
+    @property
+    def x_hat(self) -> np.ndarray:
+        """The observer's current state x_hat(k) (3, 2): rows (c, dc/dt, p), columns (x, y)."""
+        return self.observer.x_hat
+
+    @x_hat.setter
+    def x_hat(self, value: np.ndarray) -> None:
+        self.observer.x_hat = np.asarray(value, dtype=float)
+
+    @property
+    def x_obs(self) -> np.ndarray:
+        """The observer's state on the delayed time line, x_obs(k - d)."""
+        return self.observer.x_obs
 
     # --------------------------------------------------------------------------------------------- plan
 
@@ -197,40 +215,23 @@ class WalkingController:
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
+        obs = self.observer
         delta = np.zeros((2, 2))
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
             j = self._frame(record.t)
-            delta[0] = self._body_com(est.com[:2], self.samples[j, :, :2]) - self.x_obs[0]
-            delta[1] = self._body_zmp(np.asarray(zmp_measured[:2]), j) - self.x_obs[2]
-        e = self.L @ delta
-        if self.delay:
-            x = self.A0 @ self.x_obs + e
-            x[2] += self.dt * self.inputs[0]
-            self.x_obs = x
-            for u_past in list(self.inputs)[1:]:
-                x = self.A0 @ x
-                x[2] += self.dt * u_past
-            e_now = np.linalg.matrix_power(self.A0, self.delay - 1) @ e  # this tick's correction of x_hat(k)
-            self.x_hat, T = x, k - 1
-        else:
-            e_now, T = e, k
+            delta = obs.error(self._body_com(est.com[:2], self.samples[j, :, :2]),
+                              self._body_zmp(np.asarray(zmp_measured[:2]), j))
+        e, e_now, dT = obs.correct(delta)
+        T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
         if self.balance is not None and np.any(e_now):
             mod = self.balance.update(self, T, e_now, delta)
             if mod is not None:
                 self.apply(mod)
         # 4-5. reference window and preview control (eq. 6)
-        u, self.integral = self.preview.step(self.x_hat, self.integral, self.window(k))
-        x_next = self.A0 @ self.x_hat
-        if not self.delay:
-            x_next += e  # eq. 14
-        x_next[2] += self.dt * u
-        if self.delay:
-            self.inputs.append(u)
-        else:
-            self.x_obs = x_next
-        self.x_hat = x_next
+        u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))
+        x_next = obs.advance(u)
         # 6. swing feet and IK at t(k + 1)
         ph = phase_at(self.plan, t_next)
         if ph.swing is not None and ph.swing.progress(t_next) > 0.5:

@@ -1,0 +1,82 @@
+"""The paper's observer (eq. 14) for measurements that are ``d`` control frames old: a Smith predictor.
+
+The measurement y(k - d) describes the state of d frames ago. The observer therefore runs on the delayed time
+line and the current state is predicted from it through the inputs already sent:
+
+    x_obs(k - d + 1) = A0 x_obs(k - d) + L delta + b u(k - d),      delta = y(k - d) - C_m x_obs(k - d)
+    x_hat(k)         = A0^(d-1) x_obs(k - d + 1) + sum_j A0^(d-1-j) b u(k - d + j),  j = 1 .. d - 1
+
+so the estimation error decays with eig(A0 - L C_m) as without delay. (Comparing y(k - d) with a stored
+x_hat(k - d) and correcting x_hat(k) instead closes a loop around the delay that diverges with the paper's
+gains.) This tick's correction of the current state is e_now = A0^(d-1) L delta; it enters the state of frame
+k - 1 + 1 = k. With d = 0 this is exactly eq. 14: e(k) = L delta(k) enters x_hat(k + 1).
+
+Both planes at once: states are (3, P) arrays, rows (c, dc/dt, p), columns the planes; inputs (P,) jerks.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from walker.errors import ConfigError
+
+
+class DelayedObserver:
+    """Observer + predictor (module docstring). Per tick: :meth:`correct` with the measurement, then
+    :meth:`advance` with the input the controller computed from :attr:`x_hat`.
+
+    Args:
+        A0: (3, 3) cart-table state matrix; dt: [s] frame period (b = (0, 0, dt), the jerk integrates into p);
+        L: (3, 2) observer gain; delay: [frames] age d of the measurements; x0: (3, P) initial state.
+    """
+
+    def __init__(self, A0: np.ndarray, dt: float, L: np.ndarray, delay: int, x0: np.ndarray) -> None:
+        if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 0:
+            raise ConfigError(f"observer delay = {delay!r}; valid range is integers >= 0 frames")
+        self.A0, self.dt, self.L, self.delay = np.asarray(A0), float(dt), np.asarray(L), int(delay)
+        self.x_hat = np.array(x0, dtype=float)  # current state x_hat(k)
+        self.x_obs = self.x_hat.copy()  # state on the delayed time line, x_obs(k - d)
+        planes = self.x_hat.shape[1]
+        self.inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
+        self._A_pred = np.linalg.matrix_power(self.A0, max(self.delay - 1, 0))
+        self._e = np.zeros_like(self.x_hat)
+
+    def error(self, c_meas: np.ndarray, p_meas: np.ndarray) -> np.ndarray:
+        """delta (2, P) = y - C_m x_obs for measured CoM and ZMP rows (P,)."""
+        return np.array([np.asarray(c_meas) - self.x_obs[0], np.asarray(p_meas) - self.x_obs[2]])
+
+    def correct(self, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """Apply the measurement error delta (2, P) (zeros: predict only).
+
+        Returns:
+            e = L delta, e_now (this tick's correction of x_hat(k)) and the frame offset T - k of the frame
+            whose next state e_now enters (-1 with a delay, 0 without).
+        """
+        e = self.L @ delta
+        if not self.delay:
+            self._e = e  # enters x_hat(k + 1) in advance()
+            return e, e, 0
+        x = self.A0 @ self.x_obs + e
+        x[2] += self.dt * self.inputs[0]
+        self.x_obs = x
+        for u_past in list(self.inputs)[1:]:
+            x = self.A0 @ x
+            x[2] += self.dt * u_past
+        self.x_hat = x
+        return e, self._A_pred @ e, -1
+
+    def advance(self, u: np.ndarray) -> np.ndarray:
+        """x_hat(k + 1) = A0 x_hat(k) (+ e without delay) + b u(k); returns it."""
+        x_next = self.A0 @ self.x_hat
+        if not self.delay:
+            x_next += self._e
+            self._e = np.zeros_like(self._e)
+        x_next[2] += self.dt * np.asarray(u)
+        if self.delay:
+            self.inputs.append(np.asarray(u, dtype=float).copy())
+        else:
+            self.x_obs = x_next
+        self.x_hat = x_next
+        return x_next
