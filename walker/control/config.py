@@ -61,6 +61,11 @@ class WalkerConfig:
     # upper body against it. 10 cm/s walk, 10 s: median / p99 ZMP error 21 / 53 mm at 0, 13 / 38 at 0.6,
     # 9.4 / 29 at 1.2, 8.6 / 41 at 1.5; the 5 cm/s walk barely changes (8.7 / 30 -> 7.6 / 30)
     foot_mass_height: float = 0.03  # [m] height of that point mass above the sole
+    velocity_feedforward: float = 0.5  # [-] share of kv / kp times the planned joint rate added to the targets.
+    # Why: MuJoCo's position servo damps the joint rate itself (tau = kp e - kv dq), so a joint moving at dq
+    # lags its target by kv / kp (14 ms for the Nao's pitch joints, 22 ms for the roll joints). 20 s walks,
+    # median / p99 ZMP error at 0 -> 0.5 -> 1.0: 5 cm/s 8.3 / 34 -> 6.9 / 33 -> 6.7 / 35 mm; 10 cm/s 9.8 / 29 ->
+    # 9.7 / 25 -> 12.7 / 32 mm; turning 7.8 / 25 -> 6.4 / 23 mm at 0.5
     servo_feedforward: float = 1.0  # [-] share of the servo-compliance feedforward tau / kp added to the IK
     # targets (walker.control.compliance; 0 = plain IK angles); needs RobotSetup.servo_stiffness
 
@@ -80,6 +85,7 @@ class WalkerConfig:
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
         check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)
+        check_range("walker.velocity_feedforward", self.velocity_feedforward, 0.0, 2.0)
         check_range("walker.foot_mass", self.foot_mass, 0.0, 2.0, unit="kg")
         check_range("walker.foot_mass_height", self.foot_mass_height, 0.0, 0.3, unit="m")
         if len(self.observer_Ql) != 3 or len(self.observer_Ro) != 2:

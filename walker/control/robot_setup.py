@@ -26,6 +26,9 @@ class RobotSetup:
     # [N m/rad] (n_joints,) position-servo stiffness kp per joint (kinematics joint order; 0 = no own motor),
     # from the robot's spec: the walker's compliance feedforward divides the expected joint torques by it
     servo_stiffness: np.ndarray | None = None
+    # [N m s/rad] (n_joints,) the servos' velocity gain kv (tau = kp (q_target - q) - kv dq): a joint moving at dq
+    # lags its target by kv dq / kp, which the walker's velocity feedforward adds back
+    servo_damping: np.ndarray | None = None
 
     def ik_config(self, iterations: int) -> IKConfig:
         posture = tuple((name, float(self.q_stand[7 + self.kinematics.joint_names.index(name)]))
@@ -73,6 +76,7 @@ def nao_like_setup(model: str = "nao_like") -> RobotSetup:
     from walker.model.nao_like_spec import JOINTS
 
     kp = np.array([servo_parameters(motor_of(n))["kp"] if JOINTS[n].actuated else 0.0 for n in kin.joint_names])
+    kv = np.array([servo_parameters(motor_of(n))["kv"] if JOINTS[n].actuated else 0.0 for n in kin.joint_names])
     return RobotSetup(kinematics=kin, frames=frames, torso_frame="torso",
                       coupled_joints=(("LHipYawPitch", "RHipYawPitch"),), held_joints=held, q_stand=q,
-                      servo_stiffness=kp)
+                      servo_stiffness=kp, servo_damping=kv)

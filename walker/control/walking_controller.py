@@ -118,6 +118,14 @@ class WalkingController:
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
         self.last_ik: IKResult | None = None
+        self._lag = None  # kv / kp per joint [s]: a servo's steady lag behind a moving target
+        if cfg.velocity_feedforward and robot.servo_stiffness is not None and robot.servo_damping is not None:
+            kp = np.asarray(robot.servo_stiffness, dtype=float)
+            self._lag = np.divide(np.asarray(robot.servo_damping, dtype=float), kp, out=np.zeros_like(kp),
+                                  where=kp > 0.0)
+            for a, b in robot.coupled_joints:
+                self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
+        self._q_ik_prev: np.ndarray | None = None
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
@@ -251,6 +259,11 @@ class WalkingController:
         result = self.ik.solve(target)
         self.last_ik = result
         q_target = result.joint_targets
+        if self._lag is not None:
+            if self._q_ik_prev is not None:
+                rate = (result.joint_targets - self._q_ik_prev) / self.dt
+                q_target = q_target + cfg.velocity_feedforward * self._lag * rate
+            self._q_ik_prev = result.joint_targets.copy()
         if self.compliance is not None:
             tau = self.compliance.torques(result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height)
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
