@@ -41,6 +41,8 @@ class WalkerConfig:
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
+    zmp_path_stride: float = 0.04  # [m] forward stride from which the full heel-to-toe path is used; shorter
+    # strides shrink it about its middle (0 = always the full path)
     zmp_inward: float = 0.02  # [m] lateral offset of that path towards the other foot (a narrower lateral ZMP
     # swing needs smaller CoM accelerations: at 5 cm/s p99 ZMP error 40 -> 30 mm from 0 to 0.02 m)
     touchdown_force: float = 0.25  # [-] share of the body weight on a descending swing foot that counts as an
@@ -81,6 +83,7 @@ class WalkerConfig:
         check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
         check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")
         check_range("walker.zmp_inward", self.zmp_inward, -0.03, 0.03, unit="m")
+        check_range("walker.zmp_path_stride", self.zmp_path_stride, 0.0, 0.2, unit="m")
         check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")

@@ -59,6 +59,26 @@ class Modification:
     note: str = ""
 
 
+def forward_stride(plan: FootstepPlan) -> float:
+    """[m] Mean forward distance of a footstep from the one before it, in that one's sole frame (walking steps)."""
+    steps = list(plan)
+    strides = [abs(np.cos(a.yaw) * (b.x - a.x) + np.sin(a.yaw) * (b.y - a.y))
+               for a, b in zip(steps[1:-1], steps[2:], strict=True)]
+    return float(np.mean(strides)) if strides else 0.0
+
+
+def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
+    """The heel-to-toe ZMP path over each support foot, shortened about its middle for short forward strides.
+
+    The path rolls the ZMP forward with the body; walking sideways or turning on the spot it would only rock
+    the ZMP back and forth along each foot (3 cm per step) for nothing: 3 cm/s sideways, median ZMP error 12 mm
+    with the full path, 10 mm with a fixed point.
+    """
+    scale = min(forward_stride(plan) / cfg.zmp_path_stride, 1.0) if cfg.zmp_path_stride > 0.0 else 1.0
+    mid, half = 0.5 * (cfg.zmp_heel + cfg.zmp_toe), 0.5 * (cfg.zmp_toe - cfg.zmp_heel) * scale
+    return ZmpShape(((mid - half, cfg.zmp_inward), (mid + half, cfg.zmp_inward)))
+
+
 class BalanceStrategy(Protocol):
     """The balance hook: called once per tick with a non-zero observer correction (see WalkingController)."""
 
@@ -88,7 +108,7 @@ class WalkingController:
         self.dt = cfg.control_dt
         self.t0 = float(t0)
         self.N = cfg.horizon
-        self.shape = ZmpShape(((cfg.zmp_heel, cfg.zmp_inward), (cfg.zmp_toe, cfg.zmp_inward)))
+        self.shape = _zmp_shape(plan, cfg)
         self.plan = plan
         # the whole reference, padded so that every preview window exists; balance strategies add shifts to it
         self.n_frames = round((plan.t_final - self.t0) / self.dt) + 1
