@@ -63,7 +63,7 @@ def forward_stride(plan: FootstepPlan) -> float:
     """[m] Mean forward distance of a footstep from the one before it, in that one's sole frame (walking steps)."""
     steps = list(plan)
     strides = [abs(np.cos(a.yaw) * (b.x - a.x) + np.sin(a.yaw) * (b.y - a.y))
-               for a, b in zip(steps[1:-1], steps[2:], strict=True)]
+               for a, b in itertools.pairwise(steps[1:])]
     return float(np.mean(strides)) if strides else 0.0
 
 
