@@ -27,6 +27,7 @@ The controller keeps the tick count itself (the robot's clock); it never reads M
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Protocol
 
