@@ -12,4 +12,5 @@ SECTIONS: tuple[str, ...] = (
     "walker.bench.lipm_tick",
     "walker.bench.sweep_runs",
     "walker.bench.walking",
+    "walker.bench.walk_gaits",
 )

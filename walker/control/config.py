@@ -29,7 +29,8 @@ class WalkerConfig:
     # Why the ZMP state gets almost no weight: p is the integral of the controller's own input, so it has no process
     # noise; and on a position-controlled robot the measured ZMP lags the model's p by a few frames (servos,
     # contact). With Ql[p] = 1 the observer corrects p from that lagged ZMP and the loop diverges for one frame
-    # of unmodelled lag (LIPM check: walker/control/README or tests/control); with 1e-6 it stays stable to 5.
+    # of unmodelled lag; with 1e-6 it stays bounded (LIPM check: tests/control/test_delayed_observer.py; up to
+    # 3 frames with Ro = 1, 5 frames with the default Ro = 100).
     observer_Ro: tuple[float, float] = (100.0, 100.0)  # diagonal of the observer's measurement weight (CoM, ZMP)
     # Why 100: the measured CoM carries the IMU's orientation noise times the CoM height (~0.5 mm) and the
     # encoder quantisation, the measured ZMP the legs' multibody ZMP; with Ro = 1 the corrections make the
@@ -40,6 +41,8 @@ class WalkerConfig:
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
+    zmp_path_stride: float = 0.04  # [m] forward stride from which the full heel-to-toe path is used; shorter
+    # strides shrink it about its middle (0 = always the full path)
     zmp_inward: float = 0.02  # [m] lateral offset of that path towards the other foot (a narrower lateral ZMP
     # swing needs smaller CoM accelerations: at 5 cm/s p99 ZMP error 40 -> 30 mm from 0 to 0.02 m)
     touchdown_force: float = 0.25  # [-] share of the body weight on a descending swing foot that counts as an
@@ -54,6 +57,17 @@ class WalkerConfig:
     # after 8.5 s. The price: the estimated CoM is in the plan's frame, off MuJoCo's world CoM by the feet's
     # drift (see the report / bench). Moving the plan by the estimated landing errors instead was tried: the
     # estimate at the support change is biased by ~1 cm per step and the plan ran away.
+    foot_mass: float = 1.2  # [kg] each foot as a point mass on its planned trajectory, the LIPM carries the rest
+    # (walker.control.foot_masses; 0 = whole-body LIPM). An effective, tuned value, not the foot's 0.31 kg: it
+    # stands for the whole swing leg (1.2 kg) and lets the IK move the CoM with the swing instead of throwing the
+    # upper body against it. 10 cm/s walk, 10 s: median / p99 ZMP error 21 / 53 mm at 0, 13 / 38 at 0.6,
+    # 9.4 / 29 at 1.2, 8.6 / 41 at 1.5; the 5 cm/s walk barely changes (8.7 / 30 -> 7.6 / 30)
+    foot_mass_height: float = 0.03  # [m] height of that point mass above the sole
+    velocity_feedforward: float = 0.5  # [-] share of kv / kp times the planned joint rate added to the targets.
+    # Why: MuJoCo's position servo damps the joint rate itself (tau = kp e - kv dq), so a joint moving at dq
+    # lags its target by kv / kp (14 ms for the Nao's pitch joints, 22 ms for the roll joints). 20 s walks,
+    # median / p99 ZMP error at 0 -> 0.5 -> 1.0: 5 cm/s 8.3 / 34 -> 6.9 / 33 -> 6.7 / 35 mm; 10 cm/s 9.8 / 29 ->
+    # 9.7 / 25 -> 12.7 / 32 mm; turning 7.8 / 25 -> 6.4 / 23 mm at 0.5
     servo_feedforward: float = 1.0  # [-] share of the servo-compliance feedforward tau / kp added to the IK
     # targets (walker.control.compliance; 0 = plain IK angles); needs RobotSetup.servo_stiffness
 
@@ -69,10 +83,14 @@ class WalkerConfig:
         check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
         check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")
         check_range("walker.zmp_inward", self.zmp_inward, -0.03, 0.03, unit="m")
+        check_range("walker.zmp_path_stride", self.zmp_path_stride, 0.0, 0.2, unit="m")
         check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
         check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)
+        check_range("walker.velocity_feedforward", self.velocity_feedforward, 0.0, 2.0)
+        check_range("walker.foot_mass", self.foot_mass, 0.0, 2.0, unit="kg")
+        check_range("walker.foot_mass_height", self.foot_mass_height, 0.0, 0.3, unit="m")
         if len(self.observer_Ql) != 3 or len(self.observer_Ro) != 2:
             raise ConfigError("walker.observer_Ql needs 3 values and walker.observer_Ro 2 (diagonals)")
         for i, v in enumerate(self.observer_Ql):

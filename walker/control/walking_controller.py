@@ -3,37 +3,45 @@
 One tick at frame k (time ``t0 + k dt``) flows one way:
 
 1. **estimation**: support foot, floating base and CoM from encoders + IMU + the support sole, ZMP from the FSRs
-   (:class:`walker.estimation.StateEstimator`); the record is ``sensor_delay_frames`` old;
+   (:class:`walker.estimation.StateEstimator`); the record is ``sensor_delay_frames`` old. The support sole is
+   taken where the plan has it (``WalkerConfig.plan_anchors``: the IK's frame); the world-frame CoM by leg
+   odometry is logged next to it (``com_odo_x/y``);
 2. **observer** (eq. 14) with delay compensation: the measurement y(k - d) is ``d = sensor_delay_frames`` old, so
    the observer runs on the delayed time line, x_obs(k - d + 1) = A0 x_obs(k - d) + L delta + b u(k - d) with
    delta = y(k - d) - C_m x_obs(k - d), and the current state x_hat(k) is predicted from it through the inputs
    u(k - d + 1 .. k - 1) already sent (a Smith predictor). The observer error then decays with eig(A0 - L C_m)
    as without delay; comparing y(k - d) with a stored x_hat(k - d) and correcting x_hat(k) instead closes a
    delayed loop that diverges with the paper's gains. With d = 0 this is exactly eq. 14: e(k) = L delta(k)
-   enters x_hat(k + 1);
+   enters x_hat(k + 1) (:class:`walker.control.delayed_observer.DelayedObserver`). The LIPM here is the body
+   without the feet, which are point masses on their planned trajectories (``WalkerConfig.foot_mass``,
+   :mod:`walker.control.foot_masses`): measured CoM and ZMP are converted to the body's before the comparison;
 3. **balance strategy**: may modify the footsteps and the reference ZMP from the error (lunge, capture point);
-4. **reference ZMP**: the window p_ref(k .. k + 1 + N) of the (modified) plan;
+4. **reference ZMP**: the window p_ref(k .. k + 1 + N) of the (modified) plan, converted to the body's;
 5. **preview controller**: u(k) and x_hat(k + 1) for both planes (eq. 6, :class:`ObservedPreviewController`);
-6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down), CoM target
-   (x_hat(k + 1), constant height), torso upright; the IK solution's joint angles are the servo targets.
+6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down), whole-body CoM target
+   (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus the
+   servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
 
 The controller keeps the tick count itself (the robot's clock); it never reads MuJoCo.
 """
 
 from __future__ import annotations
 
-from collections import deque
+import itertools
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
+from walker.control.delayed_observer import DelayedObserver
+from walker.control.foot_masses import feet_samples, foot_mass_terms
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
-from walker.kinematics import IKTarget, WholeBodyIK, sole_placement
+from walker.kinematics import IKResult, IKTarget, WholeBodyIK, sole_placement
 from walker.lipm import LipmParams, observer_gain, preview_gains
 from walker.lipm.preview import PreviewController
 from walker.lipm.reference import ZmpShape, reference_zmp
@@ -54,6 +62,33 @@ class Modification:
     note: str = ""
 
 
+def forward_stride(plan: FootstepPlan) -> float:
+    """[m] Mean forward distance of a footstep from the one before it, in that one's sole frame (walking steps)."""
+    steps = list(plan)
+    strides = [abs(np.cos(a.yaw) * (b.x - a.x) + np.sin(a.yaw) * (b.y - a.y))
+               for a, b in itertools.pairwise(steps[1:])]
+    return float(np.mean(strides)) if strides else 0.0
+
+
+def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
+    """The heel-to-toe ZMP path over each support foot, shortened about its middle for short forward strides.
+
+    The path rolls the ZMP forward with the body; walking sideways or turning on the spot it would only rock
+    the ZMP back and forth along each foot (3 cm per step) for nothing: 3 cm/s sideways, median ZMP error 12 mm
+    with the full path, 10 mm with a fixed point.
+    """
+    scale = min(forward_stride(plan) / cfg.zmp_path_stride, 1.0) if cfg.zmp_path_stride > 0.0 else 1.0
+    mid, half = 0.5 * (cfg.zmp_heel + cfg.zmp_toe), 0.5 * (cfg.zmp_toe - cfg.zmp_heel) * scale
+    return ZmpShape(((mid - half, cfg.zmp_inward), (mid + half, cfg.zmp_inward)))
+
+
+class BalanceStrategy(Protocol):
+    """The balance hook: called once per tick with a non-zero observer correction (see WalkingController)."""
+
+    def update(self, controller: WalkingController, frame: int, e: np.ndarray,
+               delta: np.ndarray) -> Modification | None: ...
+
+
 class WalkingController:
     """The walker (module docstring). Build once per run; call :meth:`step` once per control tick.
 
@@ -66,7 +101,7 @@ class WalkingController:
     """
 
     def __init__(self, robot: RobotSetup, plan: FootstepPlan, config: WalkerConfig | None = None,
-                 balance: object | None = None, t0: float = 0.0) -> None:
+                 balance: BalanceStrategy | None = None, t0: float = 0.0) -> None:
         config = WalkerConfig() if config is None else config
         self.robot, self.config, self.balance = robot, config, balance
         cfg = config
@@ -76,7 +111,7 @@ class WalkingController:
         self.dt = cfg.control_dt
         self.t0 = float(t0)
         self.N = cfg.horizon
-        self.shape = ZmpShape(((cfg.zmp_heel, cfg.zmp_inward), (cfg.zmp_toe, cfg.zmp_inward)))
+        self.shape = _zmp_shape(plan, cfg)
         self.plan = plan
         # the whole reference, padded so that every preview window exists; balance strategies add shifts to it
         self.n_frames = round((plan.t_final - self.t0) / self.dt) + 1
@@ -88,23 +123,50 @@ class WalkingController:
         self.estimator = StateEstimator(kin, EstimatorConfig(robot.frames), soles["left"], soles["right"])
         com0 = robot.com()
         self.com_z = float(com0[2])
-        # observer state x_hat (3, 2): rows (c, dc/dt, p), columns (x, y); at rest with the ZMP under the CoM
-        self.x_hat = np.array([com0[:2], [0.0, 0.0], com0[:2]])
+        self.mass = kin.mass
+        self.m_foot = float(cfg.foot_mass)
+        self.m_body = self.mass - 2.0 * self.m_foot
+        self._foot_terms(plan)
+        # observer state x_hat (3, 2): rows (c, dc/dt, p), columns (x, y) of the LIPM body (the whole robot
+        # when foot_mass = 0); at rest with the ZMP under the CoM
+        c_body = self._body_com(com0[:2], self.samples[0, :, :2])
+        x0 = np.array([c_body, [0.0, 0.0], c_body])
         self.preview = PreviewController(self.gains)
-        self.integral = self.preview.rest_integral(self.x_hat, self.ref[0])
+        self.integral = self.preview.rest_integral(x0, self.window(0)[0])
         self.A0 = self.gains.model.A0
         self.delay = int(cfg.sensor_delay_frames)
-        self.x_obs = self.x_hat.copy()  # observer state on the delayed time line, x_obs(k - d)
-        self.inputs: deque[np.ndarray] = deque([np.zeros(2)] * self.delay, maxlen=max(self.delay, 1))
+        self.observer = DelayedObserver(self.A0, self.dt, self.L, self.delay, x0)
         self.k = 0
         self.weight = kin.mass * cfg.gravity
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
-        self.last_ik = None
+        self.last_ik: IKResult | None = None
+        self._lag = None  # kv / kp per joint [s]: a servo's steady lag behind a moving target
+        if cfg.velocity_feedforward and robot.servo_stiffness is not None and robot.servo_damping is not None:
+            kp = np.asarray(robot.servo_stiffness, dtype=float)
+            self._lag = np.divide(np.asarray(robot.servo_damping, dtype=float), kp, out=np.zeros_like(kp),
+                                  where=kp > 0.0)
+            for a, b in robot.coupled_joints:
+                self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
+        self._q_ik_prev: np.ndarray | None = None
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
                                                     robot.frames.right_sole, robot.coupled_joints)
+
+    @property
+    def x_hat(self) -> np.ndarray:
+        """The observer's current state x_hat(k) (3, 2): rows (c, dc/dt, p), columns (x, y)."""
+        return self.observer.x_hat
+
+    @x_hat.setter
+    def x_hat(self, value: np.ndarray) -> None:
+        self.observer.x_hat = np.asarray(value, dtype=float)
+
+    @property
+    def x_obs(self) -> np.ndarray:
+        """The observer's state on the delayed time line, x_obs(k - d)."""
+        return self.observer.x_obs
 
     # --------------------------------------------------------------------------------------------- plan
 
@@ -121,8 +183,46 @@ class WalkingController:
         return self.t0 + (self.k if k is None else k) * self.dt
 
     def window(self, k: int) -> np.ndarray:
+        """The reference the preview tracks over frames k .. k + N + 1: the LIPM body's ZMP reference
+        (walker.control.foot_masses; equal to ``ref`` when foot_mass = 0)."""
         k = min(k, len(self.ref) - self.N - 2)
-        return self.ref[k:k + self.N + 2]
+        ref = self.ref[k:k + self.N + 2]
+        if not self.m_foot:
+            return ref
+        sl = slice(k, k + self.N + 2)
+        return (self.D[sl, None] * ref - self.S[sl]) / (self.m_body * self.config.gravity)
+
+    def _foot_terms(self, plan: FootstepPlan) -> None:
+        """Planned feet samples and the foot-mass terms D, S for every frame of ``plan``."""
+        cfg = self.config
+        self.samples = feet_samples(plan, self.t0, self.dt, len(self.ref), cfg.step_height)
+        if self.m_foot:
+            D, self.S = foot_mass_terms(self.samples, self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
+            self.D = self.mass * cfg.gravity + D
+
+    def _frame(self, t: float) -> int:
+        return min(max(round((t - self.t0) / self.dt), 0), len(self.ref) - 1)
+
+    def _body_com(self, com: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+        """LIPM body CoM from the whole-body CoM and the feet (x, y) rows."""
+        if not self.m_foot:
+            return np.asarray(com, dtype=float)
+        return (self.mass * np.asarray(com) - self.m_foot * feet_xy.sum(axis=0)) / self.m_body
+
+    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+        if not self.m_foot:
+            return c_body
+        return (self.m_body * c_body + self.m_foot * feet_xy.sum(axis=0)) / self.mass
+
+    def _whole_zmp(self, p_body: np.ndarray, j: int) -> np.ndarray:
+        if not self.m_foot:
+            return p_body
+        return (self.m_body * self.config.gravity * p_body + self.S[j]) / self.D[j]
+
+    def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
+        if not self.m_foot:
+            return p
+        return (self.D[j] * p - self.S[j]) / (self.m_body * self.config.gravity)
 
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
@@ -137,6 +237,8 @@ class WalkingController:
         self.step_shift = self.step_shift + shift
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
+        if self.m_foot:
+            self._foot_terms(mod.plan)
 
     def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
         """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
@@ -168,39 +270,23 @@ class WalkingController:
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
+        obs = self.observer
         delta = np.zeros((2, 2))
-        has_measurement = est.zmp.zmp is not None
-        if has_measurement and cfg.observer_feedback:
-            delta[0] = est.com[:2] - self.x_obs[0]
-            delta[1] = np.asarray(est.zmp.zmp[:2]) - self.x_obs[2]
-        e = self.L @ delta
-        if self.delay:
-            x = self.A0 @ self.x_obs + e
-            x[2] += self.dt * self.inputs[0]
-            self.x_obs = x
-            for u_past in list(self.inputs)[1:]:
-                x = self.A0 @ x
-                x[2] += self.dt * u_past
-            e_now = np.linalg.matrix_power(self.A0, self.delay - 1) @ e  # this tick's correction of x_hat(k)
-            self.x_hat, T = x, k - 1
-        else:
-            e_now, T = e, k
+        zmp_measured = est.zmp.zmp
+        if zmp_measured is not None and cfg.observer_feedback:
+            j = self._frame(record.t)
+            delta = obs.error(self._body_com(est.com[:2], self.samples[j, :, :2]),
+                              self._body_zmp(np.asarray(zmp_measured[:2]), j))
+        e, e_now, dT = obs.correct(delta)
+        T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
         if self.balance is not None and np.any(e_now):
             mod = self.balance.update(self, T, e_now, delta)
             if mod is not None:
                 self.apply(mod)
         # 4-5. reference window and preview control (eq. 6)
-        u, self.integral = self.preview.step(self.x_hat, self.integral, self.window(k))
-        x_next = self.A0 @ self.x_hat
-        if not self.delay:
-            x_next += e  # eq. 14
-        x_next[2] += self.dt * u
-        if self.delay:
-            self.inputs.append(u)
-        else:
-            self.x_obs = x_next
-        self.x_hat = x_next
+        u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))
+        x_next = obs.advance(u)
         # 6. swing feet and IK at t(k + 1)
         ph = phase_at(self.plan, t_next)
         if ph.swing is not None and ph.swing.progress(t_next) > 0.5:
@@ -210,29 +296,41 @@ class WalkingController:
                 if landed is not None:
                     self._follow_landing(ph.swing.index, landed, k + 1)
         poses = self.feet.poses(t_next)
-        com_target = np.array([x_next[0, 0], x_next[0, 1], self.com_z])
+        left, right = poses["left"], poses["right"]
+        feet_xy = np.array([[left.x, left.y], [right.x, right.y]])
+        com_xy = self._whole_com(x_next[0], feet_xy)
+        zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
+        com_target = np.array([com_xy[0], com_xy[1], self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
-        left, right = poses["left"], poses["right"]
         target = IKTarget(com=com_target, left_sole=sole_placement(left.x, left.y, left.z, left.yaw),
                           right_sole=sole_placement(right.x, right.y, right.z, right.yaw))
         result = self.ik.solve(target)
         self.last_ik = result
         q_target = result.joint_targets
+        if self._lag is not None:
+            if self._q_ik_prev is not None:
+                rate = (result.joint_targets - self._q_ik_prev) / self.dt
+                q_target = q_target + cfg.velocity_feedforward * self._lag * rate
+            self._q_ik_prev = result.joint_targets.copy()
         if self.compliance is not None:
-            tau = self.compliance.torques(result.q, ph.support, x_next[2], x_next[0], cfg.gravity, cfg.com_height)
+            tau = self.compliance.torques(result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height)
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         ref_now = self.ref[min(k, len(self.ref) - 1)]
-        zmp_meas = est.zmp.zmp if has_measurement else (np.nan, np.nan)
+        zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
+        odo = est.com if est.com_odometry is None else est.com_odometry
         info = {
             "frame": float(k),
             "sensor_t": record.t,
             "zmp_ref_x": ref_now[0], "zmp_ref_y": ref_now[1],
             "zmp_x": float(zmp_meas[0]), "zmp_y": float(zmp_meas[1]),
             "com_x": float(est.com[0]), "com_y": float(est.com[1]), "com_z": float(est.com[2]),
-            "com_ref_x": float(x_next[0, 0]), "com_ref_y": float(x_next[0, 1]),
-            "obs_zmp_x": float(x_next[2, 0]), "obs_zmp_y": float(x_next[2, 1]),
+            # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
+            # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
+            "com_odo_x": float(odo[0]), "com_odo_y": float(odo[1]),
+            "com_ref_x": float(com_xy[0]), "com_ref_y": float(com_xy[1]),
+            "obs_zmp_x": float(zmp_next[0]), "obs_zmp_y": float(zmp_next[1]),
             "obs_com_vel_x": float(x_next[1, 0]), "obs_com_vel_y": float(x_next[1, 1]),
             "e_com_x": float(e[0, 0]), "e_com_y": float(e[0, 1]),
             "step_index": float(ph.index), "support": float(SUPPORT_CODES[support]),

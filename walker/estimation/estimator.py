@@ -109,6 +109,9 @@ class Estimate:
     com_velocity: np.ndarray  # [m/s] (3,)
     zmp: ZMPMeasurement
     soles: dict[str, np.ndarray]  # side -> (4, 4) world placement of the sole frame
+    # [m] (3,) the CoM by leg odometry (world frame): as ``com`` but with the support sole where the kinematics
+    # put it at each support change, whatever anchors the caller imposes (equal to ``com`` when it imposes none)
+    com_odometry: np.ndarray | None = None
 
     @property
     def q(self) -> np.ndarray:
@@ -145,8 +148,8 @@ class StateEstimator:
         self,
         robot: RobotKinematics,
         config: EstimatorConfig,
-        left_sole: Sequence[float],
-        right_sole: Sequence[float],
+        left_sole: Sequence[float] | np.ndarray,
+        right_sole: Sequence[float] | np.ndarray,
         initial_support: Side | None = None,
     ) -> None:
         fr = config.frames
@@ -154,13 +157,15 @@ class StateEstimator:
         self._base = FloatingBaseEstimator(
             robot, fr.imu, fr.left_sole, fr.right_sole, points=(*fr.left_fsr, *fr.right_fsr)
         )
-        for side, pts in (("left", fr.left_fsr_points), ("right", fr.right_fsr_points)):
+        sole_points: tuple[tuple[Side, object], ...] = (("left", fr.left_fsr_points), ("right", fr.right_fsr_points))
+        for side, pts in sole_points:
             if pts is not None:
                 offset = 0 if side == "left" else len(FSR_ORDER)
                 self._base.set_sole_points(side, np.arange(offset, offset + len(FSR_ORDER)), np.asarray(pts))
         self.anchors: dict[str, np.ndarray] = {}
         self.set_anchor("left", left_sole)
         self.set_anchor("right", right_sole)
+        self.odometry = {side: p.copy() for side, p in self.anchors.items()}  # world soles by leg odometry
         self._tracker = SupportTracker(config.support_hysteresis, config.min_contact_force, initial_support)
         self._velocity = FilteredDifference(config.com_velocity_cutoff)
         self._map: JointMap | None = None
@@ -179,7 +184,7 @@ class StateEstimator:
             self._map = JointMap(self.robot, record.joint_names)
         return self._map(record.q)
 
-    def update(self, record: SensorRecord, p_world_support: Sequence[float] | None = None,
+    def update(self, record: SensorRecord, p_world_support: Sequence[float] | np.ndarray | None = None,
                p_world_soles: dict[str, np.ndarray] | None = None) -> Estimate:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
@@ -203,6 +208,12 @@ class StateEstimator:
             hold = hold or not np.array_equal(p, self.anchors[support])
             self.set_anchor(support, p)
         base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
+        if changed and previous is not None:
+            # odometry: the new support sole sits where this reconstruction puts it relative to the old one
+            p_new = self.odometry[previous] + soles[support][:3, 3] - soles[previous][:3, 3]
+            p_new[2] = self.config.ground_height
+            self.odometry[support] = p_new
+        com_odometry = base.com + (self.odometry[support] - self.anchors[support])
         zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
-        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles)
+        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry)
