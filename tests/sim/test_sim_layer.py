@@ -194,3 +194,36 @@ def test_loop_config_validation():
         LoopConfig(physics_dt=0.003, control_dt=0.01)
     with pytest.raises(ConfigError, match=r"sim.physics_dt = 0.02 s is out of range"):
         LoopConfig(physics_dt=0.02)
+
+
+def test_targets_are_ramped_over_the_control_period(tiny_model):
+    class StepTarget(Hold):
+        def step(self, record):
+            cmd = super().step(record)
+            return dataclasses.replace(cmd, q_target=np.full(2, 0.2 if record.t >= 0.05 else 0.0))
+
+    ctrl, speed = {}, {}
+    for interp in (True, False):
+        data = mujoco.MjData(tiny_model)
+        seen: list[tuple[float, float]] = []
+        # record every physics step through the push injector's hook: MuJoCo calls nothing else per substep
+        original = PushInjector.apply
+
+        def spy(self, d, seen=seen, original=original):
+            seen.append((float(d.ctrl[0]), abs(float(d.qvel[6]))))
+            return original(self, d)
+
+        PushInjector.apply = spy  # type: ignore[method-assign]
+        try:
+            run_closed_loop(tiny_model, data, StepTarget(), config=LoopConfig(duration=0.1, interpolate_targets=interp),
+                            sensor_model=SensorModel.ideal(), seed=0, fall=TINY_FALL)
+        finally:
+            PushInjector.apply = original  # type: ignore[method-assign]
+        ctrl[interp] = np.array([c for c, _ in seen])
+        speed[interp] = max(v for _, v in seen)
+    stepped, ramped = ctrl[False], ctrl[True]
+    first = int(np.argmax(stepped > 0))  # the substep where the new target arrives
+    assert stepped[first] == pytest.approx(0.2)
+    # ramped: 0.2 / 5 more per 2 ms substep, reaching 0.2 at the end of the 10 ms period
+    assert ramped[first:first + 5] == pytest.approx([0.04, 0.08, 0.12, 0.16, 0.2])
+    assert speed[True] < speed[False]

@@ -35,6 +35,9 @@ class LoopConfig:
     physics_dt: float = 0.002  # [s] MuJoCo timestep (implicitfast is stable at 1-10 ms)
     control_dt: float = 0.01  # [s] controller period (Nao DCM: 10 ms)
     duration: float = 10.0  # [s]
+    interpolate_targets: bool = True  # ramp the servo targets linearly over each control period (as the Nao's
+    # DCM does with timed commands) instead of stepping them every control_dt: a 10 ms staircase of targets
+    # saws the ZMP by about +-2 cm within every tick
 
     def __post_init__(self) -> None:
         check_range("sim.physics_dt", self.physics_dt, 0.0005, 0.005, unit="s")
@@ -121,6 +124,7 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
     l_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "l_sole")
     r_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "r_sole")
     act_map: tuple[np.ndarray, np.ndarray] | None = None
+    previous = start = target = np.zeros(0)
     status, reason = "ok", ""
     push_f = np.zeros(2)
     t_good = float(data.time)
@@ -138,7 +142,10 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
                     break
                 if act_map is None:
                     act_map = _actuator_map(model, command.joint_names)
-                data.ctrl[act_map[0]] = command.q_target[act_map[1]]
+                    previous = command.q_target[act_map[1]].copy()
+                target = command.q_target[act_map[1]]
+                start = previous
+                previous = target.copy()
                 truth = sensors.truth(data)
                 row = {"t": float(data.time),
                        "com_true_x": truth.com[0], "com_true_y": truth.com[1], "com_true_z": truth.com[2],
@@ -148,6 +155,10 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
                     for key, sid in (("left", l_sole), ("right", r_sole)):
                         p = data.site_xpos[sid]
                         row[f"foot_{key}_x"], row[f"foot_{key}_y"], row[f"foot_{key}_z"] = p[0], p[1], p[2]
+            if config.interpolate_targets:
+                data.ctrl[act_map[0]] = start + (sub + 1) / config.substeps * (target - start)
+            elif sub == 0:
+                data.ctrl[act_map[0]] = target
             push_f = injector.apply(data)
             if sub == 0:
                 row["push_fx"], row["push_fy"] = push_f[0], push_f[1]
