@@ -35,8 +35,8 @@ class LungeParams:
     limits: StepLimits = field(default_factory=StepLimits)
     variant: str = "paper"  # "paper" (eq. 31) or "no_identity" (zero ZMP deviation at T + 2)
     freeze_before_touchdown: float = 0.05  # [s] a swing this close to landing is no longer moved
-    max_lookahead: int = 60  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
-    # exp(omega t dt) (x36 at 60 frames for a Nao), so a farther footstep would need an absurd shift
+    max_lookahead: int = 40  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
+    # exp(omega t dt) (x10 at 40 frames, x36 at 60 for a Nao), so a farther footstep would need an absurd shift
     carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
     fraction: float = 1.0  # share of each correction turned into lunges; the preview controller balances the rest
     # (by linearity, eqs. 24-25: the remainder is a share with no lunge). 1 is the paper: the whole error is stepped

@@ -116,7 +116,7 @@ class BalanceConfig:
     max_width: float = 0.20  # [m]
     max_length: float = 0.10  # [m] largest step length
     freeze_before_touchdown: float = 0.05  # [s] the swing foot is not moved in the last moments of its swing
-    lookahead: int = 60  # [frames] lunge: only footsteps landing this soon (G_e grows like exp(omega t))
+    lookahead: int = 40  # [frames] lunge: only footsteps landing this soon (G_e grows like exp(omega t))
     carry_steps: int = 1  # lunge: later footsteps that may take what the limits clip
     bias_time_constant: float = 1.0  # [s] lunge: low-pass of the observer corrections removed as walking bias
     end_at_landing: bool = True  # lunge: an engaged lunge ends when its first footstep lands
