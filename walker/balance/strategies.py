@@ -14,18 +14,44 @@ def step_limits(balance: Any) -> StepLimits:
                       max_width=balance.max_width, max_length=balance.max_length)
 
 
+def make_mpc(scenario: Any) -> Any:
+    """The ``mpc`` pattern generator for ``scenario``: LIPM and tick of its walker, limits and weights of its
+    ``[balance]`` table, and the gait's speed as the velocity command."""
+    from walker.balance.mpc import HerdtMpc, MpcParams, SoleRectangle
+    from walker.balance.mpc_walker import MpcWalkerPattern
+
+    b, w = scenario.balance, scenario.walker
+    params = MpcParams(com_height=w.com_height, gravity=w.gravity, sample_time=b.mpc_sample_time,
+                       horizon=b.mpc_horizon, control_dt=w.control_dt, w_zmp=b.mpc_w_zmp, w_jerk=b.mpc_w_jerk,
+                       sole=SoleRectangle(margin=b.mpc_sole_margin), limits=step_limits(b),
+                       freeze_before_touchdown=b.freeze_before_touchdown, solver=b.mpc_solver)
+    return MpcWalkerPattern(HerdtMpc(params), (scenario.gait.speed_x, scenario.gait.speed_y))
+
+
 def make_strategy(scenario: Any) -> Any:
-    """The balance hook for ``scenario.balance.strategy`` (None for ``none``: the preview controller alone)."""
+    """The balance hook for ``scenario.balance.strategy`` (None for ``none``: the preview controller alone).
+
+    For ``mpc`` it is a pattern generator (:class:`walker.balance.mpc_walker.MpcWalkerPattern`), which the
+    walker takes as ``pattern=`` instead of ``balance=`` (see :func:`is_pattern`).
+    """
     from walker.experiments.scenario import STRATEGIES
 
     b = scenario.balance
     check_choice("balance.strategy", b.strategy, STRATEGIES)
     if b.strategy == "none":
         return None
-    trigger = TriggerThreshold(on=b.threshold, off=b.release)
+    if b.strategy == "mpc":
+        return make_mpc(scenario)
     if b.strategy == "capture_point":
         from walker.balance.capture_point_strategy import CapturePointStrategy
 
-        return CapturePointStrategy(step_limits(b), trigger, b.freeze_before_touchdown)
+        return CapturePointStrategy(step_limits(b), TriggerThreshold(on=b.dcm_threshold, off=b.dcm_release),
+                                    b.freeze_before_touchdown)
+    trigger = TriggerThreshold(on=b.threshold, off=b.release)
     return LungeStrategy(LungeParams(ratios=tuple(b.ratios), trigger=trigger, limits=step_limits(b),
                                      variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown))
+
+
+def is_pattern(strategy: Any) -> bool:
+    """Whether ``strategy`` replaces the preview controller (``control``) rather than adjusting steps."""
+    return strategy is not None and hasattr(strategy, "control")

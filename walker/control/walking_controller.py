@@ -63,12 +63,15 @@ class WalkingController:
         config: controller settings.
         balance: optional balance strategy with ``update(controller, frame, e, delta) -> Modification | None``.
         t0: [s] time of the first tick.
+        pattern: optional pattern generator replacing steps 4-5 (e.g. :class:`walker.balance.mpc_walker.
+            MpcWalkerPattern`): ``control(controller, k) -> u(k)``, it may switch ``plan`` / ``feet``; its
+            ``zmp_ref_now`` is logged as the reference ZMP.
     """
 
     def __init__(self, robot: RobotSetup, plan: FootstepPlan, config: WalkerConfig | None = None,
-                 balance: object | None = None, t0: float = 0.0) -> None:
+                 balance: object | None = None, t0: float = 0.0, pattern: object | None = None) -> None:
         config = WalkerConfig() if config is None else config
-        self.robot, self.config, self.balance = robot, config, balance
+        self.robot, self.config, self.balance, self.pattern = robot, config, balance, pattern
         cfg = config
         self.lipm = LipmParams(dt=cfg.control_dt, com_height=cfg.com_height, gravity=cfg.gravity)
         self.gains = preview_gains(self.lipm, cfg.preview_weights)
@@ -192,7 +195,10 @@ class WalkingController:
             if mod is not None:
                 self.apply(mod)
         # 4-5. reference window and preview control (eq. 6)
-        u, self.integral = self.preview.step(self.x_hat, self.integral, self.window(k))
+        if self.pattern is None:
+            u, self.integral = self.preview.step(self.x_hat, self.integral, self.window(k))
+        else:
+            u = self.pattern.control(self, k)  # type: ignore[attr-defined]
         x_next = self.A0 @ self.x_hat
         if not self.delay:
             x_next += e  # eq. 14
@@ -224,7 +230,7 @@ class WalkingController:
             tau = self.compliance.torques(result.q, ph.support, x_next[2], x_next[0], cfg.gravity, cfg.com_height)
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
-        ref_now = self.ref[min(k, len(self.ref) - 1)]
+        ref_now = self.ref[min(k, len(self.ref) - 1)] if self.pattern is None else self.pattern.zmp_ref_now  # type: ignore[attr-defined]
         zmp_meas = est.zmp.zmp if has_measurement else (np.nan, np.nan)
         info = {
             "frame": float(k),

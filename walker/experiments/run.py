@@ -87,7 +87,7 @@ def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
 
 def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None) -> RunOutcome:
     """Simulate ``scenario`` and return its log and metrics (module docstring)."""
-    from walker.balance.strategies import make_strategy
+    from walker.balance.strategies import is_pattern, make_strategy
     from walker.control import WalkingController, nao_like_setup
     from walker.sim.closed_loop import LoopConfig, run_closed_loop
     from walker.sim.mujoco_model import keyframe_data, load_mujoco
@@ -107,7 +107,10 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
         pushes = (Push(force=pc.force, direction=pc.direction, duration=pc.duration, t_start=push_t, body=pc.body,
                        point=pc.point),)
     strategy = make_strategy(scenario)
-    controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
+    if is_pattern(strategy):
+        controller = WalkingController(setup, plan, scenario.walker, pattern=strategy)
+    else:
+        controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
     model = load_mujoco(scenario.sim.model, servo=scenario.sim.servo)
     data = keyframe_data(model)
     loop = LoopConfig(physics_dt=scenario.sim.physics_dt, control_dt=scenario.walker.control_dt,

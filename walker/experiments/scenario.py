@@ -43,7 +43,8 @@ from walker.control.config import WalkerConfig
 from walker.errors import ConfigError, check_choice, check_range
 from walker.sim.sensor_model import SensorModel
 
-STRATEGIES = ("none", "lunge", "capture_point")  # mpc joins when it drives the MuJoCo walker
+STRATEGIES = ("none", "lunge", "capture_point", "mpc")
+MPC_SOLVERS = ("daqp", "osqp", "proxqp")
 PHASES = ("", "left_single", "right_single", "double")
 
 
@@ -116,6 +117,20 @@ class BalanceConfig:
     max_width: float = 0.20  # [m]
     max_length: float = 0.10  # [m] largest step length
     freeze_before_touchdown: float = 0.05  # [s] the swing foot is not moved in the last moments of its swing
+    dcm_threshold: float = 0.015  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
+    # that one is on the observer's CoM correction (lunge); the DCM error of the unpushed paper walk already
+    # reaches 8.5 mm (median 4.7 mm) from ordinary tracking error, and CP-1 multiplies an error by up to
+    # exp(omega T) ~ 460 with 1 s steps, so any trigger below ~1 cm moves every step to its limit
+    dcm_release: float = 0.010  # [m] ... and stops below this (above the unpushed walk's largest DCM error)
+    mpc_sample_time: float = 0.1  # [s] mpc: sample time T of the prediction
+    mpc_horizon: int = 16  # [samples] mpc: horizon N (N T must cover the next landing)
+    mpc_w_zmp: float = 100.0  # [1/m^2] mpc: ZMP centring weight (velocity tracking weight 1). Why not the
+    # LIPM testbed's 10: on the nao_like walker (paper gait, unpushed) 10 and 30 fell sideways within 3-5 s (the
+    # real CoM lags the LIPM in the weight transfer, the MPC answers with maximal-width steps); 100 walks, at the
+    # price of ~2.3 cm/s mean speed for the 5 cm/s command (Herdt's cost trades speed for centring)
+    mpc_w_jerk: float = 1e-5  # [1/(m/s^3)^2] mpc: jerk weight
+    mpc_sole_margin: float = 0.01  # [m] mpc: the ZMP constraint's sole rectangle shrunk by this on every side
+    mpc_solver: str = "daqp"  # mpc: QP solver through qpsolvers (daqp, osqp, proxqp)
 
     def __post_init__(self) -> None:
         check_choice("balance.strategy", self.strategy, STRATEGIES)
@@ -130,6 +145,17 @@ class BalanceConfig:
             check_range(f"balance.{name}", getattr(self, name), 0.0, 0.5, unit="m")
         check_range("balance.max_width", self.max_width, self.min_width, 0.5, unit="m")
         check_range("balance.freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
+        check_range("balance.dcm_threshold", self.dcm_threshold, 0.0, 0.5, unit="m")
+        check_range("balance.dcm_release", self.dcm_release, 0.0, self.dcm_threshold, unit="m")
+        check_range("balance.mpc_sample_time", self.mpc_sample_time, 0.01, 0.5, unit="s")
+        if isinstance(self.mpc_horizon, bool) or not isinstance(self.mpc_horizon, int):
+            raise ConfigError(f"balance.mpc_horizon = {self.mpc_horizon!r} must be an integer number of samples "
+                              "in [2, 60]")
+        check_range("balance.mpc_horizon", self.mpc_horizon, 2, 60, unit="samples")
+        check_range("balance.mpc_w_zmp", self.mpc_w_zmp, 0.0, 1e6, lo_open=True, unit="1/m^2")
+        check_range("balance.mpc_w_jerk", self.mpc_w_jerk, 0.0, 1.0, lo_open=True)
+        check_range("balance.mpc_sole_margin", self.mpc_sole_margin, 0.0, 0.03, unit="m")
+        check_choice("balance.mpc_solver", self.mpc_solver, MPC_SOLVERS)
 
 
 @dataclass(frozen=True)
