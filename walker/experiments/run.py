@@ -85,8 +85,13 @@ def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
             columns[key] = v
 
 
-def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None) -> RunOutcome:
-    """Simulate ``scenario`` and return its log and metrics (module docstring)."""
+def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None,
+                 instrument: Any = None) -> RunOutcome:
+    """Simulate ``scenario`` and return its log and metrics (module docstring).
+
+    ``instrument(controller)``, if given, returns the object whose ``step(record)`` the loop calls instead of the
+    controller's (e.g. :class:`walker.experiments.baselines.TickTimer` timing the ticks); it must delegate.
+    """
     from walker.balance.strategies import is_pattern, make_strategy
     from walker.control import WalkingController, nao_like_setup
     from walker.sim.closed_loop import LoopConfig, run_closed_loop
@@ -122,7 +127,8 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
 
         recorder = VideoRecorder(model, video)
     try:
-        result = run_closed_loop(model, data, controller, config=loop, sensor_model=scenario.sensors,
+        stepper = controller if instrument is None else instrument(controller)
+        result = run_closed_loop(model, data, stepper, config=loop, sensor_model=scenario.sensors,
                                  seed=scenario.seed, pushes=pushes,
                                  progress=(lambda _tick: bar.update(1)) if bar is not None else None,
                                  on_tick=recorder.capture if recorder is not None else None)

@@ -1,0 +1,51 @@
+"""Compare the balance strategies side by side on the MuJoCo walker; writes results/baselines.md.
+
+    python experiments/baselines.py [--step-duration 1.0 0.5] [--workers 2] [--out results/baselines.md]
+
+Thin wrapper: the work is in walker.experiments.baselines.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from walker.experiments.baselines import compare, markdown  # noqa: E402
+from walker.provenance import provenance  # noqa: E402
+
+DIRECTIONS = {"lateral (270 deg, toward the swing side)": 270.0, "sagittal (0 deg, forward)": 0.0}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--step-duration", type=float, nargs="+", default=[1.0], help="gait step durations [s]")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--tolerance", type=float, default=0.1, help="bisection tolerance [N s]")
+    ap.add_argument("--out", default="results/baselines.md")
+    args = ap.parse_args(argv)
+    cmd = "python experiments/baselines.py " + shlex.join(sys.argv[1:] if argv is None else argv)
+    parts = ["# Balance strategies side by side on the MuJoCo walker (issue 7)", "",
+             f"Made by `{cmd}` (commit {provenance().get('git_commit') or 'uncommitted'}).", ""]
+    for step in args.step_duration:
+        t0 = time.time()
+        base = {"duration": 8.0, "gait.step_duration": step, "push.duration": 0.01,
+                "push.phase": "left_single", "push.progress": 0.4, "push.at": 2.0}
+        results, ref, settings = compare("paper-push", base, DIRECTIONS, workers=args.workers,
+                                         tolerance=args.tolerance)
+        parts += [f"## {step:g} s steps", "", markdown(results, ref, settings),
+                  f"({time.time() - t0:.0f} s wall for this section)", ""]
+        print("\n".join(parts[-4:]), flush=True)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text("\n".join(parts) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

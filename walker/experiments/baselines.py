@@ -1,0 +1,185 @@
+"""Side-by-side comparison of the balance strategies on the MuJoCo walker (issue 7).
+
+For every strategy in :data:`walker.experiments.scenario.STRATEGIES`, on one gait and push phase:
+
+* the largest survived impulse per push direction (:func:`walker.experiments.bisect_push.bisect_many`, a 0.01 s
+  push whose force is bisected);
+* a *reference push* that every strategy survives (a share of the smallest lateral limit found): its ZMP error
+  integral after the push and its steps to stabilize (definitions in :mod:`walker.experiments.metrics`);
+* the control-tick cost in that reference run: wall time of the balance part (the strategy's hook: ``update``
+  of a step adjuster, ``control`` of a pattern generator, which replaces the preview controller) and of the
+  whole controller tick, median and p99 in microseconds (:class:`TickTimer`).
+
+Tick costs are wall-clock times on whatever machine runs the comparison (the markdown states it); they are
+noisy when other processes share the cores, the medians much less than the p99.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from walker.experiments.scenario import STRATEGIES, Scenario
+
+
+class _Timed:
+    """Delegates to ``inner``, timing calls of the method ``method`` into ``sink`` (seconds)."""
+
+    def __init__(self, inner: Any, method: str, sink: list[float]) -> None:
+        self._inner, self._method, self._sink = inner, method, sink
+
+    def __getattr__(self, name: str) -> Any:
+        attr = getattr(self._inner, name)
+        if name != self._method:
+            return attr
+
+        def timed(*args: Any, **kw: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return attr(*args, **kw)
+            finally:
+                self._sink.append(time.perf_counter() - t0)
+
+        return timed
+
+
+@dataclass
+class TickTimer:
+    """``run_scenario(..., instrument=timer)``: times every controller tick and its balance part."""
+
+    tick_s: list[float] = field(default_factory=list)
+    balance_s: list[float] = field(default_factory=list)
+
+    def __call__(self, controller: Any) -> Any:
+        if controller.pattern is not None:
+            controller.pattern = _Timed(controller.pattern, "control", self.balance_s)
+        if controller.balance is not None:
+            controller.balance = _Timed(controller.balance, "update", self.balance_s)
+        return _Timed(controller, "step", self.tick_s)
+
+    @staticmethod
+    def stats(samples: list[float]) -> tuple[float, float]:
+        """(median, p99) [us]; NaN without samples."""
+        if not samples:
+            return float("nan"), float("nan")
+        a = np.asarray(samples) * 1e6
+        return float(np.median(a)), float(np.percentile(a, 99))
+
+
+@dataclass(frozen=True)
+class StrategyResult:
+    strategy: str
+    largest_Ns: dict[str, float]  # [N s] per direction label
+    failed_Ns: dict[str, float]  # [N s] smallest failed impulse per direction label
+    ref_status: str
+    zmp_error_integral: float  # [m s] after the reference push
+    steps_to_stabilize: float
+    balance_us: tuple[float, float]  # (median, p99) [us]
+    tick_us: tuple[float, float]  # (median, p99) [us]
+    distance_m: float  # [m] walked in the reference run
+
+
+def timed_run(scenario: Scenario) -> tuple[Any, TickTimer]:
+    from walker.experiments.run import run_scenario
+
+    timer = TickTimer()
+    return run_scenario(scenario, instrument=timer), timer
+
+
+def compare(scenario_name: str, base: dict[str, Any], directions: dict[str, float], *,
+            strategies: tuple[str, ...] = STRATEGIES, ref_share: float = 0.6, workers: int = 2,
+            tolerance: float = 0.1, hi: float = 2.0) -> tuple[list[StrategyResult], float, dict[str, Any]]:
+    """Bisect every (strategy, direction), then run the reference push per strategy with tick timing.
+
+    ``base`` holds the dotted overrides shared by every run (gait, phase, push duration); ``directions`` maps a
+    label to a push direction [deg]. The reference push is ``ref_share`` x the smallest largest-survived impulse
+    over the strategies in the first direction. Returns the results, the reference impulse [N s] and the
+    settings used.
+    """
+    from walker.experiments.bisect_push import bisect_many
+    from walker.experiments.scenario import load_scenario
+
+    configs = [{**base, "balance.strategy": s, "push.direction": d} for s in strategies for d in directions.values()]
+    found = bisect_many(scenario_name, configs, workers=workers, tolerance=tolerance, hi=hi)
+    largest: dict[str, dict[str, float]] = {s: {} for s in strategies}
+    failed: dict[str, dict[str, float]] = {s: {} for s in strategies}
+    labels = list(directions)
+    for cfg, res in zip(configs, found, strict=True):
+        label = labels[list(directions.values()).index(cfg["push.direction"])]
+        largest[cfg["balance.strategy"]][label] = res.largest_survived_Ns
+        failed[cfg["balance.strategy"]][label] = res.smallest_failed_Ns
+    first = labels[0]
+    ref_impulse = ref_share * min(largest[s][first] for s in strategies)
+    sc0 = load_scenario(scenario_name).with_params(base)
+    ref_force = ref_impulse / sc0.push.duration
+    results = []
+    for s in strategies:
+        sc = sc0.with_params({"balance.strategy": s, "push.direction": directions[first], "push.force": ref_force})
+        out, timer = timed_run(sc)
+        m = out.metrics
+        results.append(StrategyResult(s, largest[s], failed[s], out.status,
+                                      float(m.get("zmp_error_integral_after_push", math.nan)),
+                                      float(m.get("steps_to_stabilize", math.nan)),
+                                      TickTimer.stats(timer.balance_s), TickTimer.stats(timer.tick_s),
+                                      float(m.get("distance_m", math.nan))))
+    settings = {"scenario": scenario_name, "base": base, "directions": directions, "ref_share": ref_share,
+                "tolerance_Ns": tolerance, "push_duration_s": sc0.push.duration,
+                "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
+                        f"{sc0.gait.double_support:g} double support share"}
+    return results, ref_impulse, settings
+
+
+def _fmt(v: float, spec: str = ".2f") -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
+
+
+def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[str, Any]) -> str:
+    """The comparison as a markdown section (table + settings + the issue's goals, met or missed)."""
+    labels = list(settings["directions"])
+    head = ["strategy"] + [f"largest survived {lab} [N s]" for lab in labels] + [
+        f"ref. push {ref_impulse:.2f} N s", "ZMP err. integral [mm s]", "steps to stabilize",
+        "balance part med / p99 [us]", "whole tick med / p99 [us]"]
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in results:
+        lim = [f"{r.largest_Ns[lab]:.2f} (fails {_fmt(r.failed_Ns[lab])})" for lab in labels]
+        bal = "none (no hook)" if math.isnan(r.balance_us[0]) else f"{r.balance_us[0]:.0f} / {r.balance_us[1]:.0f}"
+        rows.append("| " + " | ".join([r.strategy, *lim, r.ref_status, _fmt(r.zmp_error_integral * 1e3, ".1f"),
+                                       _fmt(r.steps_to_stabilize, ".0f"), bal,
+                                       f"{r.tick_us[0]:.0f} / {r.tick_us[1]:.0f}"]) + " |")
+    lines = [f"Gait: {settings['gait']}; scenario `{settings['scenario']}` with "
+             + ", ".join(f"`{k} = {v}`" for k, v in settings["base"].items())
+             + f"; push {settings['push_duration_s']:g} s long, directions "
+             + ", ".join(f"{k} = {v:g} deg" for k, v in settings["directions"].items())
+             + f"; bisection tolerance {settings['tolerance_Ns']:g} N s. Reference push: "
+             f"{settings['ref_share']:g} x the smallest lateral limit = {ref_impulse:.2f} N s in the "
+             f"{labels[0]} direction. Machine: {platform.processor() or platform.machine()}, "
+             "2 cores shared with other jobs (timings are wall clock).", "", *rows, ""]
+    lines += goals(results, labels)
+    return "\n".join(lines) + "\n"
+
+
+def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
+    """The issue's two goals, each stated as met or missed with the numbers."""
+    by = {r.strategy: r for r in results}
+    out = []
+    if "lunge" in by:
+        for lab in labels:
+            best = max(r.largest_Ns[lab] for r in results)
+            winner = max(results, key=lambda r: r.largest_Ns[lab]).strategy
+            mine = by["lunge"].largest_Ns[lab]
+            ok = mine >= 0.9 * best
+            out.append(f"- Goal, lunge within 10 % of the best survived impulse ({lab}): "
+                       f"{'met' if ok else 'missed'}: lunge {mine:.2f} N s, best {best:.2f} N s ({winner}).")
+    if "lunge" in by and "mpc" in by:
+        lb, mb = by["lunge"].balance_us[0], by["mpc"].balance_us[0]
+        lt, mt = by["lunge"].tick_us[0], by["mpc"].tick_us[0]
+        out.append(f"- Goal, lunge tick cost >= 100x below the MPC's: balance part {mb / lb:.0f}x "
+                   f"({lb:.1f} vs {mb:.0f} us median): {'met' if mb >= 100 * lb else 'missed'}; whole "
+                   f"controller tick {mt / lt:.2f}x ({lt:.0f} vs {mt:.0f} us): the shared estimation, observer "
+                   "and IK dominate a tick, so no strategy can make the whole tick 100x cheaper.")
+    return out
