@@ -15,8 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from walker.experiments.baselines import compare, markdown  # noqa: E402
-from walker.provenance import provenance  # noqa: E402
+from walker.experiments.baselines import compare, markdown
+from walker.provenance import provenance
 
 DIRECTIONS = {"lateral (270 deg, toward the swing side)": 270.0, "sagittal (0 deg, forward)": 0.0}
 
