@@ -71,9 +71,16 @@ def _controller_at(k: int):
     return c
 
 
-def _strategy(on: float) -> CapturePointStrategy:
+def _strategy(on: float, signal: str = "observer") -> CapturePointStrategy:
     b = load_scenario("paper-push").balance
-    return CapturePointStrategy(step_limits(b), TriggerThreshold(on=on, off=on), b.freeze_before_touchdown)
+    return CapturePointStrategy(step_limits(b), TriggerThreshold(on=on, off=on), b.freeze_before_touchdown, signal)
+
+
+class _Measured:
+    """The estimator's output as the capture point reads it (measured CoM and CoM velocity)."""
+
+    def __init__(self, com, vel):
+        self.com, self.com_velocity = np.array([*com, 0.26]), np.array([*vel, 0.0])
 
 
 def test_zero_dcm_error_leaves_the_walkers_plan_and_reference_unchanged():
@@ -87,6 +94,15 @@ def test_zero_dcm_error_leaves_the_walkers_plan_and_reference_unchanged():
     assert np.allclose(strat.dcm_error(c), 0.0, atol=1e-15)
     strat.update(c, k - 1, np.ones((3, 2)), np.zeros((2, 2)))
     assert c.plan is plan and np.array_equal(c.ref, ref) and strat.events == []
+    # the measured signal: the estimator's DCM compared with the reference d frames back
+    xi_old = reference_dcm(c.ref, omega, c.dt)[k - c.delay]
+    c.estimate = _Measured(xi_old - np.array([0.03, 0.05]) / omega, (0.03, 0.05))
+    strat = _strategy(on=0.0, signal="measured")
+    assert np.allclose(strat.dcm_error(c), 0.0, atol=1e-15)
+    strat.update(c, k - 1, np.ones((3, 2)), np.zeros((2, 2)))
+    assert c.plan is plan and np.array_equal(c.ref, ref) and strat.events == []
+    c.estimate = _Measured(xi_old + np.array([0.0, 0.01]), (0.0, 0.0))  # 1 cm, 3 frames old: grows by e^(w d dt)
+    assert strat.dcm_error(c)[1] == pytest.approx(0.01 * math.exp(omega * c.delay * c.dt))
 
 
 def test_dcm_error_moves_the_next_footstep_by_cp1_within_the_limits():
@@ -117,8 +133,10 @@ def test_balance_config_errors_name_the_field_and_the_range():
     sc = load_scenario("paper-push")
     with pytest.raises(ConfigError, match=r"balance.mpc_solver"):
         sc.with_params({"balance.mpc_solver": "cvxopt"})
-    with pytest.raises(ConfigError, match=r"balance.dcm_release.*0.015"):
-        sc.with_params({"balance.dcm_release": 0.02})
+    with pytest.raises(ConfigError, match=r"balance.dcm_release.*0.025"):
+        sc.with_params({"balance.dcm_release": 0.03})
+    with pytest.raises(ConfigError, match=r"balance.dcm_signal"):
+        sc.with_params({"balance.dcm_signal": "imu"})
     with pytest.raises(ConfigError, match=r"balance.mpc_horizon"):
         sc.with_params({"balance.mpc_horizon": 1})
     assert make_strategy(sc.with_params({"balance.strategy": "mpc"})).mpc.velocity_command.shape == (2,)

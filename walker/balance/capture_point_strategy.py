@@ -1,12 +1,29 @@
 """The capture-point baseline driving the MuJoCo walker (the paper's lunge's closest peer).
 
-Each tick the DCM of the walker's state estimate, xi = c + dc/omega (from the observer-corrected state x_hat),
-is compared with the DCM of the walker's own reference ZMP, the bounded solution of xi' = omega (xi - p_ref)
-evaluated backwards over the reference array (exact for a ZMP constant over each frame):
-xi_ref(k) = exp(-omega dt) xi_ref(k + 1) + (1 - exp(-omega dt)) p_ref(k). Above the trigger threshold the next
-footstep moves by the error propagated to its landing, delta = e exp(omega T) / kappa(d) (CP-1 of
+Each tick the measured DCM is compared with the DCM of the walker's own reference ZMP, the bounded solution of
+xi' = omega (xi - p_ref) evaluated backwards over the reference array (exact for a ZMP constant over each
+frame): xi_ref(k) = exp(-omega dt) xi_ref(k + 1) + (1 - exp(-omega dt)) p_ref(k). Above the trigger threshold
+the next footstep moves by the error propagated to its landing, delta = e exp(omega T) / kappa(d) (CP-1 of
 :mod:`walker.balance.capture_point`), within the same kinematic limits as the lunge; the reference ZMP is then
-regenerated from the moved footsteps (the ZMP path of the new plan), so it stays the plan's own reference.
+regenerated from the moved footsteps (the ZMP path of the new plan, unchanged up to the current frame, so it
+never jumps), so it stays the plan's own reference.
+
+Which DCM (``signal``):
+
+* ``"measured"`` (default): xi_m = c_m + c_m' / omega from the state estimator (measured CoM and its filtered
+  velocity) of the sensor record, ``d = sensor_delay_frames`` old; its error against xi_ref(k - d) is
+  propagated to now with the open-loop growth exp(omega d dt).
+* ``"observer"``: the DCM of the observer-corrected model state x_hat(k). Why it is not the default: the
+  preview controller answers a push by moving the model's ZMP beyond the CoM (the model's ZMP is not bounded
+  by the real foot), so x_hat's DCM swings to the side *opposite* to the push within ~0.1 s (paper walk,
+  0.8 N s to the right at 40 % of a left single support: measured DCM error -2.5 cm, x_hat's +1.4 cm at
+  0.2 s) and CP-1 then moved the foot the wrong way (the robot fell at 0.62 N s, without the strategy at
+  1.12 N s).
+
+Threshold: the measured DCM error of the unpushed paper walk reaches 2.0 cm (p99 1.6 cm, median 7 mm: the
+walker's ordinary tracking error and the velocity estimate's noise), so the trigger (``balance.dcm_threshold``)
+must sit above it; CP-1 multiplies an error by up to exp(omega T) ~ 460 with 1 s steps, so a trigger inside
+that band moves every step to its limit and the walk falls unpushed.
 """
 
 from __future__ import annotations
@@ -19,6 +36,9 @@ from scipy.signal import lfilter
 
 from walker.balance.capture_point import step_offset
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute
+from walker.errors import check_choice
+
+SIGNALS = ("measured", "observer")
 
 
 def reference_dcm(ref: np.ndarray, omega: float, dt: float) -> np.ndarray:
@@ -37,9 +57,12 @@ class CapturePointStrategy:
 
     name = "capture_point"
 
-    def __init__(self, limits: StepLimits, trigger: TriggerThreshold, freeze_before_touchdown: float = 0.05) -> None:
-        self.limits, self.trigger, self.freeze = limits, trigger, float(freeze_before_touchdown)
+    def __init__(self, limits: StepLimits, trigger: TriggerThreshold, freeze_before_touchdown: float = 0.05,
+                 signal: str = "measured") -> None:
+        check_choice("capture_point signal", signal, SIGNALS)
+        self.limits, self.trigger, self.freeze, self.signal = limits, trigger, float(freeze_before_touchdown), signal
         self._engaged = False
+        self._event_step: int | None = None  # footstep the current (or last) event adjusts
         self._nominal: Any = None
         self._dcm: np.ndarray | None = None
         self._dcm_of: int | None = None
@@ -55,6 +78,12 @@ class CapturePointStrategy:
         if self._dcm is None or self._dcm_of != id(controller.plan):
             self._dcm = reference_dcm(controller.ref, omega, controller.dt)
             self._dcm_of = id(controller.plan)
+        est = getattr(controller, "estimate", None)
+        if self.signal == "measured" and est is not None:
+            d = int(controller.delay)
+            k = min(max(controller.k - d, 0), len(self._dcm) - 1)
+            xi = est.com[:2] + est.com_velocity[:2] / omega
+            return (xi - self._dcm[k]) * math.exp(omega * d * controller.dt)
         x = controller.x_hat
         k = min(controller.k, len(self._dcm) - 1)
         return x[0] + x[1] / omega - self._dcm[k]
@@ -65,17 +94,35 @@ class CapturePointStrategy:
         if self._nominal is None:
             self._nominal = controller.plan
         err = self.dcm_error(controller)
+        was = self._engaged
         self._engaged = self.trigger.engaged(float(np.hypot(*err)), self._engaged)
-        if not self._engaged:
-            return None
         plan = controller.plan
         t = controller.time(controller.k)
         nxt = plan.index_at(t) + 1
+        if not self._engaged:
+            self._event_step = None  # re-armed: the error fell below the release
+            return None
+        if not was:
+            if self._event_step is not None:  # still inside a finished event: wait for the release
+                self._engaged = False
+                return None
+            self._event_step = nxt
+        if nxt != self._event_step:
+            # event window (as the lunge's): one event moves the footstep that was next when it engaged, until
+            # it lands. Why: CP-1 assumes the ZMP follows the reference, but the preview controller fights the
+            # error too, and the measured DCM overshoots to the other side ~0.5 s after a push; correcting that
+            # overshoot with the following footstep made the walker fall (0.9 N s lateral, paper walk)
+            self._engaged = False
+            return None
         if nxt >= len(plan) or nxt < 2:
             return None
         t_remaining = plan[nxt].t_begin - t
         if t_remaining < self.freeze:
             return None
+        # per-axis dead band of the release size: the part of the error that ordinary walking produces is not
+        # amplified by exp(omega T) (a lateral push otherwise moved the next step 5-9 cm forward on x noise)
+        band = self.trigger.release
+        err = np.sign(err) * np.maximum(np.abs(err) - band, 0.0)
         request = step_offset(err, t_remaining, plan[nxt].double_support, controller.lipm.omega)
         adj = distribute(plan, nxt, (float(request[0]), float(request[1])), self.limits, horizon=1,
                          nominal=self._nominal)

@@ -104,6 +104,7 @@ class WalkingController:
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
         self.last_ik = None
+        self.estimate = None
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
@@ -171,6 +172,7 @@ class WalkingController:
         t_next = self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
+        self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         delta = np.zeros((2, 2))
         has_measurement = est.zmp.zmp is not None

@@ -92,7 +92,7 @@ def timed_run(scenario: Scenario) -> tuple[Any, TickTimer]:
 
 
 def compare(scenario_name: str, base: dict[str, Any], directions: dict[str, float], *,
-            strategies: tuple[str, ...] = STRATEGIES, ref_share: float = 0.6, workers: int = 2,
+            strategies: tuple[str, ...] = STRATEGIES, ref_share: float = 0.9, workers: int = 2,
             tolerance: float = 0.1, hi: float = 2.0) -> tuple[list[StrategyResult], float, dict[str, Any]]:
     """Bisect every (strategy, direction), then run the reference push per strategy with tick timing.
 

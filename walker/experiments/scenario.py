@@ -117,11 +117,11 @@ class BalanceConfig:
     max_width: float = 0.20  # [m]
     max_length: float = 0.10  # [m] largest step length
     freeze_before_touchdown: float = 0.05  # [s] the swing foot is not moved in the last moments of its swing
-    dcm_threshold: float = 0.015  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
-    # that one is on the observer's CoM correction (lunge); the DCM error of the unpushed paper walk already
-    # reaches 8.5 mm (median 4.7 mm) from ordinary tracking error, and CP-1 multiplies an error by up to
-    # exp(omega T) ~ 460 with 1 s steps, so any trigger below ~1 cm moves every step to its limit
-    dcm_release: float = 0.010  # [m] ... and stops below this (above the unpushed walk's largest DCM error)
+    dcm_threshold: float = 0.025  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
+    # that one is on the observer's CoM correction (lunge); the measured DCM error of the unpushed paper walk
+    # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
+    dcm_release: float = 0.015  # [m] ... and stops below this
+    dcm_signal: str = "measured"  # capture_point: "measured" (estimator) or "observer" (x_hat) DCM
     mpc_sample_time: float = 0.1  # [s] mpc: sample time T of the prediction
     mpc_horizon: int = 16  # [samples] mpc: horizon N (N T must cover the next landing)
     mpc_w_zmp: float = 100.0  # [1/m^2] mpc: ZMP centring weight (velocity tracking weight 1). Why not the
@@ -147,6 +147,7 @@ class BalanceConfig:
         check_range("balance.freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
         check_range("balance.dcm_threshold", self.dcm_threshold, 0.0, 0.5, unit="m")
         check_range("balance.dcm_release", self.dcm_release, 0.0, self.dcm_threshold, unit="m")
+        check_choice("balance.dcm_signal", self.dcm_signal, ("measured", "observer"))
         check_range("balance.mpc_sample_time", self.mpc_sample_time, 0.01, 0.5, unit="s")
         if isinstance(self.mpc_horizon, bool) or not isinstance(self.mpc_horizon, int):
             raise ConfigError(f"balance.mpc_horizon = {self.mpc_horizon!r} must be an integer number of samples "
