@@ -25,7 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--phase", default=None, choices=("left_single", "right_single", "double"),
                    help="start the push in this gait phase, --progress into it")
     p.add_argument("--progress", type=float, default=None, help="how far into --phase [0, 1)")
-    p.add_argument("--balance", default=None, help="balance strategy of a single run: none | lunge")
+    p.add_argument("--balance", default=None,
+                   help="balance strategy of a single run: none | lunge | capture_point | mpc")
     group = p.add_mutually_exclusive_group()
     group.add_argument("--lunge", action="store_const", dest="variant", const="lunge", help="= --balance lunge")
     group.add_argument("--no-lunge", action="store_const", dest="variant", const="none", help="= --balance none")
