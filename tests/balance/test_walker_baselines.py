@@ -140,3 +140,16 @@ def test_balance_config_errors_name_the_field_and_the_range():
     with pytest.raises(ConfigError, match=r"balance.mpc_horizon"):
         sc.with_params({"balance.mpc_horizon": 1})
     assert make_strategy(sc.with_params({"balance.strategy": "mpc"})).mpc.velocity_command.shape == (2,)
+
+
+def test_walker_push_cli_runs_the_mpc_and_names_the_variant(tmp_path):
+    import json
+
+    from walker.cli.main import main
+
+    out = tmp_path / "push"
+    assert main(["push", "--scenario", "paper-push", "--force", "40", "--run-duration", "3", "--at", "2.5",
+                 "--balance", "mpc", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary) == ["mpc"] and summary["mpc"]["status"] == "recovered"
+    assert summary["mpc"]["step_modifications"][0]["infeasible_ticks"] == 0
