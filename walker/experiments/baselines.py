@@ -4,8 +4,13 @@ For every strategy in :data:`walker.experiments.scenario.STRATEGIES`, on one gai
 
 * the largest survived impulse per push direction (:func:`walker.experiments.bisect_push.bisect_many`, a 0.01 s
   push whose force is bisected);
-* a *reference push* that every strategy survives (a share of the smallest lateral limit found): its ZMP error
-  integral after the push and its steps to stabilize (definitions in :mod:`walker.experiments.metrics`);
+* a *reference push* that every strategy survives (the largest of the shares ``ref_shares`` of the smallest
+  lateral limit found for which every strategy recovers: survival is not monotonic in the impulse for every
+  strategy): its ZMP error integral after the push and its steps to stabilize (definitions in
+  :mod:`walker.experiments.metrics`), the latter with :data:`WALKER_STABILITY`: the metric's default bounds
+  (1.5 cm ZMP error, 5 cm/s CoM velocity error over a whole step) are never met by the unpushed MuJoCo walk,
+  whose steps reach 2.3-4.4 cm / 4.9-7.3 cm/s (none) and 2.1-5.1 cm / 4.9-13.4 cm/s (mpc), so with them every
+  strategy would read "never stabilized";
 * the control-tick cost in that reference run: wall time of the balance part (the strategy's hook: ``update``
   of a step adjuster, ``control`` of a pattern generator, which replaces the preview controller) and of the
   whole controller tick, median and p99 in microseconds (:class:`TickTimer`).
@@ -24,7 +29,11 @@ from typing import Any
 
 import numpy as np
 
+from walker.experiments.metrics import StabilityCriteria, push_metrics
 from walker.experiments.scenario import STRATEGIES, Scenario
+
+WALKER_STABILITY = StabilityCriteria(zmp_error=0.06, com_velocity_error=0.15)
+"""Bounds above every step of the unpushed paper walk of every strategy (module docstring)."""
 
 
 class _Timed:
@@ -92,14 +101,15 @@ def timed_run(scenario: Scenario) -> tuple[Any, TickTimer]:
 
 
 def compare(scenario_name: str, base: dict[str, Any], directions: dict[str, float], *,
-            strategies: tuple[str, ...] = STRATEGIES, ref_share: float = 0.9, workers: int = 2,
+            strategies: tuple[str, ...] = STRATEGIES, ref_shares: tuple[float, ...] = (0.9, 0.7, 0.5, 0.3),
+            workers: int = 2,
             tolerance: float = 0.1, hi: float = 2.0) -> tuple[list[StrategyResult], float, dict[str, Any]]:
     """Bisect every (strategy, direction), then run the reference push per strategy with tick timing.
 
     ``base`` holds the dotted overrides shared by every run (gait, phase, push duration); ``directions`` maps a
-    label to a push direction [deg]. The reference push is ``ref_share`` x the smallest largest-survived impulse
-    over the strategies in the first direction. Returns the results, the reference impulse [N s] and the
-    settings used.
+    label to a push direction [deg]. The reference push is the first of ``ref_shares`` x the smallest
+    largest-survived impulse over the strategies in the first direction that every strategy survives (the last
+    share if none is). Returns the results, the reference impulse [N s] and the settings used.
     """
     from walker.experiments.bisect_push import bisect_many
     from walker.experiments.scenario import load_scenario
@@ -114,20 +124,27 @@ def compare(scenario_name: str, base: dict[str, Any], directions: dict[str, floa
         largest[cfg["balance.strategy"]][label] = res.largest_survived_Ns
         failed[cfg["balance.strategy"]][label] = res.smallest_failed_Ns
     first = labels[0]
-    ref_impulse = ref_share * min(largest[s][first] for s in strategies)
     sc0 = load_scenario(scenario_name).with_params(base)
-    ref_force = ref_impulse / sc0.push.duration
+    limit = min(largest[s][first] for s in strategies)
+    for share in ref_shares:
+        ref_impulse = share * limit
+        runs = {}
+        for s in strategies:
+            sc = sc0.with_params({"balance.strategy": s, "push.direction": directions[first],
+                                  "push.force": ref_impulse / sc0.push.duration})
+            runs[s] = timed_run(sc)
+        if all(out.status == "recovered" for out, _ in runs.values()):
+            break
     results = []
-    for s in strategies:
-        sc = sc0.with_params({"balance.strategy": s, "push.direction": directions[first], "push.force": ref_force})
-        out, timer = timed_run(sc)
+    for s, (out, timer) in runs.items():
         m = out.metrics
+        steps = push_metrics(out.columns, fell=out.status != "recovered", impulse_Ns=ref_impulse,
+                             criteria=WALKER_STABILITY)["steps_to_stabilize"]
         results.append(StrategyResult(s, largest[s], failed[s], out.status,
-                                      float(m.get("zmp_error_integral_after_push", math.nan)),
-                                      float(m.get("steps_to_stabilize", math.nan)),
+                                      float(m.get("zmp_error_integral_after_push", math.nan)), float(steps),
                                       TickTimer.stats(timer.balance_s), TickTimer.stats(timer.tick_s),
                                       float(m.get("distance_m", math.nan))))
-    settings = {"scenario": scenario_name, "base": base, "directions": directions, "ref_share": ref_share,
+    settings = {"scenario": scenario_name, "base": base, "directions": directions, "ref_share": share,
                 "tolerance_Ns": tolerance, "push_duration_s": sc0.push.duration,
                 "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
                         f"{sc0.gait.double_support:g} double support share"}
@@ -143,21 +160,24 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
     labels = list(settings["directions"])
     head = ["strategy"] + [f"largest survived {lab} [N s]" for lab in labels] + [
         f"ref. push {ref_impulse:.2f} N s", "ZMP err. integral [mm s]", "steps to stabilize",
-        "balance part med / p99 [us]", "whole tick med / p99 [us]"]
+        "balance part med / p99 [us]", "whole tick med / p99 [us]", "walked [m]"]
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in results:
         lim = [f"{r.largest_Ns[lab]:.2f} (fails {_fmt(r.failed_Ns[lab])})" for lab in labels]
         bal = "none (no hook)" if math.isnan(r.balance_us[0]) else f"{r.balance_us[0]:.0f} / {r.balance_us[1]:.0f}"
         rows.append("| " + " | ".join([r.strategy, *lim, r.ref_status, _fmt(r.zmp_error_integral * 1e3, ".1f"),
                                        _fmt(r.steps_to_stabilize, ".0f"), bal,
-                                       f"{r.tick_us[0]:.0f} / {r.tick_us[1]:.0f}"]) + " |")
+                                       f"{r.tick_us[0]:.0f} / {r.tick_us[1]:.0f}", _fmt(r.distance_m)]) + " |")
     lines = [f"Gait: {settings['gait']}; scenario `{settings['scenario']}` with "
              + ", ".join(f"`{k} = {v}`" for k, v in settings["base"].items())
              + f"; push {settings['push_duration_s']:g} s long, directions "
              + ", ".join(f"{k} = {v:g} deg" for k, v in settings["directions"].items())
              + f"; bisection tolerance {settings['tolerance_Ns']:g} N s. Reference push: "
              f"{settings['ref_share']:g} x the smallest lateral limit = {ref_impulse:.2f} N s in the "
-             f"{labels[0]} direction. Machine: {platform.processor() or platform.machine()}, "
+             f"{labels[0]} direction; steps to stabilize with ZMP error <= "
+             f"{WALKER_STABILITY.zmp_error * 100:g} cm and CoM velocity error <= "
+             f"{WALKER_STABILITY.com_velocity_error * 100:g} cm/s over a whole step. Machine: "
+             f"{platform.processor() or platform.machine()}, "
              "2 cores shared with other jobs (timings are wall clock).", "", *rows, ""]
     lines += goals(results, labels)
     return "\n".join(lines) + "\n"
