@@ -1,0 +1,63 @@
+"""The comparison's bookkeeping (no MuJoCo): tick timing delegates and measures, goals are judged honestly."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from walker.experiments.baselines import StrategyResult, TickTimer, goals, markdown
+
+
+class _Hook:
+    def __init__(self):
+        self.calls = 0
+        self.events = ["kept"]
+
+    def update(self, controller, *args):
+        self.calls += 1
+        time.sleep(0.002)
+        return None
+
+
+class _Controller:
+    def __init__(self):
+        self.balance, self.pattern = _Hook(), None
+
+    def step(self, record):
+        self.balance.update(self, record)
+        return record * 2
+
+
+def test_tick_timer_delegates_and_times_the_tick_and_its_balance_part():
+    c = _Controller()
+    hook = c.balance
+    timer = TickTimer()
+    stepper = timer(c)
+    assert [stepper.step(i) for i in range(5)] == [0, 2, 4, 6, 8]
+    assert hook.calls == 5 and c.balance.events == ["kept"]  # other attributes pass through
+    assert len(timer.tick_s) == len(timer.balance_s) == 5
+    assert all(b >= 0.002 for b in timer.balance_s)
+    assert all(t >= b for t, b in zip(timer.tick_s, timer.balance_s, strict=True))
+    med, p99 = TickTimer.stats(timer.balance_s)
+    assert 2000 <= med <= p99
+    assert np.isnan(TickTimer.stats([])[0])
+
+
+def _result(name, lateral, balance_us, tick_us):
+    return StrategyResult(name, {"lat": lateral}, {"lat": lateral + 0.1}, "recovered", 0.05, 2.0,
+                          (balance_us, 2 * balance_us), (tick_us, 2 * tick_us), 0.3)
+
+
+def test_goals_state_met_and_missed_with_the_numbers():
+    rows = [_result("none", 1.0, float("nan"), 500.0), _result("lunge", 0.95, 2.0, 510.0),
+            _result("mpc", 1.2, 300.0, 900.0)]
+    lines = goals(rows, ["lat"])
+    assert "missed: lunge 0.95 N s, best 1.20 N s (mpc)" in lines[0]  # 0.95 < 0.9 x 1.2
+    assert "150x" in lines[1] and ": met;" in lines[1]
+    rows[2] = _result("mpc", 1.0, 150.0, 900.0)
+    lines = goals(rows, ["lat"])
+    assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and ": missed;" in lines[1]
+    md = markdown(rows, 0.5, {"gait": "g", "scenario": "s", "base": {"a": 1}, "directions": {"lat": 270.0},
+                              "push_duration_s": 0.01, "tolerance_Ns": 0.1, "ref_share": 0.9})
+    assert "| none | 1.00 (fails 1.10) | recovered | 50.0 | 2 | none (no hook) | 500 / 1000 | 0.30 |" in md
