@@ -36,7 +36,7 @@ from scipy.signal import lfilter
 
 from walker.balance.capture_point import step_offset
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute
-from walker.errors import check_choice
+from walker.errors import check_choice, check_range
 
 SIGNALS = ("measured", "observer")
 
@@ -58,8 +58,9 @@ class CapturePointStrategy:
     name = "capture_point"
 
     def __init__(self, limits: StepLimits, trigger: TriggerThreshold, freeze_before_touchdown: float = 0.05,
-                 signal: str = "measured") -> None:
+                 signal: str = "measured", gain: float = 1.0) -> None:
         check_choice("capture_point signal", signal, SIGNALS)
+        self.gain = float(check_range("capture_point gain", gain, 0.0, 2.0))
         self.limits, self.trigger, self.freeze, self.signal = limits, trigger, float(freeze_before_touchdown), signal
         self._engaged = False
         self._event_step: int | None = None  # footstep the current (or last) event adjusts
@@ -100,18 +101,20 @@ class CapturePointStrategy:
         t = controller.time(controller.k)
         nxt = plan.index_at(t) + 1
         if not self._engaged:
-            self._event_step = None  # re-armed: the error fell below the release
             return None
         if not was:
-            if self._event_step is not None:  # still inside a finished event: wait for the release
+            if self._event_step is not None and nxt < self._event_step + 2:  # refractory: see below
                 self._engaged = False
                 return None
             self._event_step = nxt
         if nxt != self._event_step:
             # event window (as the lunge's): one event moves the footstep that was next when it engaged, until
-            # it lands. Why: CP-1 assumes the ZMP follows the reference, but the preview controller fights the
-            # error too, and the measured DCM overshoots to the other side ~0.5 s after a push; correcting that
-            # overshoot with the following footstep made the walker fall (0.9 N s lateral, paper walk)
+            # it lands or the error falls below the release; the footstep after it gets no event (refractory).
+            # Why: CP-1 assumes the ZMP follows the reference, but the preview controller fights the error too,
+            # and the measured DCM swings to the other side 0.2-0.5 s after a push (by 4-5 cm). Re-correcting the
+            # same footstep reversed it (1 N s forward: +5 cm, then -5 cm); correcting the swing with the next
+            # footstep made the walker fall at 0.9 N s lateral (paper walk), where it survives 0.94 N s with
+            # the refractory footstep (and 2.0 instead of 1.25 N s forward at 0.5 s steps)
             self._engaged = False
             return None
         if nxt >= len(plan) or nxt < 2:
@@ -123,7 +126,7 @@ class CapturePointStrategy:
         # amplified by exp(omega T) (a lateral push otherwise moved the next step 5-9 cm forward on x noise)
         band = self.trigger.release
         err = np.sign(err) * np.maximum(np.abs(err) - band, 0.0)
-        request = step_offset(err, t_remaining, plan[nxt].double_support, controller.lipm.omega)
+        request = self.gain * step_offset(err, t_remaining, plan[nxt].double_support, controller.lipm.omega)
         adj = distribute(plan, nxt, (float(request[0]), float(request[1])), self.limits, horizon=1,
                          nominal=self._nominal)
         if adj.applied_total == (0.0, 0.0):

@@ -46,7 +46,8 @@ def make_strategy(scenario: Any) -> Any:
         from walker.balance.capture_point_strategy import CapturePointStrategy
 
         return CapturePointStrategy(step_limits(b), TriggerThreshold(on=b.dcm_threshold, off=b.dcm_release),
-                                    b.freeze_before_touchdown, b.dcm_signal)
+                                    b.freeze_before_touchdown, b.dcm_signal,
+                                    b.dcm_gain)
     trigger = TriggerThreshold(on=b.threshold, off=b.release)
     return LungeStrategy(LungeParams(ratios=tuple(b.ratios), trigger=trigger, limits=step_limits(b),
                                      variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown))

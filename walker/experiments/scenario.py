@@ -122,6 +122,7 @@ class BalanceConfig:
     # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
     dcm_release: float = 0.015  # [m] ... and stops below this
     dcm_signal: str = "measured"  # capture_point: "measured" (estimator) or "observer" (x_hat) DCM
+    dcm_gain: float = 1.0  # [-] capture_point: share of the CP-1 offset applied (1 = exact for an open-loop ZMP)
     mpc_sample_time: float = 0.1  # [s] mpc: sample time T of the prediction
     mpc_horizon: int = 16  # [samples] mpc: horizon N (N T must cover the next landing)
     mpc_w_zmp: float = 100.0  # [1/m^2] mpc: ZMP centring weight (velocity tracking weight 1). Why not the
@@ -148,6 +149,7 @@ class BalanceConfig:
         check_range("balance.dcm_threshold", self.dcm_threshold, 0.0, 0.5, unit="m")
         check_range("balance.dcm_release", self.dcm_release, 0.0, self.dcm_threshold, unit="m")
         check_choice("balance.dcm_signal", self.dcm_signal, ("measured", "observer"))
+        check_range("balance.dcm_gain", self.dcm_gain, 0.0, 2.0)
         check_range("balance.mpc_sample_time", self.mpc_sample_time, 0.01, 0.5, unit="s")
         if isinstance(self.mpc_horizon, bool) or not isinstance(self.mpc_horizon, int):
             raise ConfigError(f"balance.mpc_horizon = {self.mpc_horizon!r} must be an integer number of samples "
