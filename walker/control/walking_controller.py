@@ -232,7 +232,10 @@ class WalkingController:
             tau = self.compliance.torques(result.q, ph.support, x_next[2], x_next[0], cfg.gravity, cfg.com_height)
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
-        ref_now = self.ref[min(k, len(self.ref) - 1)] if self.pattern is None else self.pattern.zmp_ref_now  # type: ignore[attr-defined]
+        if self.pattern is None:
+            ref_now = self.ref[min(k, len(self.ref) - 1)]
+        else:
+            ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
         zmp_meas = est.zmp.zmp if has_measurement else (np.nan, np.nan)
         info = {
             "frame": float(k),
