@@ -17,7 +17,7 @@ Which DCM (``signal``):
   preview controller answers a push by moving the model's ZMP beyond the CoM (the model's ZMP is not bounded
   by the real foot), so x_hat's DCM swings to the side *opposite* to the push within ~0.1 s (paper walk,
   0.8 N s to the right at 40 % of a left single support: measured DCM error -2.5 cm, x_hat's +1.4 cm at
-  0.2 s) and CP-1 then moved the foot the wrong way (the robot fell at 0.62 N s, without the strategy at
+  0.2 s) and CP-1 then moved the foot the wrong way (largest survived push 0.62 N s, without the strategy
   1.12 N s).
 
 Threshold: the measured DCM error of the unpushed paper walk reaches 2.0 cm (p99 1.6 cm, median 7 mm: the
