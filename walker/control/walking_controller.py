@@ -98,12 +98,15 @@ class WalkingController:
         config: controller settings.
         balance: optional balance strategy with ``update(controller, frame, e, delta) -> Modification | None``.
         t0: [s] time of the first tick.
+        pattern: optional pattern generator replacing steps 4-5 (e.g. :class:`walker.balance.mpc_walker.
+            MpcWalkerPattern`): ``control(controller, k) -> u(k)``, it may switch ``plan`` / ``feet``; its
+            ``zmp_ref_now`` is logged as the reference ZMP.
     """
 
     def __init__(self, robot: RobotSetup, plan: FootstepPlan, config: WalkerConfig | None = None,
-                 balance: BalanceStrategy | None = None, t0: float = 0.0) -> None:
+                 balance: BalanceStrategy | None = None, t0: float = 0.0, pattern: object | None = None) -> None:
         config = WalkerConfig() if config is None else config
-        self.robot, self.config, self.balance = robot, config, balance
+        self.robot, self.config, self.balance, self.pattern = robot, config, balance, pattern
         cfg = config
         self.lipm = LipmParams(dt=cfg.control_dt, com_height=cfg.com_height, gravity=cfg.gravity)
         self.gains = preview_gains(self.lipm, cfg.preview_weights)
@@ -149,6 +152,7 @@ class WalkingController:
             for a, b in robot.coupled_joints:
                 self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
         self._q_ik_prev: np.ndarray | None = None
+        self.estimate = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
@@ -269,6 +273,7 @@ class WalkingController:
         t_next = self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
+        self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         obs = self.observer
         delta = np.zeros((2, 2))
@@ -285,7 +290,10 @@ class WalkingController:
             if mod is not None:
                 self.apply(mod)
         # 4-5. reference window and preview control (eq. 6)
-        u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))
+        if self.pattern is None:
+            u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))
+        else:
+            u = self.pattern.control(self, k)  # type: ignore[attr-defined]  # e.g. the MPC
         x_next = obs.advance(u)
         # 6. swing feet and IK at t(k + 1)
         ph = phase_at(self.plan, t_next)
@@ -317,7 +325,10 @@ class WalkingController:
             tau = self.compliance.torques(result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height)
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
-        ref_now = self.ref[min(k, len(self.ref) - 1)]
+        if self.pattern is None:
+            ref_now = self.ref[min(k, len(self.ref) - 1)]
+        else:
+            ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
         zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
         odo = est.com if est.com_odometry is None else est.com_odometry
         info = {

@@ -85,9 +85,14 @@ def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
             columns[key] = v
 
 
-def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None) -> RunOutcome:
-    """Simulate ``scenario`` and return its log and metrics (module docstring)."""
-    from walker.balance.strategies import make_strategy
+def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None,
+                 instrument: Any = None) -> RunOutcome:
+    """Simulate ``scenario`` and return its log and metrics (module docstring).
+
+    ``instrument(controller)``, if given, returns the object whose ``step(record)`` the loop calls instead of the
+    controller's (e.g. :class:`walker.experiments.baselines.TickTimer` timing the ticks); it must delegate.
+    """
+    from walker.balance.strategies import is_pattern, make_strategy
     from walker.control import WalkingController, nao_like_setup
     from walker.sim.closed_loop import LoopConfig, run_closed_loop
     from walker.sim.mujoco_model import keyframe_data, load_mujoco
@@ -107,7 +112,10 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
         pushes = (Push(force=pc.force, direction=pc.direction, duration=pc.duration, t_start=push_t, body=pc.body,
                        point=pc.point),)
     strategy = make_strategy(scenario)
-    controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
+    if is_pattern(strategy):
+        controller = WalkingController(setup, plan, scenario.walker, pattern=strategy)
+    else:
+        controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
     model = load_mujoco(scenario.sim.model, servo=scenario.sim.servo)
     data = keyframe_data(model)
     loop = LoopConfig(physics_dt=scenario.sim.physics_dt, control_dt=scenario.walker.control_dt,
@@ -119,7 +127,8 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
 
         recorder = VideoRecorder(model, video)
     try:
-        result = run_closed_loop(model, data, controller, config=loop, sensor_model=scenario.sensors,
+        stepper = controller if instrument is None else instrument(controller)
+        result = run_closed_loop(model, data, stepper, config=loop, sensor_model=scenario.sensors,
                                  seed=scenario.seed, pushes=pushes,
                                  progress=(lambda _tick: bar.update(1)) if bar is not None else None,
                                  on_tick=recorder.capture if recorder is not None else None)

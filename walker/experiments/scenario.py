@@ -43,7 +43,8 @@ from walker.control.config import WalkerConfig
 from walker.errors import ConfigError, check_choice, check_range
 from walker.sim.sensor_model import SensorModel
 
-STRATEGIES = ("none", "lunge", "capture_point")  # mpc joins when it drives the MuJoCo walker
+STRATEGIES = ("none", "lunge", "capture_point", "mpc")
+MPC_SOLVERS = ("daqp", "osqp", "proxqp")
 PHASES = ("", "left_single", "right_single", "double")
 
 
@@ -122,6 +123,21 @@ class BalanceConfig:
     end_at_landing: bool = True  # lunge: an engaged lunge ends when its first footstep lands
     fraction: float = 1.0  # lunge: share of each error stepped; the preview controller balances the rest
     shape: str = "ramp"  # lunge: reference modification "ramp" (over the double support) or "step" (eqs. 17-18)
+    dcm_threshold: float = 0.025  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
+    # that one is on the observer's CoM correction (lunge); the measured DCM error of the unpushed paper walk
+    # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
+    dcm_release: float = 0.015  # [m] ... and stops below this
+    dcm_signal: str = "measured"  # capture_point: "measured" (estimator) or "observer" (x_hat) DCM
+    dcm_gain: float = 1.0  # [-] capture_point: share of the CP-1 offset applied (1 = exact for an open-loop ZMP)
+    mpc_sample_time: float = 0.1  # [s] mpc: sample time T of the prediction
+    mpc_horizon: int = 16  # [samples] mpc: horizon N (N T must cover the next landing)
+    mpc_w_zmp: float = 100.0  # [1/m^2] mpc: ZMP centring weight (velocity tracking weight 1). Why not the
+    # LIPM testbed's 10: on the nao_like walker (paper gait, unpushed) 10 and 30 fell sideways within 3-5 s (the
+    # real CoM lags the LIPM in the weight transfer, the MPC answers with maximal-width steps); 100 walks, at the
+    # price of ~2.3 cm/s mean speed for the 5 cm/s command (Herdt's cost trades speed for centring)
+    mpc_w_jerk: float = 1e-5  # [1/(m/s^3)^2] mpc: jerk weight
+    mpc_sole_margin: float = 0.01  # [m] mpc: the ZMP constraint's sole rectangle shrunk by this on every side
+    mpc_solver: str = "daqp"  # mpc: QP solver through qpsolvers (daqp, osqp, proxqp)
 
     def __post_init__(self) -> None:
         check_choice("balance.strategy", self.strategy, STRATEGIES)
@@ -141,6 +157,19 @@ class BalanceConfig:
         check_range("balance.fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("balance.carry_steps", self.carry_steps, 0, 10)
         check_range("balance.bias_time_constant", self.bias_time_constant, 0.0, 100.0, unit="s")
+        check_range("balance.dcm_threshold", self.dcm_threshold, 0.0, 0.5, unit="m")
+        check_range("balance.dcm_release", self.dcm_release, 0.0, self.dcm_threshold, unit="m")
+        check_choice("balance.dcm_signal", self.dcm_signal, ("measured", "observer"))
+        check_range("balance.dcm_gain", self.dcm_gain, 0.0, 2.0)
+        check_range("balance.mpc_sample_time", self.mpc_sample_time, 0.01, 0.5, unit="s")
+        if isinstance(self.mpc_horizon, bool) or not isinstance(self.mpc_horizon, int):
+            raise ConfigError(f"balance.mpc_horizon = {self.mpc_horizon!r} must be an integer number of samples "
+                              "in [2, 60]")
+        check_range("balance.mpc_horizon", self.mpc_horizon, 2, 60, unit="samples")
+        check_range("balance.mpc_w_zmp", self.mpc_w_zmp, 0.0, 1e6, lo_open=True, unit="1/m^2")
+        check_range("balance.mpc_w_jerk", self.mpc_w_jerk, 0.0, 1.0, lo_open=True)
+        check_range("balance.mpc_sole_margin", self.mpc_sole_margin, 0.0, 0.03, unit="m")
+        check_choice("balance.mpc_solver", self.mpc_solver, MPC_SOLVERS)
 
 
 @dataclass(frozen=True)
