@@ -7,6 +7,7 @@ run starts.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass, field
@@ -113,7 +114,10 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
                        point=pc.point),)
     strategy = make_strategy(scenario)
     if is_pattern(strategy):
-        controller = WalkingController(setup, plan, scenario.walker, pattern=strategy)
+        # The MPC plans the whole robot as one LIPM; the walker's feet-as-point-masses split (walker.foot_mass) is
+        # a model of the preview controller's body only, and with it the MPC's plan falls within 3 s unpushed.
+        walker_config = dataclasses.replace(scenario.walker, foot_mass=0.0)
+        controller = WalkingController(setup, plan, walker_config, pattern=strategy)
     else:
         controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
     model = load_mujoco(scenario.sim.model, servo=scenario.sim.servo)
