@@ -7,10 +7,8 @@ For every strategy in :data:`walker.experiments.scenario.STRATEGIES`, on one gai
 * a *reference push* that every strategy survives (the largest of the shares ``ref_shares`` of the smallest
   lateral limit found for which every strategy recovers: survival is not monotonic in the impulse for every
   strategy): its ZMP error integral after the push and its steps to stabilize (definitions in
-  :mod:`walker.experiments.metrics`), the latter with :data:`WALKER_STABILITY`: the metric's default bounds
-  (1.5 cm ZMP error, 5 cm/s CoM velocity error over a whole step) are never met by the unpushed MuJoCo walk,
-  whose steps reach 2.3-4.4 cm / 4.9-7.3 cm/s (none) and 2.1-5.1 cm / 4.9-13.4 cm/s (mpc), so with them every
-  strategy would read "never stabilized";
+  :mod:`walker.experiments.metrics`), the latter with :data:`WALKER_STABILITY`, the metric's default bounds
+  on the RMS over a step (2.5 cm ZMP error, 5 cm/s CoM velocity error: the levels of normal walking);
 * the control-tick cost in that reference run: wall time of the balance part (the strategy's hook: ``update``
   of a step adjuster, ``control`` of a pattern generator, which replaces the preview controller) and of the
   whole controller tick, median and p99 in microseconds (:class:`TickTimer`).
@@ -32,8 +30,9 @@ import numpy as np
 from walker.experiments.metrics import StabilityCriteria, push_metrics
 from walker.experiments.scenario import STRATEGIES, Scenario
 
-WALKER_STABILITY = StabilityCriteria(zmp_error=0.06, com_velocity_error=0.15)
-"""Bounds above every step of the unpushed paper walk of every strategy (module docstring)."""
+WALKER_STABILITY = StabilityCriteria()
+"""The metric's default bounds (RMS over a step: ZMP error 2.5 cm, CoM velocity error 5 cm/s), the levels of
+normal walking (:mod:`walker.experiments.metrics`)."""
 
 
 class _Timed:
@@ -175,7 +174,7 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
              + f"; bisection tolerance {settings['tolerance_Ns']:g} N s. Reference push: "
              f"{settings['ref_share']:g} x the smallest lateral limit = {ref_impulse:.2f} N s in the "
              f"{labels[0]} direction; steps to stabilize with ZMP error <= "
-             f"{WALKER_STABILITY.zmp_error * 100:g} cm and CoM velocity error <= "
+             f"RMS {WALKER_STABILITY.zmp_error * 100:g} cm and RMS CoM velocity error <= "
              f"{WALKER_STABILITY.com_velocity_error * 100:g} cm/s over a whole step. Machine: "
              f"{platform.processor() or platform.machine()}, "
              "2 cores shared with other jobs (timings are wall clock).", "", *rows, ""]
