@@ -36,7 +36,7 @@ import numpy as np
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import feet_samples, foot_mass_terms
+from walker.control.foot_masses import foot_mass_terms
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
@@ -130,6 +130,7 @@ class WalkingController:
         self.m_foot = float(cfg.foot_mass)
         self.m_body = self.mass - 2.0 * self.m_foot
         self._foot_terms(plan)
+        self._ensure_terms(cfg.horizon + 4)
         # observer state x_hat (3, 2): rows (c, dc/dt, p), columns (x, y) of the LIPM body (the whole robot
         # when foot_mass = 0); at rest with the ZMP under the CoM
         c_body = self._body_com(com0[:2], self.samples[0, :, :2])
@@ -196,13 +197,44 @@ class WalkingController:
         sl = slice(k, k + self.N + 2)
         return (self.D[sl, None] * ref - self.S[sl]) / (self.m_body * self.config.gravity)
 
-    def _foot_terms(self, plan: FootstepPlan) -> None:
-        """Planned feet samples and the foot-mass terms D, S for every frame of ``plan``."""
+    def _foot_terms(self, plan: FootstepPlan, from_frame: int = 0) -> None:
+        """The planned feet samples and the foot-mass terms D, S of ``plan``, for frames >= ``from_frame``.
+
+        Lazy: a plan change only marks the frames from ``from_frame`` on as stale; :meth:`_ensure_terms` fills them
+        as the preview window reaches them, so that a lunge, which may change the plan every tick, costs a window
+        of samples instead of the whole run's (20 ms per change on an 8 s run).
+        """
+        n = len(self.ref)
+        if not hasattr(self, "samples"):
+            self.samples = np.zeros((n, 2, 3))
+            self.D = np.zeros(n)
+            self.S = np.zeros((n, 2))
+            self._valid = 0
+        self._sampler = FeetTrajectory(plan, height=self.config.step_height)
+        self._valid = min(self._valid, max(from_frame, 0))
+
+    def _ensure_terms(self, upto: int) -> None:
+        """Make samples, D and S valid for frames < ``upto``."""
+        n = len(self.ref)
+        upto = min(upto, n)
+        if upto <= self._valid:
+            return
         cfg = self.config
-        self.samples = feet_samples(plan, self.t0, self.dt, len(self.ref), cfg.step_height)
+        stop = min(upto + 1, n)  # one frame more: the feet accelerations need both neighbours
+        for j in range(self._valid, stop):
+            poses = self._sampler.poses(self.t0 + j * self.dt)
+            left, right = poses["left"], poses["right"]
+            self.samples[j, 0] = (left.x, left.y, left.z)
+            self.samples[j, 1] = (right.x, right.y, right.z)
         if self.m_foot:
-            D, self.S = foot_mass_terms(self.samples, self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
-            self.D = self.mass * cfg.gravity + D
+            lo = max(self._valid - 2, 0)
+            D, S = foot_mass_terms(self.samples[lo:stop], self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
+            # accelerations are exact inside the slice; its end frames use a neighbour outside it
+            first = lo if lo == 0 else lo + 1
+            last = stop if stop == n else stop - 1
+            self.D[first:last] = self.mass * cfg.gravity + D[first - lo:last - lo]
+            self.S[first:last] = S[first - lo:last - lo]
+        self._valid = upto
 
     def _frame(self, t: float) -> int:
         return min(max(round((t - self.t0) / self.dt), 0), len(self.ref) - 1)
@@ -241,8 +273,7 @@ class WalkingController:
         self.step_shift = self.step_shift + shift
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
-        if self.m_foot:
-            self._foot_terms(mod.plan)
+        self._foot_terms(mod.plan, self.k - int(self.config.sensor_delay_frames) - 2)
 
     def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
         """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
@@ -265,6 +296,8 @@ class WalkingController:
         self.ref[frame:] = new_ref[frame:len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
         self.plan = plan
         self.feet.replan(plan, self.time(self.k))
+        self._foot_terms(plan, frame - int(self.config.sensor_delay_frames) - 2)
+        self._ensure_terms(self.k + self.N + 4)
 
     # --------------------------------------------------------------------------------------------- tick
 
@@ -272,6 +305,7 @@ class WalkingController:
         cfg, k = self.config, self.k
         t_next = self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
+        self._ensure_terms(k + self.N + 4)
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
         self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
@@ -289,6 +323,7 @@ class WalkingController:
             mod = self.balance.update(self, T, e_now, delta)
             if mod is not None:
                 self.apply(mod)
+            self._ensure_terms(k + self.N + 4)
         # 4-5. reference window and preview control (eq. 6)
         if self.pattern is None:
             u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))

@@ -1,0 +1,38 @@
+"""The lazily filled foot-mass terms equal a full computation, before and after a plan change."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from walker.control import WalkerConfig, WalkingController, nao_like_setup
+from walker.control.foot_masses import feet_samples, foot_mass_terms
+from walker.control.walking_controller import Modification
+from walker.experiments.scenario import Scenario
+
+
+def _full(ctrl, plan):
+    cfg = ctrl.config
+    samples = feet_samples(plan, ctrl.t0, ctrl.dt, len(ctrl.ref), cfg.step_height)
+    D, S = foot_mass_terms(samples, ctrl.dt, ctrl.m_foot, cfg.foot_mass_height, cfg.gravity)
+    return samples, ctrl.mass * cfg.gravity + D, S
+
+
+def test_lazy_terms_match_the_full_computation():
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig())
+    assert ctrl.m_foot > 0
+    ctrl._ensure_terms(len(ctrl.ref))
+    samples, D, S = _full(ctrl, plan)
+    assert np.array_equal(ctrl.samples, samples) and np.array_equal(ctrl.D, D) and np.array_equal(ctrl.S, S)
+    # a lunge-like change at frame 150: footstep 4 and later move 3 cm left
+    ctrl.k = 150
+    moved = plan.shifted(4, 0.0, 0.03)
+    ctrl.apply(Modification(frame=200, shift=np.array([0.0, 0.03]), plan=moved, requested=np.array([0.0, 0.03])))
+    ctrl._ensure_terms(len(ctrl.ref))
+    samples2, D2, S2 = _full(ctrl, moved)
+    tail = slice(150 - 5, None)
+    assert np.array_equal(ctrl.samples[tail], samples2[tail])
+    assert np.allclose(ctrl.D[tail], D2[tail], rtol=0, atol=1e-12) and np.allclose(ctrl.S[tail], S2[tail], atol=1e-12)
+    assert not np.array_equal(samples2, samples)  # the change is real
