@@ -13,6 +13,7 @@ import dataclasses
 import types
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any, TypeVar
 
 from walker.errors import ConfigError, check_keys
@@ -125,6 +126,18 @@ def override(obj: T, changes: Mapping[str, Any]) -> T:
     table = to_dict(obj)
     _merge(table, nested)
     return from_dict(type(obj), table)
+
+
+def read_toml(path: Path, what: str) -> dict[str, Any]:
+    """The table of a TOML file; a missing or malformed file is a ConfigError naming ``what`` and the path."""
+    import tomllib
+
+    if not path.is_file():
+        raise ConfigError(f"{what} not found: {path}")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{what} {path} is not valid TOML: {exc}") from None
 
 
 def _merge(base: dict[str, Any], changes: Mapping[str, Any]) -> None:

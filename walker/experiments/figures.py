@@ -44,16 +44,7 @@ def plot_walk(log: Any, out: str | Path, title: str = "") -> Path:
         _shade_push(ax, log)
         ax.set_ylabel(f"{name} [m]")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper left", fontsize=8, ncol=3)
-    axes[-1].set_xlabel("t [s]")
-    if title:
-        axes[0].set_title(title)
-    fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=130)
-    plt.close(fig)
-    return out
+    return _finish(plt, fig, axes[0], axes[-1], title, out, ncol=3)
 
 
 def plot_compare(logs: Mapping[str, Any], out: str | Path, *, plane: str | None = None, title: str = "",
@@ -75,10 +66,15 @@ def plot_compare(logs: Mapping[str, Any], out: str | Path, *, plane: str | None 
         ax.grid(alpha=0.3)
         if window:
             ax.set_xlim(*window)
-    axes[0, 0].legend(loc="upper left", fontsize=8, ncol=2)
-    axes[-1, 0].set_xlabel("t [s]")
+    return _finish(plt, fig, axes[0, 0], axes[-1, 0], title, out, ncol=2)
+
+
+def _finish(plt: Any, fig: Any, top: Any, bottom: Any, title: str, out: str | Path, *, ncol: int) -> Path:
+    """Legend, labels and title, then save as PNG (creating the folder) and close."""
+    top.legend(loc="upper left", fontsize=8, ncol=ncol)
+    bottom.set_xlabel("t [s]")
     if title:
-        axes[0, 0].set_title(title)
+        top.set_title(title)
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

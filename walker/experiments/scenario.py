@@ -33,12 +33,11 @@ Sweeps and the command line change any leaf by its dotted name (``push.force``, 
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from walker.config import flatten, from_dict, override, parameter_names, to_dict
+from walker.config import flatten, from_dict, override, parameter_names, read_toml, to_dict
 from walker.control.config import WalkerConfig
 from walker.errors import ConfigError, check_choice, check_range
 from walker.sim.sensor_model import SensorModel
@@ -275,13 +274,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         path = experiments_dir() / f"{name_or_path}.toml"
         if not path.is_file():
             raise ConfigError(f"unknown scenario {str(name_or_path)!r}; available: {', '.join(available_scenarios())}")
-    elif not path.is_file():
-        raise ConfigError(f"scenario file not found: {path}")
-    try:
-        table = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"scenario {path} is not valid TOML: {exc}") from None
-    scenario = scenario_from_table(table, source=str(path))
+    scenario = scenario_from_table(read_toml(path, "scenario file"), source=str(path))
     if scenario.name == "custom":
         scenario = replace(scenario, name=path.stem)
     return scenario

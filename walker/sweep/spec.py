@@ -33,7 +33,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from walker.config import read_toml
 from walker.errors import ConfigError, check_keys
 
 _SWEEP_KEYS = ("name", "target", "scenario", "seeds", "logs", "description")
@@ -204,10 +204,4 @@ def spec_from_table(table: Mapping[str, Any], *, source: str = "<table>") -> Swe
 
 def load_spec(path: str | Path) -> SweepSpec:
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"sweep spec not found: {path}")
-    try:
-        table = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"sweep spec {path} is not valid TOML: {exc}") from None
-    return spec_from_table(table, source=str(path))
+    return spec_from_table(read_toml(path, "sweep spec"), source=str(path))
