@@ -48,12 +48,12 @@ def _coerce(where: str, tp: Any, value: Any) -> Any:
     if tp is float and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
     if origin is tuple and isinstance(value, list | tuple):
-        args = typing.get_args(tp)
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_coerce(f"{where}[{i}]", args[0], v) for i, v in enumerate(value))
-        if len(args) == len(value):
-            return tuple(_coerce(f"{where}[{i}]", a, v) for i, (a, v) in enumerate(zip(args, value, strict=True)))
-        raise ConfigError(f"{where} must have {len(args)} entries, got {len(value)}: {value!r}")
+        targs = typing.get_args(tp)
+        if len(targs) == 2 and targs[1] is Ellipsis:
+            return tuple(_coerce(f"{where}[{i}]", targs[0], v) for i, v in enumerate(value))
+        if len(targs) == len(value):
+            return tuple(_coerce(f"{where}[{i}]", a, v) for i, (a, v) in enumerate(zip(targs, value, strict=True)))
+        raise ConfigError(f"{where} must have {len(targs)} entries, got {len(value)}: {value!r}")
     return value
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, LungePlanner, lunge_gain_profile
+from walker.lipm.lunge import T_MIN, LungePlanner, Variant, lunge_gain_profile
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class LungeParams:
     ratios: tuple[float, ...] = (1.0,)  # split of each correction over the next len(ratios) footsteps
     trigger: TriggerThreshold = field(default_factory=lambda: TriggerThreshold(on=0.004, off=0.002))  # [m] CoM
     limits: StepLimits = field(default_factory=StepLimits)
-    variant: str = "paper"  # "paper" (eq. 31) or "no_identity" (zero ZMP deviation at T + 2)
+    variant: Variant = "paper"  # "paper" (eq. 31) or "no_identity" (zero ZMP deviation at T + 2)
     freeze_before_touchdown: float = 0.05  # [s] a swing this close to landing is no longer moved
     max_lookahead: int = 40  # [frames] lunge only on footsteps landing at most this far ahead: G_e(t) grows like
     # exp(omega t dt) (x10 at 40 frames, x36 at 60 for a Nao), so a farther footstep would need an absurd shift

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -35,7 +36,7 @@ def gaits(duration: float = DURATION) -> dict[str, object]:
     }
 
 
-def row(name: str, command: object, duration: float = DURATION) -> str:
+def row(name: str, command: Any, duration: float = DURATION) -> str:
     t0 = time.perf_counter()
     res, _ = run_walk(command, duration)
     wall = time.perf_counter() - t0

@@ -38,7 +38,7 @@ from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import foot_mass_terms
 from walker.control.robot_setup import RobotSetup
-from walker.estimation import EstimatorConfig, StateEstimator
+from walker.estimation import Estimate, EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
 from walker.kinematics import IKResult, IKTarget, WholeBodyIK, sole_placement
@@ -153,7 +153,7 @@ class WalkingController:
             for a, b in robot.coupled_joints:
                 self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
         self._q_ik_prev: np.ndarray | None = None
-        self.estimate = None  # the last Estimate, for balance hooks that read the measured state
+        self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
             self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,

@@ -155,6 +155,7 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
                     for key, sid in (("left", l_sole), ("right", r_sole)):
                         p = data.site_xpos[sid]
                         row[f"foot_{key}_x"], row[f"foot_{key}_y"], row[f"foot_{key}_z"] = p[0], p[1], p[2]
+            assert act_map is not None  # set on the first tick, before any substep
             if config.interpolate_targets:
                 data.ctrl[act_map[0]] = start + (sub + 1) / config.substeps * (target - start)
             elif sub == 0:

@@ -85,7 +85,7 @@ def make_report(sweep_dir: str | Path, *, x: str | None = None, y: str | None = 
     ys = np.sort(df[y_col].unique())
     facets = list(dict.fromkeys(df[facet_col])) if facet_col else [None]
     fig, axes = plt.subplots(1, len(facets), figsize=(4.2 * len(facets) + 1, 3.6), squeeze=False, sharey=True)
-    image = None
+    image: Any = None
     for ax, fv in zip(axes[0], facets, strict=True):
         sub = df if fv is None else df[df[facet_col] == fv]
         grid = np.full((len(ys), len(x_labels)), np.nan)

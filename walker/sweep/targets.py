@@ -42,7 +42,8 @@ def resolve_target(ref: str) -> SweepTarget:
     except ImportError as exc:
         raise ConfigError(f"[sweep].target = {ref!r}: cannot import {module_name!r} ({exc})") from None
     try:
-        return getattr(module, attr)  # type: ignore[no-any-return]
+        target: SweepTarget = getattr(module, attr)
+        return target
     except AttributeError:
         raise ConfigError(f"[sweep].target = {ref!r}: module {module_name!r} has no attribute {attr!r}") from None
 
