@@ -8,7 +8,7 @@ from pathlib import Path
 
 TITLE = "Sweeps: throughput and runner overhead"
 
-N_PUSH = 12  # push runs per measurement (5 s of simulated walking each)
+N_PUSH = 32  # push runs per measurement (5 s of simulated walking each): enough to amortise the pool start
 N_SLEEP = 16  # synthetic runs of known length for the overhead
 SLEEP_S = 0.25
 
@@ -40,6 +40,12 @@ def run() -> str:
         spec = _push_spec("bench")
         _timed(_push_spec("warm-up"), 2, root)  # disk caches and first imports out of the measurement
         walls = {w: _timed(spec, w, root) for w in (1, 2)}
+        cpu = spec_from_table({
+            "sweep": {"name": "cpu", "target": "synthetic", "scenario": "x", "seeds": [0]},
+            "fixed": {"work": 60000},
+            "grid": {"impulse": [0.01 * (i + 1) for i in range(N_PUSH // 2)]},
+        })
+        cpu_walls = {w: _timed(cpu, w, root) for w in (1, 2)}
         sleepy = spec_from_table({
             "sweep": {"name": "overhead", "target": "synthetic", "scenario": "x", "seeds": [0]},
             "fixed": {"sleep_s": SLEEP_S, "work": 1},
@@ -58,7 +64,10 @@ def run() -> str:
     lines += [f"| {w} | {walls[w]:.1f} | {rpm[w]:.0f} |" for w in (1, 2)]
     lines += [
         "",
-        f"Scaling 1 -> 2 workers: **{rpm[2] / rpm[1]:.2f}x** (goal >= 1.8x on 2 cores).",
+        f"Scaling 1 -> 2 workers: **{rpm[2] / rpm[1]:.2f}x** (goal >= 1.8x on 2 cores). For scale, a pure-Python "
+        f"CPU-bound target (the synthetic oscillator, {N_PUSH // 2} runs of ~0.3 s) scales "
+        f"{cpu_walls[1] / cpu_walls[2]:.2f}x through the same runner in this run: the machine's two cores do not "
+        "give twice the single-core throughput, whatever the runner does.",
         "",
         f"Runner overhead: {N_SLEEP} synthetic runs that each hold a worker for {SLEEP_S} s took {t_sleep:.2f} s "
         f"on 1 worker: {overhead * 1000:.0f} ms per run (pool start, pickling, atomic record, summary) = "
