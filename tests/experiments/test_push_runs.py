@@ -36,6 +36,11 @@ def test_push_compare_writes_both_variants_summary_and_figure(tmp_path, capsys):
         assert col in df.columns, col
     assert meta["scenario"]["push"]["force"] == 60.0 and meta["provenance"]["git_commit"]
     assert np.isclose(df["push_fy"].max(), 60.0) and df["push_fx"].abs().max() < 1e-9  # 90 deg = left
+    capsys.readouterr()
+    assert main(["compare", str(out / "lunge.parquet"), str(out / "none.parquet"), "--out", str(out / "c.png")]) == 0
+    table = capsys.readouterr().out
+    assert "| metric | lunge | none |" in table and "zmp_error_integral_after_push" in table
+    assert (out / "c.png").stat().st_size > 10_000
 
 
 def test_same_scenario_and_seed_give_the_same_log_bit_for_bit(tmp_path):
