@@ -66,8 +66,8 @@ def run() -> str:
         "",
         f"Scaling 1 -> 2 workers: **{rpm[2] / rpm[1]:.2f}x** (goal >= 1.8x on 2 cores). For scale, a pure-Python "
         f"CPU-bound target (the synthetic oscillator, {N_PUSH // 2} runs of ~0.3 s) scales "
-        f"{cpu_walls[1] / cpu_walls[2]:.2f}x through the same runner in this run: the machine's two cores do not "
-        "give twice the single-core throughput, whatever the runner does.",
+        f"{cpu_walls[1] / cpu_walls[2]:.2f}x through the same runner in this run (what this machine gives on a "
+        "workload without the simulator's memory traffic; it varies by 1.5-2x between runs on these shared cores).",
         "",
         f"Runner overhead: {N_SLEEP} synthetic runs that each hold a worker for {SLEEP_S} s took {t_sleep:.2f} s "
         f"on 1 worker: {overhead * 1000:.0f} ms per run (pool start, pickling, atomic record, summary) = "
