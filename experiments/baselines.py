@@ -29,16 +29,30 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="results/baselines.md")
     args = ap.parse_args(argv)
     cmd = "python experiments/baselines.py " + shlex.join(sys.argv[1:] if argv is None else argv)
-    parts = ["# Balance strategies side by side on the MuJoCo walker (issue 7)", "",
-             f"Made by `{cmd}` (commit {provenance().get('git_commit') or 'uncommitted'}).", ""]
+    parts = [
+        "# Balance strategies side by side on the MuJoCo walker (issue 7)",
+        "",
+        f"Made by `{cmd}` (commit {provenance().get('git_commit') or 'uncommitted'}).",
+        "",
+    ]
     for step in args.step_duration:
         t0 = time.time()
-        base = {"duration": 8.0, "gait.step_duration": step, "push.duration": 0.01,
-                "push.phase": "left_single", "push.progress": 0.4, "push.at": 2.0}
-        results, ref, settings = compare("paper-push", base, DIRECTIONS, workers=args.workers,
-                                         tolerance=args.tolerance)
-        parts += [f"## {step:g} s steps", "", markdown(results, ref, settings),
-                  f"({time.time() - t0:.0f} s wall for this section)", ""]
+        base = {
+            "duration": 8.0,
+            "gait.step_duration": step,
+            "push.duration": 0.01,
+            "push.phase": "left_single",
+            "push.progress": 0.4,
+            "push.at": 2.0,
+        }
+        results, ref, settings = compare("paper-push", base, DIRECTIONS, workers=args.workers, tolerance=args.tolerance)
+        parts += [
+            f"## {step:g} s steps",
+            "",
+            markdown(results, ref, settings),
+            f"({time.time() - t0:.0f} s wall for this section)",
+            "",
+        ]
         print("\n".join(parts[-4:]), flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

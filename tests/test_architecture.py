@@ -7,18 +7,30 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CONTROLLER_PACKAGES = ("walker.lipm", "walker.gait", "walker.kinematics", "walker.estimation", "walker.control",
-                       "walker.balance", "walker.model", "walker.interfaces", "walker.balance.lunge",
-                       "walker.balance.strategies", "walker.balance.mpc_walker")
+CONTROLLER_PACKAGES = (
+    "walker.lipm",
+    "walker.gait",
+    "walker.kinematics",
+    "walker.estimation",
+    "walker.control",
+    "walker.balance",
+    "walker.model",
+    "walker.interfaces",
+    "walker.balance.lunge",
+    "walker.balance.strategies",
+    "walker.balance.mpc_walker",
+)
 
 
 def test_controller_library_imports_without_mujoco():
-    code = ("import sys, importlib\n"
-            f"for name in {CONTROLLER_PACKAGES!r}:\n"
-            "    importlib.import_module(name)\n"
-            "import walker.control.walking_controller\n"
-            "bad = sorted(m for m in sys.modules if m == 'mujoco' or m.startswith('mujoco.'))\n"
-            "print(','.join(bad))\n")
+    code = (
+        "import sys, importlib\n"
+        f"for name in {CONTROLLER_PACKAGES!r}:\n"
+        "    importlib.import_module(name)\n"
+        "import walker.control.walking_controller\n"
+        "bad = sorted(m for m in sys.modules if m == 'mujoco' or m.startswith('mujoco.'))\n"
+        "print(','.join(bad))\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", f"MuJoCo imported by the controller library: {out.stdout}"
 

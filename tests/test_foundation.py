@@ -28,11 +28,13 @@ def test_check_choice_and_keys_list_valid_options():
 
 
 def _plan():
-    return FootstepPlan.of([
-        Footstep("left", 0.0, 0.05, 0.0, 0.0, 1.0, 0.0),
-        Footstep("right", 0.0, -0.05, 0.0, 1.0, 2.0, 0.2),
-        Footstep("left", 0.05, 0.05, 0.0, 2.0, 3.0, 0.2),
-    ])
+    return FootstepPlan.of(
+        [
+            Footstep("left", 0.0, 0.05, 0.0, 0.0, 1.0, 0.0),
+            Footstep("right", 0.0, -0.05, 0.0, 1.0, 2.0, 0.2),
+            Footstep("left", 0.05, 0.05, 0.0, 2.0, 3.0, 0.2),
+        ]
+    )
 
 
 def test_footstep_plan_lookup_and_shift():

@@ -34,8 +34,9 @@ def _coerce(where: str, tp: Any, value: Any) -> Any:
         if isinstance(value, tp):
             return value
         if not isinstance(value, Mapping):
-            raise ConfigError(f"{where} must be a table of {', '.join(f.name for f in dataclasses.fields(tp))}, "
-                              f"got {value!r}")
+            raise ConfigError(
+                f"{where} must be a table of {', '.join(f.name for f in dataclasses.fields(tp))}, got {value!r}"
+            )
         return from_dict(tp, value, where=where)
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):

@@ -45,8 +45,16 @@ def check_finite(field: str, value: Any) -> None:
         raise ConfigError(f"{field} must be finite everywhere; {bad} of {arr.size} entries are NaN or inf")
 
 
-def check_range(field: str, value: float, lo: float | None = None, hi: float | None = None, *,
-                lo_open: bool = False, hi_open: bool = False, unit: str = "") -> float:
+def check_range(
+    field: str,
+    value: float,
+    lo: float | None = None,
+    hi: float | None = None,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    unit: str = "",
+) -> float:
     """Validate ``lo <= value <= hi`` (bounds optionally open) and return ``value`` as float.
 
     Raises:
@@ -77,8 +85,9 @@ def check_choice(field: str, value: Any, choices: Iterable[Any]) -> Any:
     """Validate that ``value`` is one of ``choices``; the message lists them all."""
     options = list(choices)
     if value not in options:
-        raise ConfigError(f"{field} = {value!r} is not a valid choice; valid choices: "
-                          + ", ".join(repr(c) for c in options))
+        raise ConfigError(
+            f"{field} = {value!r} is not a valid choice; valid choices: " + ", ".join(repr(c) for c in options)
+        )
     return value
 
 

@@ -28,4 +28,8 @@ def test_bench_times_a_capture_point_that_really_adjusts_and_an_mpc_that_solves(
     assert bench.main(["--ticks", "200"]) == 0
     rows = capsys.readouterr().out.strip().splitlines()
     assert [r.split("|")[1].strip() for r in rows[2:]] == [
-        "none", "capture_point", "mpc (step, 2 QPs)", "mpc (DAQP solver only)"]
+        "none",
+        "capture_point",
+        "mpc (step, 2 QPs)",
+        "mpc (DAQP solver only)",
+    ]

@@ -39,8 +39,13 @@ def test_dcm_reference_is_the_bounded_solution_of_the_dcm_dynamics():
     # a direct quadrature of omega * int exp(-omega (s - t)) p(s) ds agrees
     t = 1.234
     for axis in range(2):
-        val, _ = quad(lambda s, a=axis: OMEGA * math.exp(-OMEGA * (s - t)) * ref.zmp(s)[a], t, 30.0,
-                      points=[seg.t0 for seg in ref.segments if seg.t0 > t], limit=200)
+        val, _ = quad(
+            lambda s, a=axis: OMEGA * math.exp(-OMEGA * (s - t)) * ref.zmp(s)[a],
+            t,
+            30.0,
+            points=[seg.t0 for seg in ref.segments if seg.t0 > t],
+            limit=200,
+        )
         assert ref.dcm(t)[axis] == pytest.approx(val, abs=1e-9)
 
 
@@ -58,13 +63,15 @@ def test_exact_propagation_matches_an_ode_solver():
 
 def test_ramp_gain_is_the_dcm_weight_of_a_ramped_zmp_shift():
     for d in (0.0, 1e-9, 0.05, 0.1, 0.3):
+
         def ramp(s, d=d):
             return min(s / d, 1.0) if d > 0 else 1.0
 
         val, _ = quad(lambda s: OMEGA * math.exp(-OMEGA * s) * ramp(s), 0, 50, points=[d] if d > 0 else None)
         assert ramp_gain(OMEGA, d) == pytest.approx(val, rel=1e-8)
     assert step_offset(np.array([0.01, -0.02]), 0.2, 0.0, OMEGA) == pytest.approx(
-        np.array([0.01, -0.02]) * math.exp(OMEGA * 0.2))
+        np.array([0.01, -0.02]) * math.exp(OMEGA * 0.2)
+    )
 
 
 def test_zero_dcm_error_gives_no_change():
@@ -101,8 +108,12 @@ def test_one_adjustment_cancels_the_dcm_error_exactly_in_the_lipm():
     # later, rounding (1e-17) is amplified by exp(omega * 3.7 s) ~ 1e10, still 1e-14 of the free error
     assert np.abs(fixed.dcm_error[-1]).max() < 1e-14 * np.abs(free.dcm_error[-1]).max()
     # without the double-support correction the step is too short and the residual error diverges
-    short = _OneShot(CapturePointAdjuster(CapturePointParams(
-        limits=WIDE, trigger=TriggerThreshold(on=1e-6), double_support_correction=False)), at=1.8)
+    short = _OneShot(
+        CapturePointAdjuster(
+            CapturePointParams(limits=WIDE, trigger=TriggerThreshold(on=1e-6), double_support_correction=False)
+        ),
+        at=1.8,
+    )
     res = walk_with_adjuster(_plan(), adjuster=short, **kw)
     assert len(res.adjustments) == 1 and res.max_error > 1.0
     exact = walk_with_adjuster(_plan(), adjuster=_OneShot(CapturePointAdjuster(prm), at=1.8), **kw)
@@ -149,8 +160,9 @@ def test_inward_push_is_clipped_at_the_no_crossing_margin_and_finished_by_the_ne
     """Left support, push to the left: the right foot may not cross; the left foot after it steps out."""
     plan = _plan()
     lim = PRM.limits
-    cp = walk_with_adjuster(plan, omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=(0.0, 0.3),
-              adjuster=CapturePointAdjuster(PRM))
+    cp = walk_with_adjuster(
+        plan, omega=OMEGA, t_end=5.5, push_time=1.8, push_dv=(0.0, 0.3), adjuster=CapturePointAdjuster(PRM)
+    )
     assert plan[4].side == "right"
     assert cp.plan[4].y - cp.plan[3].y == pytest.approx(-lim.min_width)  # exactly at the margin
     assert any(a.was_clipped for _, a in cp.adjustments)
@@ -193,8 +205,12 @@ def test_largest_survived_bisects_a_monotone_predicate():
     plan = _plan()
 
     def survives(make):
-        return lambda dv: walk_with_adjuster(plan, omega=OMEGA, t_end=3.5, push_time=1.8, push_dv=(0.0, -dv),
-                                             adjuster=make()).max_error < 0.5
+        return lambda dv: (
+            walk_with_adjuster(
+                plan, omega=OMEGA, t_end=3.5, push_time=1.8, push_dv=(0.0, -dv), adjuster=make()
+            ).max_error
+            < 0.5
+        )
 
     none = largest_survived(survives(NoAdjustment), hi=1.0, iterations=6)
     cp = largest_survived(survives(lambda: CapturePointAdjuster(PRM)), hi=1.0, iterations=6)

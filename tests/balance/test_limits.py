@@ -33,9 +33,13 @@ def _check_plan_within_limits(plan, nominal, first, lim, tol=1e-9):
 
 
 def _random_plan(rng, n=14):
-    return straight_plan(n, step_length=float(rng.uniform(-0.03, 0.05)), width=float(rng.uniform(0.1, 0.16)),
-                         yaw=float(rng.uniform(-math.pi, math.pi)),
-                         first_side=str(rng.choice(["left", "right"])))
+    return straight_plan(
+        n,
+        step_length=float(rng.uniform(-0.03, 0.05)),
+        width=float(rng.uniform(0.1, 0.16)),
+        yaw=float(rng.uniform(-math.pi, math.pi)),
+        first_side=str(rng.choice(["left", "right"])),
+    )
 
 
 def test_within_limits_nothing_is_clipped():
@@ -120,9 +124,13 @@ def test_repeated_adjustments_respect_the_cumulative_budget_against_the_nominal_
 
 
 def test_zero_request_never_moves_a_foot_even_if_the_plan_violates_a_limit():
-    crossed = FootstepPlan.of([Footstep("right", 0, -0.05, 0, 0, 0.5),
-                               Footstep("left", 0, -0.06, 0, 0.5, 1.0),
-                               Footstep("right", 0.04, -0.05, 0, 1.0, 1.5)])
+    crossed = FootstepPlan.of(
+        [
+            Footstep("right", 0, -0.05, 0, 0, 0.5),
+            Footstep("left", 0, -0.06, 0, 0.5, 1.0),
+            Footstep("right", 0.04, -0.05, 0, 1.0, 1.5),
+        ]
+    )
     assert clip_step(crossed, 1, (0.0, 0.0), LIM) == (0.0, 0.0)
     # moving the crossed foot further right is refused, moving it back left is allowed
     assert clip_step(crossed, 1, (0.0, -0.01), LIM) == pytest.approx((0.0, 0.0))

@@ -43,8 +43,11 @@ def test_prediction_matrices_equal_step_by_step_simulation():
     # the jerk model is the exact integral of a constant jerk
     dt, x0, u0 = 0.07, np.array([0.1, -0.2, 0.3]), 2.5
     a, b = jerk_model(dt)
-    exact = [x0[0] + x0[1] * dt + x0[2] * dt**2 / 2 + u0 * dt**3 / 6, x0[1] + x0[2] * dt + u0 * dt**2 / 2,
-             x0[2] + u0 * dt]
+    exact = [
+        x0[0] + x0[1] * dt + x0[2] * dt**2 / 2 + u0 * dt**3 / 6,
+        x0[1] + x0[2] * dt + u0 * dt**2 / 2,
+        x0[2] + u0 * dt,
+    ]
     assert a @ x0 + b * u0 == pytest.approx(exact, abs=1e-15)
 
 
@@ -64,8 +67,10 @@ def _qp(mpc, t, x, plan, axis):
 
 def test_unconstrained_tiny_case_is_the_least_squares_solution():
     """Huge sole and reach: no constraint is active, so the QP is the least-squares problem of the cost."""
-    mpc = _tiny(sole=SoleRectangle(front=5, back=5, inner=5, outer=5, margin=0),
-                limits=StepLimits(min_width=0.0, max_width=10.0, max_length=10.0))
+    mpc = _tiny(
+        sole=SoleRectangle(front=5, back=5, inner=5, outer=5, margin=0),
+        limits=StepLimits(min_width=0.0, max_width=10.0, max_length=10.0),
+    )
     plan = _plan(6)
     t, x = 0.55, np.array([0.02, -0.15, -0.3])  # footstep 1 supports; samples at 0.75, 0.95, 1.15 s
     sol = mpc.solve(t, np.column_stack([x, x]), plan)
@@ -79,11 +84,20 @@ def test_unconstrained_tiny_case_is_the_least_squares_solution():
         uf = np.array([[0.0], [0.0], [1.0]])
         uc = np.array([1.0, 1.0, 0.0])
         # || sqrt(a)(Pvu U - (v - Pvs x)) ||^2 + || sqrt(b)(Pzu U - Uf F - (Uc f_c + o - Pzs x)) ||^2 + g|U|^2
-        A = np.block([[np.sqrt(p.w_velocity) * pred.pvu, np.zeros((3, 1))],
-                      [np.sqrt(p.w_zmp) * pred.pzu, -np.sqrt(p.w_zmp) * uf],
-                      [np.sqrt(p.w_jerk) * np.eye(3), np.zeros((3, 1))]])
-        rhs = np.concatenate([np.sqrt(p.w_velocity) * (mpc.velocity_command[axis] - pred.pvs @ x),
-                              np.sqrt(p.w_zmp) * (uc * f_c + off - pred.pzs @ x), np.zeros(3)])
+        A = np.block(
+            [
+                [np.sqrt(p.w_velocity) * pred.pvu, np.zeros((3, 1))],
+                [np.sqrt(p.w_zmp) * pred.pzu, -np.sqrt(p.w_zmp) * uf],
+                [np.sqrt(p.w_jerk) * np.eye(3), np.zeros((3, 1))],
+            ]
+        )
+        rhs = np.concatenate(
+            [
+                np.sqrt(p.w_velocity) * (mpc.velocity_command[axis] - pred.pvs @ x),
+                np.sqrt(p.w_zmp) * (uc * f_c + off - pred.pzs @ x),
+                np.zeros(3),
+            ]
+        )
         w = np.linalg.lstsq(A, rhs, rcond=None)[0]
         assert np.concatenate([sol[f"u_{key}"], sol[f"f_{key}"]]) == pytest.approx(w, rel=1e-7, abs=1e-9)
         assert np.all(sol[f"z_{key}"] == 0)
@@ -166,8 +180,10 @@ def test_closed_loop_walk_follows_the_speed_command_and_alternates_feet():
         lo, hi = PRM.limits.lateral_bounds(s.side)
         assert lo - 1e-6 <= s.y - prev.y <= hi + 1e-6 and s.x > prev.x
     us = run.solve_times * 1e6
-    print(f"\nMPC tick (2 QPs, daqp via qpsolvers, N={PRM.horizon}): median {np.median(us):.0f} us, "
-          f"p99 {np.percentile(us, 99):.0f} us over {len(us)} ticks")
+    print(
+        f"\nMPC tick (2 QPs, daqp via qpsolvers, N={PRM.horizon}): median {np.median(us):.0f} us, "
+        f"p99 {np.percentile(us, 99):.0f} us over {len(us)} ticks"
+    )
 
 
 def test_push_is_recovered_by_moving_the_footsteps():
@@ -222,8 +238,9 @@ def test_support_pattern_equals_the_plan_lookup_and_freezing_fixes_the_landing_f
     assert run.error is None
     for t, _, before, sol in run.records:
         if 1.46 <= t < 1.5:  # footstep 3 lands at 1.5 s: it is no longer moved
-            after = HerdtMpc.plan_with_footsteps(before, int(sol["cur"]) + int(sol["first_free"]),
-                                                 sol["f_x"], sol["f_y"])
+            after = HerdtMpc.plan_with_footsteps(
+                before, int(sol["cur"]) + int(sol["first_free"]), sol["f_x"], sol["f_y"]
+            )
             assert (after[3].x, after[3].y) == (before[3].x, before[3].y)
 
 

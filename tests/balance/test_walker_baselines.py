@@ -148,8 +148,26 @@ def test_walker_push_cli_runs_the_mpc_and_names_the_variant(tmp_path):
     from walker.cli.main import main
 
     out = tmp_path / "push"
-    assert main(["push", "--scenario", "paper-push", "--force", "40", "--run-duration", "3", "--at", "2.5",
-                 "--balance", "mpc", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "push",
+                "--scenario",
+                "paper-push",
+                "--force",
+                "40",
+                "--run-duration",
+                "3",
+                "--at",
+                "2.5",
+                "--balance",
+                "mpc",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary) == ["mpc"] and summary["mpc"]["status"] == "recovered"
     assert summary["mpc"]["step_modifications"][0]["infeasible_ticks"] == 0

@@ -68,7 +68,7 @@ def _lagged_walk(ql, lag, ro=(1.0, 1.0), delay=3, seconds=10.0):
     for k in range(n):
         y = commanded[0]  # what the robot did lag frames after the command, read delay frames later
         obs.correct(obs.error(y[0], y[2]))
-        u, integral = pc.step(obs.x_hat, integral, ref[k:k + GAINS.horizon + 2])
+        u, integral = pc.step(obs.x_hat, integral, ref[k : k + GAINS.horizon + 2])
         commanded.append(obs.advance(u).copy())
         worst = max(worst, float(np.max(np.abs(obs.x_hat))))
         if worst > 10.0:

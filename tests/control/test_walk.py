@@ -53,8 +53,11 @@ def test_turning_walk_keeps_its_feet_flat_and_still():
 
 
 def test_standing_walking_standing():
-    schedule = [(0.0, WalkCommand(speed_x=0.0, step_duration=1.0)), (2.5, PAPER),
-                (6.0, WalkCommand(speed_x=0.0, step_duration=1.0))]
+    schedule = [
+        (0.0, WalkCommand(speed_x=0.0, step_duration=1.0)),
+        (2.5, PAPER),
+        (6.0, WalkCommand(speed_x=0.0, step_duration=1.0)),
+    ]
     res, _ = run_walk(schedule, 10.0)
     assert res.status == "ok", res.reason
     c = res.columns
@@ -88,8 +91,9 @@ def test_quiet_stance_measured_zmp_equals_the_contact_cop_within_2_mm():
     setup, plan = plan_walk(PAPER, 8.0, t_start=2.5)
     model = load_mujoco("nao_like")
     data = keyframe_data(model)
-    res = run_closed_loop(model, data, WalkingController(setup, plan), config=LoopConfig(duration=2.4),
-                          sensor_model=SensorModel(), seed=1)
+    res = run_closed_loop(
+        model, data, WalkingController(setup, plan), config=LoopConfig(duration=2.4), sensor_model=SensorModel(), seed=1
+    )
     c, d = res.columns, 3
     quiet = slice(50, None)  # after the first 0.5 s of settling
     ex = c["zmp_x"][d:][quiet] - c["zmp_true_x"][:-d][quiet]

@@ -33,9 +33,7 @@ def talos():
             x, y = FSR_XY[name]
             M = f.placement * pin.SE3(np.eye(3), np.array([x, y, 0.0]))
             model.addFrame(
-                pin.Frame(
-                    f"{side}_fsr_{name}", f.parentJoint, model.getFrameId(sole), M, pin.FrameType.OP_FRAME
-                )
+                pin.Frame(f"{side}_fsr_{name}", f.parentJoint, model.getFrameId(sole), M, pin.FrameType.OP_FRAME)
             )
     # an IMU mounted at an angle on the torso: the base orientation must undo the mounting rotation
     imu = model.frames[model.getFrameId("imu_link")]
@@ -173,9 +171,7 @@ def test_support_switch_keeps_the_estimate_continuous_and_anchors_the_new_foot(t
     sup, coms = [], []
     for k, s in enumerate(shares):
         e = est.update(
-            record(
-                rb, q, t=0.01 * k, fl=forces_for_cop(800 * s, 0, 0), fr=forces_for_cop(800 * (1 - s), 0, 0)
-            )
+            record(rb, q, t=0.01 * k, fl=forces_for_cop(800 * s, 0, 0), fr=forces_for_cop(800 * (1 - s), 0, 0))
         )
         sup.append(e.support)
         coms.append(e.com)

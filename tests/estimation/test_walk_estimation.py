@@ -71,9 +71,7 @@ def test_estimated_com_and_feet_follow_a_kinematic_walk_through_every_support_sw
     feet = FeetTrajectory(plan, height=0.04)
     ik = WholeBodyIK(
         rb_ik,
-        IKConfig(
-            ex.left_sole, ex.right_sole, ex.torso, posture=posture_of(rb_ik, ex.q_stand, ex.held_joints)
-        ),
+        IKConfig(ex.left_sole, ex.right_sole, ex.torso, posture=posture_of(rb_ik, ex.q_stand, ex.held_joints)),
         ex.q_stand,
     )
     frames = SensorFrames(
@@ -83,9 +81,7 @@ def test_estimated_com_and_feet_follow_a_kinematic_walk_through_every_support_sw
         tuple(f"left_{n}" for n in FSR_ORDER),
         tuple(f"right_{n}" for n in FSR_ORDER),
     )
-    est = StateEstimator(
-        rb_est, EstimatorConfig(frames, support_hysteresis=0.2), pl, pr, initial_support="left"
-    )
+    est = StateEstimator(rb_est, EstimatorConfig(frames, support_hysteresis=0.2), pl, pr, initial_support="left")
     weight = 900.0
     worst_com, worst_sole, switches, seen = 0.0, 0.0, 0, []
     for t in np.arange(0.0, plan.t_final + 0.3, 0.01):

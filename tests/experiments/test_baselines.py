@@ -45,19 +45,42 @@ def test_tick_timer_delegates_and_times_the_tick_and_its_balance_part():
 
 
 def _result(name, lateral, balance_us, tick_us):
-    return StrategyResult(name, {"lat": lateral}, {"lat": lateral + 0.1}, "recovered", 0.05, 2.0,
-                          (balance_us, 2 * balance_us), (tick_us, 2 * tick_us), 0.3)
+    return StrategyResult(
+        name,
+        {"lat": lateral},
+        {"lat": lateral + 0.1},
+        "recovered",
+        0.05,
+        2.0,
+        (balance_us, 2 * balance_us),
+        (tick_us, 2 * tick_us),
+        0.3,
+    )
 
 
 def test_goals_state_met_and_missed_with_the_numbers():
-    rows = [_result("none", 1.0, float("nan"), 500.0), _result("lunge", 0.95, 2.0, 510.0),
-            _result("mpc", 1.2, 300.0, 900.0)]
+    rows = [
+        _result("none", 1.0, float("nan"), 500.0),
+        _result("lunge", 0.95, 2.0, 510.0),
+        _result("mpc", 1.2, 300.0, 900.0),
+    ]
     lines = goals(rows, ["lat"])
     assert "missed: lunge 0.95 N s, best 1.20 N s (mpc)" in lines[0]  # 0.95 < 0.9 x 1.2
     assert "150x" in lines[1] and ": met;" in lines[1]
     rows[2] = _result("mpc", 1.0, 150.0, 900.0)
     lines = goals(rows, ["lat"])
     assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and ": missed;" in lines[1]
-    md = markdown(rows, 0.5, {"gait": "g", "scenario": "s", "base": {"a": 1}, "directions": {"lat": 270.0},
-                              "push_duration_s": 0.01, "tolerance_Ns": 0.1, "ref_share": 0.9})
+    md = markdown(
+        rows,
+        0.5,
+        {
+            "gait": "g",
+            "scenario": "s",
+            "base": {"a": 1},
+            "directions": {"lat": 270.0},
+            "push_duration_s": 0.01,
+            "tolerance_Ns": 0.1,
+            "ref_share": 0.9,
+        },
+    )
     assert "| none | 1.00 (fails 1.10) | recovered | 50.0 | 2 | none (no hook) | 500 / 1000 | 0.30 |" in md

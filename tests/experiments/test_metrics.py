@@ -16,10 +16,22 @@ def _log(error_by_step: dict[int, float], n_steps: int = 8, push_at: float = 2.0
     err = np.array([error_by_step.get(int(s), 0.0) for s in steps])
     zeros = np.zeros_like(t)
     push = np.where((t >= push_at) & (t < push_at + 0.01 - 1e-9), 1000.0, 0.0)
-    return {"t": t, "zmp_ref_x": zeros, "zmp_ref_y": 0.05 * np.sin(t), "zmp_x": zeros,
-            "zmp_y": 0.05 * np.sin(t) + err, "com_x": 0.05 * t, "com_y": zeros, "com_ref_x": 0.05 * t,
-            "com_ref_y": zeros, "step_index": steps, "push_fx": zeros, "push_fy": push,
-            "step_mod_x": zeros, "step_mod_y": np.where(t > 2.5, -0.03, 0.0)}
+    return {
+        "t": t,
+        "zmp_ref_x": zeros,
+        "zmp_ref_y": 0.05 * np.sin(t),
+        "zmp_x": zeros,
+        "zmp_y": 0.05 * np.sin(t) + err,
+        "com_x": 0.05 * t,
+        "com_y": zeros,
+        "com_ref_x": 0.05 * t,
+        "com_ref_y": zeros,
+        "step_index": steps,
+        "push_fx": zeros,
+        "push_fy": push,
+        "step_mod_x": zeros,
+        "step_mod_y": np.where(t > 2.5, -0.03, 0.0),
+    }
 
 
 def test_steps_to_stabilize_counts_support_phases_after_the_push():

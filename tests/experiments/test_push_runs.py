@@ -17,22 +17,63 @@ SHORT = {"duration": 4.0, "push.at": 1.8}
 
 def test_push_compare_writes_both_variants_summary_and_figure(tmp_path, capsys):
     out = tmp_path / "push"
-    code = main(["push", "--scenario", "paper-push", "--force", "60", "--run-duration", "4", "--at", "1.8",
-                 "--compare", "--out", str(out)])
+    code = main(
+        [
+            "push",
+            "--scenario",
+            "paper-push",
+            "--force",
+            "60",
+            "--run-duration",
+            "4",
+            "--at",
+            "1.8",
+            "--compare",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == {"lunge", "none"}
     for variant in summary.values():
-        for key in ("fell", "steps_to_stabilize", "time_to_stabilize_s", "max_zmp_error_m",
-                    "zmp_error_integral_after_push", "max_step_modification_m", "impulse_Ns"):
+        for key in (
+            "fell",
+            "steps_to_stabilize",
+            "time_to_stabilize_s",
+            "max_zmp_error_m",
+            "zmp_error_integral_after_push",
+            "max_step_modification_m",
+            "impulse_Ns",
+        ):
             assert key in variant
         assert variant["impulse_Ns"] == pytest.approx(0.6)
     assert summary["none"]["max_step_modification_m"] == 0.0
     assert (out / "fig4.png").stat().st_size > 10_000
     df, meta = read_log(out / "lunge.parquet")
-    for col in ("t", "zmp_ref_x", "zmp_ref_y", "zmp_x", "zmp_y", "zmp_true_x", "zmp_true_y", "com_x", "com_y",
-                "com_true_x", "com_true_y", "com_true_z", "com_ref_x", "com_ref_y", "foot_left_x", "foot_right_y",
-                "support", "push_fx", "push_fy", "step_mod_x", "step_mod_y"):
+    for col in (
+        "t",
+        "zmp_ref_x",
+        "zmp_ref_y",
+        "zmp_x",
+        "zmp_y",
+        "zmp_true_x",
+        "zmp_true_y",
+        "com_x",
+        "com_y",
+        "com_true_x",
+        "com_true_y",
+        "com_true_z",
+        "com_ref_x",
+        "com_ref_y",
+        "foot_left_x",
+        "foot_right_y",
+        "support",
+        "push_fx",
+        "push_fy",
+        "step_mod_x",
+        "step_mod_y",
+    ):
         assert col in df.columns, col
     assert meta["scenario"]["push"]["force"] == 60.0 and meta["provenance"]["git_commit"]
     assert np.isclose(df["push_fy"].max(), 60.0) and df["push_fx"].abs().max() < 1e-9  # 90 deg = left
@@ -57,8 +98,9 @@ def test_same_scenario_and_seed_give_the_same_log_bit_for_bit(tmp_path):
 
 
 def test_lunge_requests_beyond_the_limits_are_clipped_and_carried_and_feet_never_cross():
-    s = load_scenario("paper-push").with_params({**SHORT, "push.force": 250.0, "balance.max_dy": 0.02,
-                                                 "balance.max_dx": 0.02})
+    s = load_scenario("paper-push").with_params(
+        {**SHORT, "push.force": 250.0, "balance.max_dy": 0.02, "balance.max_dx": 0.02}
+    )
     out = run_scenario(s)
     assert out.events, "the push must trigger lunges"
     clipped = [e for e in out.events if np.hypot(*e["clipped"]) > 1e-6]
@@ -74,16 +116,19 @@ def test_lunge_requests_beyond_the_limits_are_clipped_and_carried_and_feet_never
         assert lateral > 0.06, (i, lateral)
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["--duration", "-1"], "push.duration = -1.0 s is out of range"),
-    (["--direction", "left"], "argument --direction: invalid float value: 'left'"),
-    (["--set", "push.direction=left"], "push.direction must be a number, got 'left'"),
-    (["--at", "30"], "push.at = 30.0 s is after the end of the run"),
-    (["--set", "push.body=pelvis"], "push.body = 'pelvis' is not a body of the model"),
-    (["--speed-x", "0.9"], "WalkCommand.speed_x = 0.9 m/s is out of range"),
-    (["--set", "walker.horizon=50"], "gait.step_duration = 1.0 s is longer than the preview horizon"),
-    (["--scenario", "missing"], "unknown scenario 'missing'"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--duration", "-1"], "push.duration = -1.0 s is out of range"),
+        (["--direction", "left"], "argument --direction: invalid float value: 'left'"),
+        (["--set", "push.direction=left"], "push.direction must be a number, got 'left'"),
+        (["--at", "30"], "push.at = 30.0 s is after the end of the run"),
+        (["--set", "push.body=pelvis"], "push.body = 'pelvis' is not a body of the model"),
+        (["--speed-x", "0.9"], "WalkCommand.speed_x = 0.9 m/s is out of range"),
+        (["--set", "walker.horizon=50"], "gait.step_duration = 1.0 s is longer than the preview horizon"),
+        (["--scenario", "missing"], "unknown scenario 'missing'"),
+    ],
+)
 def test_bad_push_input_fails_before_the_run_with_a_clear_message(tmp_path, capsys, args, message):
     argv = ["push", "--out", str(tmp_path / "x"), "--no-lunge"]
     if "--scenario" not in args:

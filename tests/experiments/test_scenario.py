@@ -50,7 +50,8 @@ def test_unknown_keys_and_missing_files():
 
 def test_push_start_by_gait_phase():
     s = Scenario(duration=10.0, push=load_scenario("paper-push").push).with_params(
-        {"gait.stop_at_end": False, "push.phase": "left_single", "push.progress": 0.4, "push.at": 2.0})
+        {"gait.stop_at_end": False, "push.phase": "left_single", "push.progress": 0.4, "push.at": 2.0}
+    )
     plan = s.plan()
     t = push_start(s, plan)
     step = next(st for st in plan.steps if st.side == "left" and st.t_single <= t < st.t_end)

@@ -24,12 +24,15 @@ def test_walk_writes_log_summary_and_plot(tmp_path, capsys):
     assert (out / "log.parquet").is_file() and (out / "zmp.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["--speed-x", "0.4"], "WalkCommand.speed_x = 0.4 m/s is out of range"),
-    (["--step-duration", "1.2"], "gait.step_duration = 1.2 s is longer than the preview horizon"),
-    (["--set", "sim.model=nao_unknown"], "nao_unknown"),
-    (["--set", "walker.frobnicate=1"], "unknown parameter(s): walker.frobnicate"),
-])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--speed-x", "0.4"], "WalkCommand.speed_x = 0.4 m/s is out of range"),
+        (["--step-duration", "1.2"], "gait.step_duration = 1.2 s is longer than the preview horizon"),
+        (["--set", "sim.model=nao_unknown"], "nao_unknown"),
+        (["--set", "walker.frobnicate=1"], "unknown parameter(s): walker.frobnicate"),
+    ],
+)
 def test_walk_bad_input_fails_before_the_run(tmp_path, capsys, args, message):
     code = main(["walk", "--duration", "5", "--out", str(tmp_path / "w"), *args])
     assert code == 2 and message in capsys.readouterr().err

@@ -56,26 +56,18 @@ def test_speed_limit_comes_from_the_step_length_at_this_step_duration():
     with pytest.raises(ConfigError, match=r"valid range is \[-0.1, 0.2\] m/s \(speed limits"):
         WalkCommand(speed_x=0.25, step_duration=0.25)
     # lateral steps are led by one foot that opens 2 v T: 0.05 m/s at 1 s opens 0.1 m > 0.08 m
-    with pytest.raises(
-        ConfigError, match=r"speed_y = -0.05 m/s is out of range; valid range is \[-0.04, 0.04\]"
-    ):
+    with pytest.raises(ConfigError, match=r"speed_y = -0.05 m/s is out of range; valid range is \[-0.04, 0.04\]"):
         WalkCommand(speed_y=-0.05, step_duration=1.0)
-    with pytest.raises(
-        ConfigError, match=r"turn_rate = 0.3 rad/s is out of range; valid range is \[-0.25, 0.25\]"
-    ):
+    with pytest.raises(ConfigError, match=r"turn_rate = 0.3 rad/s is out of range; valid range is \[-0.25, 0.25\]"):
         WalkCommand(turn_rate=0.3, step_duration=1.0)
 
 
 def test_timing_and_width_are_validated():
     with pytest.raises(ConfigError, match=r"double_support = 1 is out of range; valid range is \[0, 1\)"):
         WalkCommand(double_support=1)
-    with pytest.raises(
-        ConfigError, match=r"step_duration = 0.1 s is out of range; valid range is \[0.2, 2\] s"
-    ):
+    with pytest.raises(ConfigError, match=r"step_duration = 0.1 s is out of range; valid range is \[0.2, 2\] s"):
         WalkCommand(step_duration=0.1)
-    with pytest.raises(
-        ConfigError, match=r"step_width = 0.05 m is out of range; valid range is \[0.08, 0.16\] m"
-    ):
+    with pytest.raises(ConfigError, match=r"step_width = 0.05 m is out of range; valid range is \[0.08, 0.16\] m"):
         WalkCommand(step_width=0.05)
     with pytest.raises(ConfigError, match=r"WalkLimits\.max_step_forward = -1"):
         WalkLimits(max_step_forward=-1)
@@ -204,9 +196,7 @@ def test_turning_opens_the_leading_foot_and_never_toes_in():
         # apart when parallel and w cos(w T) apart when the leading foot has opened by 2 w T
         for foot in (left, right):
             assert math.hypot(foot.x, foot.y) == pytest.approx(0.05)
-        assert math.hypot(left.x - right.x, left.y - right.y) == pytest.approx(
-            0.1 * math.cos(w) if rel else 0.1
-        )
+        assert math.hypot(left.x - right.x, left.y - right.y) == pytest.approx(0.1 * math.cos(w) if rel else 0.1)
     assert wrap_angle(plan[-1].yaw - plan[-2].yaw) == pytest.approx(0.0, abs=1e-12)
 
 
@@ -248,9 +238,7 @@ def test_duration_mode_fits_the_longest_walk():
     assert plan.t_final <= 10.5 + 1e-12
     n = len(plan) - 3
     assert plan_walk(cmd, n_steps=n + 1, t_start=0.5).t_final > 10.5
-    with pytest.raises(
-        ConfigError, match=r"duration = 1.0 s is too short for one step; valid range is >= 4.8 s"
-    ):
+    with pytest.raises(ConfigError, match=r"duration = 1.0 s is too short for one step; valid range is >= 4.8 s"):
         plan_walk(cmd, duration=1.0)
     with pytest.raises(ConfigError, match="exactly one of n_steps"):
         plan_walk(cmd)

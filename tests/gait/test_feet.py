@@ -48,9 +48,7 @@ def test_a_lunge_mid_swing_retargets_smoothly_and_moves_later_steps(plan):
     assert np.allclose(before.pose.array(), after.pose.array(), atol=1e-15)
     assert np.allclose(before.velocity, after.velocity, atol=1e-15)
     landed = feet.poses(sw.t_touchdown + 0.01)[sw.side]
-    assert landed.x == pytest.approx(plan[sw.index].x + 0.03) and landed.y == pytest.approx(
-        plan[sw.index].y - 0.02
-    )
+    assert landed.x == pytest.approx(plan[sw.index].x + 0.03) and landed.y == pytest.approx(plan[sw.index].y - 0.02)
     # the next swing (other foot) goes to its shifted footstep too
     nxt = swing_phases(lunged)[2]
     assert feet.poses(nxt.t_touchdown + 0.01)[nxt.side].x == pytest.approx(plan[nxt.index].x + 0.03)

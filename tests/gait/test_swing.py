@@ -120,9 +120,7 @@ def test_bad_arguments_are_rejected_with_their_ranges():
         traj().retargeted(1.8, TARGET)
     with pytest.raises(ConfigError, match=r"SwingTrajectory.height = -0.01 m is out of range"):
         traj(height=-0.01)
-    with pytest.raises(
-        ConfigError, match=r"t_touchdown = 1.0 s is out of range; valid range is \(1, inf\) s"
-    ):
+    with pytest.raises(ConfigError, match=r"t_touchdown = 1.0 s is out of range; valid range is \(1, inf\) s"):
         SwingTrajectory(START, TARGET, 1.0, 1.0)
     with pytest.raises(ConfigError, match="FootPose must be finite"):
         FootPose(float("nan"), 0.0)

@@ -130,9 +130,7 @@ def test_reduced_jacobians_match_finite_differences_in_reduced_coordinates(talos
     )
     q = ik.q
     rb.update(q)
-    J = np.vstack(
-        [rb.com_jacobian(), rb.frame_jacobian(talos.left_sole), rb.frame_jacobian(talos.right_sole)]
-    )
+    J = np.vstack([rb.com_jacobian(), rb.frame_jacobian(talos.left_sole), rb.frame_jacobian(talos.right_sole)])
     Jr = ik.reduce(J)
     M0 = [rb.placement(talos.left_sole), rb.placement(talos.right_sole)]
 
@@ -149,9 +147,9 @@ def test_reduced_jacobians_match_finite_differences_in_reduced_coordinates(talos
     for k in range(ik.n_reduced):
         u = np.zeros(ik.n_reduced)
         u[k] = h
-        fd[:, k] = (
-            f(pin.integrate(rb.model, q, ik.expand(u))) - f(pin.integrate(rb.model, q, ik.expand(-u)))
-        ) / (2 * h)
+        fd[:, k] = (f(pin.integrate(rb.model, q, ik.expand(u))) - f(pin.integrate(rb.model, q, ik.expand(-u)))) / (
+            2 * h
+        )
     assert np.max(np.abs(Jr - fd)) < 1e-6
 
 
@@ -211,9 +209,7 @@ def test_unconstrained_fast_path_equals_the_bounded_qp_and_the_qp_is_optimal(tal
 def test_torso_targets_full_orientation_yaw_only_or_upright_with_free_yaw(talos):
     from walker.kinematics import sole_placement
 
-    t = IKTarget(
-        com=np.zeros(3), left_sole=sole_placement(0, 0.1, 0, 3.0), right_sole=sole_placement(0, 0, 0, -3.0)
-    )
+    t = IKTarget(com=np.zeros(3), left_sole=sole_placement(0, 0.1, 0, 3.0), right_sole=sole_placement(0, 0, 0, -3.0))
     assert t.torso() is None  # upright, yaw free
     assert np.allclose(IKTarget(np.zeros(3), t.left_sole, t.right_sole, torso_yaw=0.2).torso(), upright(0.2))
     # on talos (independent hip yaws) a prescribed torso yaw is met exactly; left free it stays where it was
@@ -235,9 +231,7 @@ def test_config_errors_name_the_bad_field(talos):
     with pytest.raises(ConfigError, match=r"unknown frame 'l_sole'; valid frames: "):
         WholeBodyIK(rb, IKConfig("l_sole", talos.right_sole, talos.torso), talos.q_stand)
     with pytest.raises(ConfigError, match=r"unknown joint 'LHipYawPitch'; valid joints: leg_left_1_joint"):
-        WholeBodyIK(
-            rb, config_for(talos, coupled_joints=(("LHipYawPitch", "leg_right_1_joint"),)), talos.q_stand
-        )
+        WholeBodyIK(rb, config_for(talos, coupled_joints=(("LHipYawPitch", "leg_right_1_joint"),)), talos.q_stand)
     with pytest.raises(ConfigError, match=r"IKConfig.max_iterations = 0; valid range is integers >= 1"):
         config_for(talos, max_iterations=0)
     with pytest.raises(ConfigError, match=r"IKConfig.weight_com = -1 is out of range"):

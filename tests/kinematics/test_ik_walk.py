@@ -67,9 +67,7 @@ def test_ik_tracks_a_turning_walk_within_a_micrometre_every_tick(talos, capsys):
                 r.left_orientation_error,
                 r.right_orientation_error,
             )
-            assert np.all(res.joint_targets >= rb.lower_limits) and np.all(
-                res.joint_targets <= rb.upper_limits
-            )
+            assert np.all(res.joint_targets >= rb.lower_limits) and np.all(res.joint_targets <= rb.upper_limits)
             n += 1
         assert worst < 1e-6
         with capsys.disabled():

@@ -93,9 +93,9 @@ def test_com_and_frame_jacobians_match_finite_differences(talos, talos_q0):
             Mp, Mm = talos.placement_at(qp, f), talos.placement_at(qm, f)
             J_fd[f][:3, i] = (Mp.translation - Mm.translation) / (2 * h)
             # world-frame angular velocity: R(q + dv) = exp(w h) R(q)
-            J_fd[f][3:, i] = (
-                pin.log3(Mp.rotation @ M[f].rotation.T) - pin.log3(Mm.rotation @ M[f].rotation.T)
-            ) / (2 * h)
+            J_fd[f][3:, i] = (pin.log3(Mp.rotation @ M[f].rotation.T) - pin.log3(Mm.rotation @ M[f].rotation.T)) / (
+                2 * h
+            )
     assert np.max(np.abs(Jc - Jc_fd)) < 1e-6
     for f in frames:
         assert np.max(np.abs(J[f] - J_fd[f])) < 1e-6, f

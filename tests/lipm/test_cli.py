@@ -23,7 +23,7 @@ def test_fig3_writes_png_and_log_with_metadata(tmp_path, capsys):
     # the logged reference is the unmodified one plus the shares, each from its frame on
     mod = np.zeros(len(df))
     for s in shares:
-        mod[s["frame"]:] += s["m"][0]
+        mod[s["frame"] :] += s["m"][0]
     assert np.allclose(df["with_lunges.zmp_ref"] - df["with_lunges.zmp_ref_unmodified"], mod, atol=1e-15)
     nums = meta["numbers"]
     assert nums["with_lunges.max_zmp_deviation_m"] < 0.25 * nums["without_lunges.max_zmp_deviation_m"]

@@ -122,9 +122,7 @@ def test_planner_rejects_bad_plans(gains):
         LungePlanner(gains, [Lunge(10, 0.5), Lunge(20, 0.2)])
     with pytest.raises(ConfigError, match=r"lunges must have strictly increasing frames, got \[20, 10\]"):
         LungePlanner(gains, [Lunge(20, 0.5), Lunge(10, 0.5)])
-    with pytest.raises(
-        ConfigError, match=r"LungePlanner.conditioning = 1 is out of range; valid range is \[0, 1\)"
-    ):
+    with pytest.raises(ConfigError, match=r"LungePlanner.conditioning = 1 is out of range; valid range is \[0, 1\)"):
         LungePlanner(gains, [Lunge(20, 1.0)], conditioning=1)
     with pytest.raises(ConfigError, match=r"lunges\[0\] must be a Lunge, got tuple"):
         LungePlanner(gains, [(20, 1.0)])
@@ -132,17 +130,13 @@ def test_planner_rejects_bad_plans(gains):
 
 def test_simulation_inputs(lipm, gains, L):
     ref, z = np.zeros(50), np.zeros(50)
-    with pytest.raises(
-        ConfigError, match=r"com_err has 49 frames but zmp_ref has 50; all arrays need the same length"
-    ):
+    with pytest.raises(ConfigError, match=r"com_err has 49 frames but zmp_ref has 50; all arrays need the same length"):
         simulate_observed_walk(lipm, gains, L, ref, np.zeros(49), z)
     with pytest.raises(ConfigError, match=r"zmp_err has 51 frames but zmp_ref has 50"):
         simulate_observed_walk(lipm, gains, L, ref, z, np.zeros(51))
     bad = z.copy()
     bad[7] = np.nan
-    with pytest.raises(
-        ConfigError, match=r"zmp_ref must be finite everywhere; 1 of 50 entries are NaN or inf"
-    ):
+    with pytest.raises(ConfigError, match=r"zmp_ref must be finite everywhere; 1 of 50 entries are NaN or inf"):
         simulate_observed_walk(lipm, gains, L, bad, z, z)
     with pytest.raises(ConfigError, match=r"com_err must be finite everywhere"):
         simulate_observed_walk(lipm, gains, L, ref, bad, z)
@@ -152,9 +146,7 @@ def test_simulation_inputs(lipm, gains, L):
         simulate_observed_walk(lipm, gains, np.full((3, 2), np.nan), ref, z, z)
     with pytest.raises(ConfigError, match=r"gains were built for LipmParams\(dt=0.01"):
         simulate_observed_walk(LipmParams(dt=0.005), gains, L, ref, z, z)
-    with pytest.raises(
-        ConfigError, match=r"com_err \(50, 2\) and zmp_err \(50,\) must have the shape of zmp_ref"
-    ):
+    with pytest.raises(ConfigError, match=r"com_err \(50, 2\) and zmp_err \(50,\) must have the shape of zmp_ref"):
         simulate_observed_walk(lipm, gains, L, ref, np.zeros((50, 2)), z)
     with pytest.raises(ConfigError, match=r"preview_gains: weights must be a PreviewWeights, got dict"):
         preview_gains(lipm, {"horizon": 10})

@@ -20,9 +20,7 @@ def test_cart_table_is_the_euler_step_of_the_lipm(lipm):
     u = 0.4
     nxt = m.A0 @ x + m.b * u
     c_dd = lipm.gravity / lipm.com_height * (x[0] - x[2])  # eq. 1 solved for the CoM acceleration
-    assert np.allclose(
-        nxt, [x[0] + lipm.dt * x[1], x[1] + lipm.dt * c_dd, x[2] + lipm.dt * u], rtol=0, atol=1e-15
-    )
+    assert np.allclose(nxt, [x[0] + lipm.dt * x[1], x[1] + lipm.dt * c_dd, x[2] + lipm.dt * u], rtol=0, atol=1e-15)
     assert lipm.omega == np.sqrt(9.81 / 0.26)
     assert m.C @ x == x[2] and np.array_equal(m.Cm @ x, [x[0], x[2]])
 

@@ -49,9 +49,7 @@ def test_eq15_holds_for_one_lunge(lipm, gains, L, walk_ref, undisturbed, delta, 
 
 @pytest.mark.parametrize("delta", [COM_ERROR, ZMP_ERROR], ids=["com", "zmp"])
 @pytest.mark.parametrize("t", [3, 25, 60])
-def test_variant_without_identity_leaves_no_deviation_at_T_plus_2(
-    lipm, gains, L, walk_ref, undisturbed, delta, t
-):
+def test_variant_without_identity_leaves_no_deviation_at_T_plus_2(lipm, gains, L, walk_ref, undisturbed, delta, t):
     log = _run(lipm, gains, L, walk_ref, delta, [Lunge(T + t, 1.0)], variant="no_identity")
     dev = log.zmp - undisturbed.zmp
     assert abs(dev[T + 1] - (L @ np.array(delta))[2]) < 1e-9

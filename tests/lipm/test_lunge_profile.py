@@ -26,7 +26,7 @@ def _run(ref, e=None, profile=None):
     zmp = []
     for k in range(len(ref)):
         zmp.append(x[2, 0])
-        _, x, integral, _, _ = ctrl.step(x, integral, buf[k: k + N + 2], np.zeros((2, 1)), k)
+        _, x, integral, _, _ = ctrl.step(x, integral, buf[k : k + N + 2], np.zeros((2, 1)), k)
         if k == T and e is not None:
             x[:, 0] += e
             for frame, shift in profile:

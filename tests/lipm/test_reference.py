@@ -56,9 +56,7 @@ def test_no_double_support_jumps_onto_the_new_foot():
 
 
 def test_shape_validation():
-    with pytest.raises(
-        ConfigError, match=r"ZmpShape.points must be a sequence of \(x, y\) pairs, got shape \(3,\)"
-    ):
+    with pytest.raises(ConfigError, match=r"ZmpShape.points must be a sequence of \(x, y\) pairs, got shape \(3,\)"):
         ZmpShape((0.0, 0.1, 0.2))  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match=r"ZmpShape\.points must be finite"):
         ZmpShape(((0.0, np.nan),))
@@ -69,9 +67,7 @@ def test_shape_validation():
 def test_lunge_shares_shift_the_footsteps_from_the_lunge_step(lipm, gains, L, walk_ref):
     c = np.zeros_like(walk_ref)
     c[170] = -0.005
-    log = simulate_observed_walk(
-        lipm, gains, L, walk_ref, c, np.zeros_like(c), [Lunge(195, 0.8), Lunge(230, 0.2)]
-    )
+    log = simulate_observed_walk(lipm, gains, L, walk_ref, c, np.zeros_like(c), [Lunge(195, 0.8), Lunge(230, 0.2)])
     plan = walk_plan()
     moved, notes = shifted_plan(plan, log.shares, lipm.dt, planes=("y",))
     assert notes == []
@@ -83,6 +79,4 @@ def test_lunge_shares_shift_the_footsteps_from_the_lunge_step(lipm, gains, L, wa
     assert np.allclose(dy[i1:i2], m1) and np.allclose(dy[i2:], m1 + m2)
     assert all(a.x == b.x for a, b in zip(plan, moved, strict=True))
     late = LungeShare(400, 1, 500, 500, 100, 1.0, np.array([0.01]), "")
-    assert shifted_plan(plan, [late], lipm.dt, planes=("y",))[1][0].startswith(
-        "share of the error at frame 400"
-    )
+    assert shifted_plan(plan, [late], lipm.dt, planes=("y",))[1][0].startswith("share of the error at frame 400")

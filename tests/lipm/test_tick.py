@@ -8,9 +8,7 @@ import pytest
 from walker.lipm import Lunge, LungePlanner, ObservedPreviewController, ReferenceTick
 
 
-@pytest.mark.parametrize(
-    "lunges", [(), (Lunge(120, 0.8), Lunge(190, 0.2)), (Lunge(101, 0.3), Lunge(400, 0.7))]
-)
+@pytest.mark.parametrize("lunges", [(), (Lunge(120, 0.8), Lunge(190, 0.2)), (Lunge(101, 0.3), Lunge(400, 0.7))])
 @pytest.mark.parametrize("variant", ["paper", "no_identity"])
 def test_fast_tick_equals_reference_tick(gains, L, lunges, variant):
     planner = LungePlanner(gains, lunges, variant) if lunges else None
@@ -24,9 +22,7 @@ def test_fast_tick_equals_reference_tick(gains, L, lunges, variant):
         window = rng.normal(scale=0.05, size=(N + 2, 2))
         delta = rng.normal(scale=0.01, size=(2, 2))
         u, xn, integ, e, shares = fast.step(x, integral, window, delta, k)
-        u2, xn2, integ2, e2, shares2 = slow.step(
-            x.tolist(), integral.tolist(), window.tolist(), delta.tolist(), k
-        )
+        u2, xn2, integ2, e2, shares2 = slow.step(x.tolist(), integral.tolist(), window.tolist(), delta.tolist(), k)
         assert np.allclose(u, u2, rtol=1e-12, atol=1e-12)
         assert np.allclose(xn, xn2, rtol=1e-12, atol=1e-15)
         assert np.allclose(integ, integ2, rtol=1e-15, atol=0)

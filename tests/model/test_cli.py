@@ -27,10 +27,11 @@ def _parse(argv):
 def test_render_writes_a_picture_of_the_robot(tmp_path):
     out = tmp_path / "sub" / "robot.png"
     env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}  # the command must set it itself
-    code = ("import sys; from walker.cli.main import main; "
-            f"sys.exit(main(['render', '--out', {str(out)!r}, '--width', '256', '--height', '128']))")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True,
-                          timeout=120)
+    code = (
+        "import sys; from walker.cli.main import main; "
+        f"sys.exit(main(['render', '--out', {str(out)!r}, '--width', '256', '--height', '128']))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert f"wrote {out} (256x128)" in proc.stdout
     image = matplotlib.image.imread(out)

@@ -50,12 +50,17 @@ def test_wrong_root_element_is_reported(model_copy):
 def test_mujoco_compile_errors_and_warnings_name_the_file(model_copy, tmp_path):
     robot = model_copy / "nao_like.xml"
     robot.write_text(robot.read_text().replace('<freejoint name="root" />', '<freejoint name="root" bogus="1" />'))
-    with pytest.raises(ModelError, match=rf"{robot}|{model_copy / 'scene.xml'}: MuJoCo could not compile the model: "
-                                         r".*bogus"):
+    with pytest.raises(
+        ModelError,
+        match=rf"{robot}|{model_copy / 'scene.xml'}: MuJoCo could not compile the model: "
+        r".*bogus",
+    ):
         load_mujoco(model_copy)
     warn = tmp_path / "warn.xml"
-    warn.write_text('<mujoco><compiler settotalmass="5"/><worldbody><body><freejoint/><geom size="0.1"/></body>'
-                    "</worldbody></mujoco>")
+    warn.write_text(
+        '<mujoco><compiler settotalmass="5"/><worldbody><body><freejoint/><geom size="0.1"/></body>'
+        "</worldbody></mujoco>"
+    )
     with pytest.raises(ModelError, match=rf"{warn}: MuJoCo compiler warning\(s\): .*settotalmass"):
         compile_mjcf(warn)
     with pytest.raises(ModelError, match=rf"{tmp_path / 'none.xml'}: model file not found"):
@@ -87,6 +92,7 @@ def test_joint_map_rejects_models_with_different_joints(mj_model, pin_urdf):
 
     other = mujoco.MjModel.from_xml_string(
         '<mujoco><worldbody><body><freejoint name="root"/><geom size="0.1"/>'
-        '<body><joint name="HeadYaw"/><geom size="0.1"/></body></body></worldbody></mujoco>')
+        '<body><joint name="HeadYaw"/><geom size="0.1"/></body></body></worldbody></mujoco>'
+    )
     with pytest.raises(ModelError, match=r"joints differ: only in MuJoCo \[\], only in Pinocchio \['HeadPitch'"):
         JointMap.from_models(other, pin_urdf)

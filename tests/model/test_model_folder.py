@@ -22,7 +22,8 @@ def test_committed_files_equal_the_generator_output(files, tmp_path):
     for path in written:
         committed = (files.root / path.name).read_text(encoding="utf-8")
         assert committed == path.read_text(encoding="utf-8"), (
-            f"{files.root / path.name} is stale: run `python -m walker.model.generate`")
+            f"{files.root / path.name} is stale: run `python -m walker.model.generate`"
+        )
 
 
 def test_model_card_joint_table_is_the_generated_one(files):

@@ -15,7 +15,7 @@ G = 9.81
 
 def _sensor(model, data, name):
     s = model.sensor(name)
-    return data.sensordata[s.adr[0]:s.adr[0] + s.dim[0]]
+    return data.sensordata[s.adr[0] : s.adr[0] + s.dim[0]]
 
 
 def test_keyframe_puts_both_soles_flat_on_the_floor(mj_model):
@@ -64,7 +64,7 @@ def stand_run(mj_model):
     for i in range(n):
         mujoco.mj_step(model, data)
         mujoco.mj_forward(model, data)  # sensors and contacts of the state after the step
-        for c in data.contact[:data.ncon]:
+        for c in data.contact[: data.ncon]:
             pair = {int(c.geom1), int(c.geom2)}
             if not (floor in pair and pair & sole_geoms):
                 other_contacts.add((model.geom(c.geom1).name, model.geom(c.geom2).name))
@@ -93,7 +93,7 @@ def test_stand_only_the_soles_touch_the_floor(stand_run):
 
 
 def test_stand_eight_fsrs_read_the_weight_within_2_percent(stand_run):
-    settled = stand_run["fsr"][len(stand_run["fsr"]) // 10:]  # after the first second
+    settled = stand_run["fsr"][len(stand_run["fsr"]) // 10 :]  # after the first second
     weight = stand_run["weight"]
     assert weight == pytest.approx(5.30535 * G)
     assert np.all(np.abs(settled / weight - 1.0) < 0.02)
@@ -109,7 +109,7 @@ def test_each_sole_corner_contact_falls_in_exactly_one_fsr(mj_model, stand_run):
     """The four corner contacts of a flat sole box map one to one onto the foot's four FSR volumes."""
     data = stand_run["data"]
     seen = {}
-    for c in data.contact[:data.ncon]:
+    for c in data.contact[: data.ncon]:
         body = mj_model.geom_bodyid[c.geom2 if mj_model.geom(c.geom1).name == "floor" else c.geom1]
         side = "L" if mj_model.body(body).name == "l_foot" else "R"
         inside = []
@@ -127,8 +127,12 @@ def test_each_sole_corner_contact_falls_in_exactly_one_fsr(mj_model, stand_run):
 
 def test_fsr_sites_lie_on_the_sole_plane_at_the_aldebaran_positions(mj_model):
     data = keyframe_data(mj_model, "stand")
-    expected = {"LFsrFL": (0.07025, 0.0299), "LFsrRR": (-0.02965, -0.0191),
-                "RFsrFR": (0.07025, -0.0299), "RFsrRL": (-0.03025, 0.0191)}
+    expected = {
+        "LFsrFL": (0.07025, 0.0299),
+        "LFsrRR": (-0.02965, -0.0191),
+        "RFsrFR": (0.07025, -0.0299),
+        "RFsrRL": (-0.03025, 0.0191),
+    }
     for name, (x, y) in expected.items():
         foot = data.body("l_foot" if name[0] == "L" else "r_foot")
         local = foot.xmat.reshape(3, 3).T @ (data.site(name).xpos - foot.xpos)
@@ -145,7 +149,7 @@ def test_a_pushed_over_robot_lands_on_non_foot_geoms(mj_model, direction):
     for i in range(1500):  # 3 s
         data.xfrc_applied[torso, :2] = 40.0 * np.array(direction) if i < 50 else 0.0
         mujoco.mj_step(model, data)
-        touched |= {int(g) for c in data.contact[:data.ncon] for g in (c.geom1, c.geom2)}
+        touched |= {int(g) for c in data.contact[: data.ncon] for g in (c.geom1, c.geom2)}
     data.xfrc_applied[:] = 0.0
     body_geoms = {model.geom(i).name for i in touched} - {"floor", "l_sole", "r_sole"}
     assert floor in touched and body_geoms, body_geoms

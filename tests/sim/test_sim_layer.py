@@ -55,15 +55,26 @@ def test_standing_sensors_read_weight_and_truth_cop(tiny_model):
 
 
 def test_missing_sensor_names_the_sensor():
-    xml = "<mujoco><worldbody><body name='torso'><freejoint/><geom size='0.1'/><body>" \
-          "<joint name='J' type='hinge'/><geom size='0.05'/></body></body></worldbody></mujoco>"
+    xml = (
+        "<mujoco><worldbody><body name='torso'><freejoint/><geom size='0.1'/><body>"
+        "<joint name='J' type='hinge'/><geom size='0.05'/></body></body></worldbody></mujoco>"
+    )
     with pytest.raises(ModelError, match="no sensor named 'J_pos'"):
         MujocoSensors(mujoco.MjModel.from_xml_string(xml))
 
 
 def _record(t: float) -> SensorRecord:
-    return SensorRecord(t, ("A",), np.array([0.1]), np.zeros(1), np.array([1.0, 0, 0, 0]), np.zeros(3),
-                        np.array([0, 0, G]), np.full(4, 5.0), np.full(4, 5.0))
+    return SensorRecord(
+        t,
+        ("A",),
+        np.array([0.1]),
+        np.zeros(1),
+        np.array([1.0, 0, 0, 0]),
+        np.zeros(3),
+        np.array([0, 0, G]),
+        np.full(4, 5.0),
+        np.full(4, 5.0),
+    )
 
 
 def test_delay_returns_the_record_from_n_frames_ago():
@@ -125,8 +136,15 @@ def test_push_validation_and_unknown_body(tiny_model):
 def test_closed_loop_delay_timing_and_log(tiny_model):
     data = mujoco.MjData(tiny_model)
     ctrl = Hold()
-    res = run_closed_loop(tiny_model, data, ctrl, config=LoopConfig(duration=0.5),
-                          sensor_model=SensorModel.ideal(delay_frames=3), seed=0, fall=TINY_FALL)
+    res = run_closed_loop(
+        tiny_model,
+        data,
+        ctrl,
+        config=LoopConfig(duration=0.5),
+        sensor_model=SensorModel.ideal(delay_frames=3),
+        seed=0,
+        fall=TINY_FALL,
+    )
     assert res.status == "ok" and len(res.columns["t"]) == 50
     t = res.columns["t"]
     assert np.allclose(np.diff(t), 0.01)
@@ -140,19 +158,32 @@ def test_closed_loop_is_deterministic(tiny_model):
     logs = []
     for _ in range(2):
         data = mujoco.MjData(tiny_model)
-        res = run_closed_loop(tiny_model, data, Hold(), config=LoopConfig(duration=0.3),
-                              sensor_model=SensorModel(), seed=3,
-                              pushes=(Push(force=20, direction=45, duration=0.05, t_start=0.1),), fall=TINY_FALL)
+        res = run_closed_loop(
+            tiny_model,
+            data,
+            Hold(),
+            config=LoopConfig(duration=0.3),
+            sensor_model=SensorModel(),
+            seed=3,
+            pushes=(Push(force=20, direction=45, duration=0.05, t_start=0.1),),
+            fall=TINY_FALL,
+        )
         logs.append(res.columns)
     assert all(np.array_equal(logs[0][k], logs[1][k], equal_nan=True) for k in logs[0])
 
 
 def test_fall_is_detected_and_named(tiny_model):
     data = mujoco.MjData(tiny_model)
-    res = run_closed_loop(tiny_model, data, Hold(), config=LoopConfig(duration=3.0),
-                          sensor_model=SensorModel.ideal(), seed=0,
-                          pushes=(Push(force=300, direction=0, duration=0.05, t_start=0.2, point=(0, 0, 0.1)),),
-                          fall=TINY_FALL)
+    res = run_closed_loop(
+        tiny_model,
+        data,
+        Hold(),
+        config=LoopConfig(duration=3.0),
+        sensor_model=SensorModel.ideal(),
+        seed=0,
+        pushes=(Push(force=300, direction=0, duration=0.05, t_start=0.2, point=(0, 0, 0.1)),),
+        fall=TINY_FALL,
+    )
     assert res.status == "fell", res.reason
     assert "torso_box" in res.reason or "tilt" in res.reason or "height" in res.reason
     assert res.t_end < 3.0
@@ -184,8 +215,15 @@ def test_nan_command_ends_the_run_as_diverged(tiny_model):
             cmd = super().step(record)
             return dataclasses.replace(cmd, q_target=np.array([np.nan, 0.0])) if record.t > 0.1 else cmd
 
-    res = run_closed_loop(tiny_model, mujoco.MjData(tiny_model), NaNController(), config=LoopConfig(duration=1.0),
-                          sensor_model=SensorModel.ideal(), seed=0, fall=TINY_FALL)
+    res = run_closed_loop(
+        tiny_model,
+        mujoco.MjData(tiny_model),
+        NaNController(),
+        config=LoopConfig(duration=1.0),
+        sensor_model=SensorModel.ideal(),
+        seed=0,
+        fall=TINY_FALL,
+    )
     assert res.status == "diverged" and "['LAnkleRoll']" in res.reason
 
 
@@ -215,8 +253,15 @@ def test_targets_are_ramped_over_the_control_period(tiny_model):
 
         PushInjector.apply = spy  # type: ignore[method-assign]
         try:
-            run_closed_loop(tiny_model, data, StepTarget(), config=LoopConfig(duration=0.1, interpolate_targets=interp),
-                            sensor_model=SensorModel.ideal(), seed=0, fall=TINY_FALL)
+            run_closed_loop(
+                tiny_model,
+                data,
+                StepTarget(),
+                config=LoopConfig(duration=0.1, interpolate_targets=interp),
+                sensor_model=SensorModel.ideal(),
+                seed=0,
+                fall=TINY_FALL,
+            )
         finally:
             PushInjector.apply = original  # type: ignore[method-assign]
         ctrl[interp] = np.array([c for c, _ in seen])
@@ -225,5 +270,5 @@ def test_targets_are_ramped_over_the_control_period(tiny_model):
     first = int(np.argmax(stepped > 0))  # the substep where the new target arrives
     assert stepped[first] == pytest.approx(0.2)
     # ramped: 0.2 / 5 more per 2 ms substep, reaching 0.2 at the end of the 10 ms period
-    assert ramped[first:first + 5] == pytest.approx([0.04, 0.08, 0.12, 0.16, 0.2])
+    assert ramped[first : first + 5] == pytest.approx([0.04, 0.08, 0.12, 0.16, 0.2])
     assert speed[True] < speed[False]

@@ -14,8 +14,9 @@ def test_video_recorder_writes_frames_at_its_rate(tmp_path):
 
     from walker.sim.video import VideoRecorder
 
-    model = mujoco.MjModel.from_xml_string(TINY_BIPED.replace("<worldbody>", "<visual><global offwidth='320' "
-                                                              "offheight='240'/></visual><worldbody>"))
+    model = mujoco.MjModel.from_xml_string(
+        TINY_BIPED.replace("<worldbody>", "<visual><global offwidth='320' offheight='240'/></visual><worldbody>")
+    )
     data = mujoco.MjData(model)
     rec = VideoRecorder(model, tmp_path / "run.mp4", fps=20, width=160, height=120)
     for _ in range(250):  # 0.5 s at 2 ms

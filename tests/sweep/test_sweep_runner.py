@@ -33,8 +33,9 @@ def test_expansion_is_deterministic_with_stable_ids():
     spec = _spec(random={"samples": 2, "seed": 4, "damping": {"uniform": [0.1, 0.3]}})
     runs = spec.runs()
     assert len(runs) == 3 * 2 * 2 * 2
-    assert [r.run_id for r in runs] == [r.run_id for r in _spec(
-        random={"samples": 2, "seed": 4, "damping": {"uniform": [0.1, 0.3]}}).runs()]
+    assert [r.run_id for r in runs] == [
+        r.run_id for r in _spec(random={"samples": 2, "seed": 4, "damping": {"uniform": [0.1, 0.3]}}).runs()
+    ]
     assert len({r.run_id for r in runs}) == len(runs)
     assert {r.params["work"] for r in runs} == {300}
 
@@ -83,7 +84,8 @@ def test_resume_refuses_a_different_spec(tmp_path):
 
 def test_sigkill_mid_sweep_then_resume_loses_and_duplicates_nothing(tmp_path):
     spec_path = tmp_path / "slow.toml"
-    spec_path.write_text(textwrap.dedent("""
+    spec_path.write_text(
+        textwrap.dedent("""
         [sweep]
         name = "slow"
         target = "synthetic"
@@ -94,12 +96,18 @@ def test_sigkill_mid_sweep_then_resume_loses_and_duplicates_nothing(tmp_path):
         sleep_s = 0.15
         [grid]
         impulse = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4]
-    """))
+    """)
+    )
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen([sys.executable, "-m", "walker", "sweep", str(spec_path), "--workers", "2",
-                             "--out", str(out), "--no-progress"], cwd=ROOT, env=env, start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "walker", "sweep", str(spec_path), "--workers", "2", "--out", str(out), "--no-progress"],
+        cwd=ROOT,
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     store = ResultStore(out)
     deadline = time.monotonic() + 60
     while len(store.finished_ids()) < 4 and time.monotonic() < deadline and proc.poll() is None:
@@ -109,9 +117,26 @@ def test_sigkill_mid_sweep_then_resume_loses_and_duplicates_nothing(tmp_path):
     proc.wait()
     before = {p.name: p.read_bytes() for p in store.runs_dir.glob("*.json")}
     assert 4 <= len(before) < 14, "the kill should land mid-sweep"
-    done = subprocess.run([sys.executable, "-m", "walker", "sweep", str(spec_path), "--workers", "2", "--out",
-                           str(out), "--resume", "--no-progress"], cwd=ROOT, env=env, capture_output=True,
-                          text=True, timeout=120)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "walker",
+            "sweep",
+            str(spec_path),
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--resume",
+            "--no-progress",
+        ],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0, done.stderr
     assert f"({len(before)} already done, {14 - len(before)} ran)" in done.stdout
     df = read_summary(out)
@@ -125,12 +150,12 @@ def test_dask_local_cluster_matches_the_local_pool(tmp_path):
 
     spec = _spec(grid={"impulse": [0.2, 1.2]})
     run_sweep(spec, tmp_path / "pool", workers=2, progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None,
-                      processes=True) as cluster:
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None, processes=True
+    ) as cluster:
         run_sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False)
         assert cluster.scheduler_address.startswith("tcp://127.0.0.1")
-    pd.testing.assert_frame_equal(read_summary(tmp_path / "pool"), read_summary(tmp_path / "dask"),
-                                  check_exact=True)
+    pd.testing.assert_frame_equal(read_summary(tmp_path / "pool"), read_summary(tmp_path / "dask"), check_exact=True)
 
 
 def test_load_spec_errors(tmp_path):
@@ -146,11 +171,13 @@ def test_report_maps_survival_and_finds_the_largest_survived_impulse(tmp_path):
     from walker.cli.main import main
     from walker.sweep.report import make_report
 
-    spec = spec_from_table({
-        "sweep": {"name": "r", "target": "synthetic", "scenario": "oscillator", "seeds": [0]},
-        "fixed": {"work": 400, "noise": 0.0},
-        "grid": {"impulse": [0.2, 0.4, 0.6, 0.8, 1.0], "direction": [0.0, 90.0], "limit": [0.05, 0.09]},
-    })
+    spec = spec_from_table(
+        {
+            "sweep": {"name": "r", "target": "synthetic", "scenario": "oscillator", "seeds": [0]},
+            "fixed": {"work": 400, "noise": 0.0},
+            "grid": {"impulse": [0.2, 0.4, 0.6, 0.8, 1.0], "direction": [0.0, 90.0], "limit": [0.05, 0.09]},
+        }
+    )
     run_sweep(spec, tmp_path / "s", workers=2, progress=False)
     files = make_report(tmp_path / "s", x="impulse", y="direction", facet="limit")
     table = files.table

@@ -63,8 +63,7 @@ class StepAdjuster(Protocol):
     def reset(self) -> None:
         """Forget any internal state (trigger engagement) before a new run."""
 
-    def adjust(self, est: LipmEstimate, plan: FootstepPlan,
-               nominal: FootstepPlan) -> StepAdjustment | None:
+    def adjust(self, est: LipmEstimate, plan: FootstepPlan, nominal: FootstepPlan) -> StepAdjustment | None:
         """An adjustment of ``plan`` (the current, possibly adjusted plan) or None.
 
         ``nominal`` is the unadjusted plan from the gait planner; per-step limits are cumulative w.r.t.
@@ -110,8 +109,7 @@ class NoAdjustment:
     def reset(self) -> None:
         pass
 
-    def adjust(self, est: LipmEstimate, plan: FootstepPlan,
-               nominal: FootstepPlan) -> StepAdjustment | None:
+    def adjust(self, est: LipmEstimate, plan: FootstepPlan, nominal: FootstepPlan) -> StepAdjustment | None:
         return None
 
 

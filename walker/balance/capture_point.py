@@ -66,8 +66,7 @@ class CapturePointParams:
     def __post_init__(self) -> None:
         check_range("CapturePointParams.com_height", self.com_height, lo=0.0, lo_open=True, unit="m")
         check_range("CapturePointParams.gravity", self.gravity, lo=0.0, lo_open=True, unit="m/s^2")
-        check_range("CapturePointParams.freeze_before_touchdown", self.freeze_before_touchdown, lo=0.0,
-                    unit="s")
+        check_range("CapturePointParams.freeze_before_touchdown", self.freeze_before_touchdown, lo=0.0, unit="s")
 
     @property
     def omega(self) -> float:
@@ -83,12 +82,10 @@ def ramp_gain(omega: float, double_support: float) -> float:
     return -math.expm1(-x) / x
 
 
-def step_offset(dcm_error: np.ndarray, time_remaining: float, double_support: float,
-                omega: float) -> np.ndarray:
+def step_offset(dcm_error: np.ndarray, time_remaining: float, double_support: float, omega: float) -> np.ndarray:
     """[m] footstep offset (CP-1) that cancels ``dcm_error`` [m] when footstep support starts in ``T``."""
     check_range("step_offset.time_remaining", time_remaining, lo=0.0, unit="s")
-    return np.asarray(dcm_error, dtype=float) * math.exp(omega * time_remaining) / ramp_gain(omega,
-                                                                                             double_support)
+    return np.asarray(dcm_error, dtype=float) * math.exp(omega * time_remaining) / ramp_gain(omega, double_support)
 
 
 class CapturePointAdjuster:
@@ -115,8 +112,7 @@ class CapturePointAdjuster:
         """[m] measured minus reference DCM at ``est.t``."""
         return est.dcm(self.params.omega) - self.reference(plan).dcm(est.t)
 
-    def adjust(self, est: LipmEstimate, plan: FootstepPlan,
-               nominal: FootstepPlan) -> StepAdjustment | None:
+    def adjust(self, est: LipmEstimate, plan: FootstepPlan, nominal: FootstepPlan) -> StepAdjustment | None:
         p = self.params
         err = self.dcm_error(est, plan)
         self._engaged = p.trigger.engaged(float(np.hypot(*err)), self._engaged)
@@ -128,5 +124,4 @@ class CapturePointAdjuster:
             return None
         ds = plan[nxt].double_support if p.double_support_correction else 0.0
         request = step_offset(err, t_remaining, ds, p.omega)
-        return distribute(plan, nxt, (float(request[0]), float(request[1])), p.limits, horizon=1,
-                          nominal=nominal)
+        return distribute(plan, nxt, (float(request[0]), float(request[1])), p.limits, horizon=1, nominal=nominal)

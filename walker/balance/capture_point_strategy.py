@@ -57,8 +57,14 @@ class CapturePointStrategy:
 
     name = "capture_point"
 
-    def __init__(self, limits: StepLimits, trigger: TriggerThreshold, freeze_before_touchdown: float = 0.05,
-                 signal: str = "measured", gain: float = 1.0) -> None:
+    def __init__(
+        self,
+        limits: StepLimits,
+        trigger: TriggerThreshold,
+        freeze_before_touchdown: float = 0.05,
+        signal: str = "measured",
+        gain: float = 1.0,
+    ) -> None:
         check_choice("capture_point signal", signal, SIGNALS)
         self.gain = float(check_range("capture_point gain", gain, 0.0, 2.0))
         self.limits, self.trigger, self.freeze, self.signal = limits, trigger, float(freeze_before_touchdown), signal
@@ -71,8 +77,10 @@ class CapturePointStrategy:
 
     @property
     def events(self) -> list[dict[str, Any]]:
-        return [{"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
-                for i, s in sorted(self.steps.items())]
+        return [
+            {"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
+            for i, s in sorted(self.steps.items())
+        ]
 
     def dcm_error(self, controller: Any) -> np.ndarray:
         omega = controller.lipm.omega
@@ -127,15 +135,17 @@ class CapturePointStrategy:
         band = self.trigger.release
         err = np.sign(err) * np.maximum(np.abs(err) - band, 0.0)
         request = self.gain * step_offset(err, t_remaining, plan[nxt].double_support, controller.lipm.omega)
-        adj = distribute(plan, nxt, (float(request[0]), float(request[1])), self.limits, horizon=1,
-                         nominal=self._nominal)
+        adj = distribute(
+            plan, nxt, (float(request[0]), float(request[1])), self.limits, horizon=1, nominal=self._nominal
+        )
         if adj.applied_total == (0.0, 0.0):
             return None
         new_plan = adj.apply(plan)
         k = controller.k
         new_ref = controller._reference(new_plan)
-        controller.apply(Modification(frame=k, shift=new_ref[k:] - controller.ref[k:], plan=new_plan,
-                                      requested=np.asarray(request)))
+        controller.apply(
+            Modification(frame=k, shift=new_ref[k:] - controller.ref[k:], plan=new_plan, requested=np.asarray(request))
+        )
         self._dcm = None
         rec = self.steps.setdefault(nxt, {"requested": np.zeros(2), "applied": np.zeros(2), "ticks": 0})
         rec["requested"] = rec["requested"] + np.asarray(request)

@@ -108,8 +108,9 @@ class DcmReference:
         return self._backward(self.segments[k], self._xi_end[k], t)
 
 
-def propagate(c: np.ndarray, v: np.ndarray, p: np.ndarray, p_rate: np.ndarray, dt: float,
-              omega: float) -> tuple[np.ndarray, np.ndarray]:
+def propagate(
+    c: np.ndarray, v: np.ndarray, p: np.ndarray, p_rate: np.ndarray, dt: float, omega: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Exact LIPM step: CoM position and velocity after ``dt`` with ZMP ``p + p_rate * tau``.
 
     A linear ZMP is a particular solution (``p'' = 0``), so ``e = c - p(tau)`` obeys ``e'' = omega^2 e``:

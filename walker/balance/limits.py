@@ -131,8 +131,9 @@ def _clip(v: float, lo: float, hi: float) -> float:
     return min(max(v, lo), hi)
 
 
-def clip_step(plan: FootstepPlan, index: int, request: Vec2, limits: StepLimits,
-              nominal: FootstepPlan | None = None) -> Vec2:
+def clip_step(
+    plan: FootstepPlan, index: int, request: Vec2, limits: StepLimits, nominal: FootstepPlan | None = None
+) -> Vec2:
     """The part of ``request`` (world, [m]) that footstep ``index`` can take as an increment.
 
     The increment ``a`` is clipped per axis in the frame of the stance foot ``index - 1`` so that the new step
@@ -140,8 +141,10 @@ def clip_step(plan: FootstepPlan, index: int, request: Vec2, limits: StepLimits,
     vector stays within ``max_dx`` / ``max_dy``. The reach limits take precedence: they are applied last.
     """
     if not 1 <= index < len(plan):
-        raise ConfigError(f"clip_step: index = {index}; valid range is [1, {len(plan) - 1}] "
-                          "(footstep 0 has no stance foot in the plan)")
+        raise ConfigError(
+            f"clip_step: index = {index}; valid range is [1, {len(plan) - 1}] "
+            "(footstep 0 has no stance foot in the plan)"
+        )
     stance, swing = plan[index - 1], plan[index]
     yaw = stance.yaw
     r = _rot(-yaw, (swing.x - stance.x, swing.y - stance.y))
@@ -155,7 +158,8 @@ def clip_step(plan: FootstepPlan, index: int, request: Vec2, limits: StepLimits,
     lat_lo, lat_hi = limits.lateral_bounds(swing.side)
     out = []
     for axis, (max_mod, reach_lo, reach_hi) in enumerate(
-            ((limits.max_dx, -limits.max_length, limits.max_length), (limits.max_dy, lat_lo, lat_hi))):
+        ((limits.max_dx, -limits.max_length, limits.max_length), (limits.max_dy, lat_lo, lat_hi))
+    ):
         a = _clip(q[axis], *_interval_with_zero(-max_mod - prior[axis], max_mod - prior[axis]))
         a = _clip(a, *_interval_with_zero(reach_lo - r[axis], reach_hi - r[axis]))
         out.append(a)
@@ -164,9 +168,16 @@ def clip_step(plan: FootstepPlan, index: int, request: Vec2, limits: StepLimits,
     return _rot(yaw, (out[0], out[1]))
 
 
-def distribute(plan: FootstepPlan, first_index: int, request: Vec2, limits: StepLimits, *,
-               ratios: Sequence[float] = (1.0,), horizon: int | None = None,
-               nominal: FootstepPlan | None = None) -> StepAdjustment:
+def distribute(
+    plan: FootstepPlan,
+    first_index: int,
+    request: Vec2,
+    limits: StepLimits,
+    *,
+    ratios: Sequence[float] = (1.0,),
+    horizon: int | None = None,
+    nominal: FootstepPlan | None = None,
+) -> StepAdjustment:
     """Spread a requested displacement over footsteps ``first_index, first_index + 1, ...`` within the limits.
 
     Footstep ``first_index + j`` is asked for ``ratios[j] * request`` plus what the previous footstep

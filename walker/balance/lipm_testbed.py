@@ -32,9 +32,17 @@ from walker.balance.mpc_qp import SoleRectangle
 from walker.gait.footsteps import Footstep, FootstepPlan, Side, other_side
 
 
-def straight_plan(n_steps: int, *, step_length: float = 0.04, width: float = 0.10, step_time: float = 0.5,
-                  double_support: float = 0.1, first_side: Side = "right", yaw: float = 0.0,
-                  t0: float = 0.0) -> FootstepPlan:
+def straight_plan(
+    n_steps: int,
+    *,
+    step_length: float = 0.04,
+    width: float = 0.10,
+    step_time: float = 0.5,
+    double_support: float = 0.1,
+    first_side: Side = "right",
+    yaw: float = 0.0,
+    t0: float = 0.0,
+) -> FootstepPlan:
     """Two standing feet, then ``n_steps`` alternating steps of ``step_length`` along heading ``yaw``.
 
     Footstep 0 (side ``first_side``) is the first support, footstep 1 the other standing foot; each later
@@ -86,11 +94,19 @@ class AdjusterRun:
         return float(np.max(np.hypot(self.dcm_error[:, 0], self.dcm_error[:, 1])))
 
 
-def walk_with_adjuster(plan: FootstepPlan, *, omega: float, t_end: float, push_time: float | None = None,
-                       push_dv: Sequence[float] | np.ndarray = (0.0, 0.0),
-                       adjuster: StepAdjuster | None = None, k_dcm: float = 2.0, saturate: bool = True,
-                       dt: float = 0.01,
-                       sole: SoleRectangle | None = None) -> AdjusterRun:
+def walk_with_adjuster(
+    plan: FootstepPlan,
+    *,
+    omega: float,
+    t_end: float,
+    push_time: float | None = None,
+    push_dv: Sequence[float] | np.ndarray = (0.0, 0.0),
+    adjuster: StepAdjuster | None = None,
+    k_dcm: float = 2.0,
+    saturate: bool = True,
+    dt: float = 0.01,
+    sole: SoleRectangle | None = None,
+) -> AdjusterRun:
     """Walk ``plan`` from its reference DCM; ``push_dv`` [m/s] is added to the CoM velocity at ``push_time``.
 
     With ``k_dcm = 0`` and ``saturate = False`` the ZMP follows the (piecewise-linear) reference exactly,
@@ -137,9 +153,16 @@ class MpcRun:
     error: Exception | None = None  # what stopped the run (MpcInfeasible), if anything
 
 
-def walk_with_mpc(mpc: HerdtMpc, plan: FootstepPlan, *, t_end: float, v_cmd: Sequence[float] = (0.1, 0.0),
-                  push_time: float | None = None, push_dv: Sequence[float] | np.ndarray = (0.0, 0.0),
-                  keep: bool = False) -> MpcRun:
+def walk_with_mpc(
+    mpc: HerdtMpc,
+    plan: FootstepPlan,
+    *,
+    t_end: float,
+    v_cmd: Sequence[float] = (0.1, 0.0),
+    push_time: float | None = None,
+    push_dv: Sequence[float] | np.ndarray = (0.0, 0.0),
+    keep: bool = False,
+) -> MpcRun:
     """Closed loop on the MPC's jerk-driven LIPM, starting at rest between the standing feet."""
     from walker.errors import WalkerError
 
@@ -198,30 +221,44 @@ def survival_table(mass: float = 5.3, iterations: int = 12) -> list[str]:
     plan = straight_plan(12)
 
     def adj_ok(direction: np.ndarray, make: Callable[[], StepAdjuster]) -> Callable[[float], bool]:
-        return lambda dv: walk_with_adjuster(plan, omega=omega, t_end=4.8, push_time=1.8,
-                                             push_dv=dv * direction, adjuster=make()).max_error < 0.5
+        return lambda dv: (
+            walk_with_adjuster(
+                plan, omega=omega, t_end=4.8, push_time=1.8, push_dv=dv * direction, adjuster=make()
+            ).max_error
+            < 0.5
+        )
 
     mplan = straight_plan(40, step_length=0.0)
     nominal = walk_with_mpc(HerdtMpc(), mplan, t_end=7.3).plan
 
     def mpc_ok(direction: np.ndarray, optimize: bool) -> Callable[[float], bool]:
         def ok(dv: float) -> bool:
-            run = walk_with_mpc(HerdtMpc(MpcParams(optimize_footsteps=optimize)),
-                                mplan if optimize else nominal, t_end=7.3, push_time=4.3,
-                                push_dv=dv * direction)
+            run = walk_with_mpc(
+                HerdtMpc(MpcParams(optimize_footsteps=optimize)),
+                mplan if optimize else nominal,
+                t_end=7.3,
+                push_time=4.3,
+                push_dv=dv * direction,
+            )
             return run.error is None and float(np.abs(run.state[-1, 1]).max()) < 1.0
+
         return ok
 
     rows = ["| push | none | capture_point | mpc, footsteps fixed | mpc |", "|---|---|---|---|---|"]
-    cases = (("lateral, toward the swing side", (0, -1), (0, 1)),
-             ("lateral, toward the stance side", (0, 1), (0, -1)),
-             ("forward", (1, 0), (1, 0)), ("backward", (-1, 0), (-1, 0)))
+    cases = (
+        ("lateral, toward the swing side", (0, -1), (0, 1)),
+        ("lateral, toward the stance side", (0, 1), (0, -1)),
+        ("forward", (1, 0), (1, 0)),
+        ("backward", (-1, 0), (-1, 0)),
+    )
     for name, d_adj, d_mpc in cases:
         da, dm = np.array(d_adj, dtype=float), np.array(d_mpc, dtype=float)
-        vals = [largest_survived(adj_ok(da, NoAdjustment), iterations=iterations),
-                largest_survived(adj_ok(da, lambda: CapturePointAdjuster(cp_prm)), iterations=iterations),
-                largest_survived(mpc_ok(dm, False), iterations=iterations),
-                largest_survived(mpc_ok(dm, True), iterations=iterations)]
+        vals = [
+            largest_survived(adj_ok(da, NoAdjustment), iterations=iterations),
+            largest_survived(adj_ok(da, lambda: CapturePointAdjuster(cp_prm)), iterations=iterations),
+            largest_survived(mpc_ok(dm, False), iterations=iterations),
+            largest_survived(mpc_ok(dm, True), iterations=iterations),
+        ]
         rows.append(f"| {name} | " + " | ".join(f"{v:.3f} m/s = {v * mass:.2f} N s" for v in vals) + " |")
     return rows
 

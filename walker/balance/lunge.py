@@ -80,8 +80,10 @@ class LungeStrategy:
     @property
     def events(self) -> list[dict[str, Any]]:
         """What the lunge did, one entry per modified footstep (for summaries and logs)."""
-        return [{"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
-                for i, s in sorted(self.steps.items())]
+        return [
+            {"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
+            for i, s in sorted(self.steps.items())
+        ]
 
     def _lunge_footsteps(self, controller: Any, T: int) -> list[int]:
         plan, dt, t0 = controller.plan, controller.dt, controller.t0
@@ -113,8 +115,10 @@ class LungeStrategy:
         return planner
 
     def _record(self, index: int) -> dict[str, Any]:
-        return self.steps.setdefault(index, {"requested": np.zeros(2), "applied": np.zeros(2),
-                                             "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0})
+        return self.steps.setdefault(
+            index,
+            {"requested": np.zeros(2), "applied": np.zeros(2), "clipped": np.zeros(2), "ticks": 0, "fallbacks": 0},
+        )
 
     def _ds_frames(self, controller: Any, index: int) -> tuple[int, int]:
         step, dt, t0 = controller.plan[index], controller.dt, controller.t0
@@ -128,8 +132,9 @@ class LungeStrategy:
         ramp = (np.arange(f1 - f0 + 1) / (f1 - f0))[:, None] * applied[None, :]
         return f0, ramp
 
-    def _ramp_requests(self, controller: Any, T: int, e: np.ndarray,
-                       indices: list[int]) -> list[tuple[int, tuple[float, float], str]]:
+    def _ramp_requests(
+        self, controller: Any, T: int, e: np.ndarray, indices: list[int]
+    ) -> list[tuple[int, tuple[float, float], str]]:
         """Each footstep's share alpha_i of e as a ramp over its double support (lunge_gain_profile)."""
         ratios = self.params.ratios[: len(indices)]
         remaining, out = 1.0, []
@@ -147,13 +152,20 @@ class LungeStrategy:
             out.append((index, (float(m[0]), float(m[1])), ""))
         return out
 
-    def _step_requests(self, controller: Any, T: int, e: np.ndarray,
-                       indices: list[int]) -> list[tuple[int, tuple[float, float], str]]:
+    def _step_requests(
+        self, controller: Any, T: int, e: np.ndarray, indices: list[int]
+    ) -> list[tuple[int, tuple[float, float], str]]:
         """The paper's steps at the landing frames, split by :class:`walker.lipm.LungePlanner`."""
         frames = tuple(self._ds_frames(controller, i)[0] for i in indices)
         frame_to_index = dict(zip(frames, indices, strict=True))
-        return [(frame_to_index.get(share.requested_frame, indices[0]), (float(share.m[0]), float(share.m[1])),
-                 share.fallback) for share in self._planner(controller, frames).plan(T, e)]
+        return [
+            (
+                frame_to_index.get(share.requested_frame, indices[0]),
+                (float(share.m[0]), float(share.m[1])),
+                share.fallback,
+            )
+            for share in self._planner(controller, frames).plan(T, e)
+        ]
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
         from walker.control.walking_controller import Modification
@@ -174,7 +186,8 @@ class LungeStrategy:
                 return None
             self._engaged, self._armed, self._window_end = True, False, None
         elif not p.trigger.engaged(magnitude, True) or (
-                p.end_at_landing and self._window_end is not None and t_now >= self._window_end):
+            p.end_at_landing and self._window_end is not None and t_now >= self._window_end
+        ):
             self._engaged = False
             return None
         e_now = p.fraction * (e_now - self._bias)
@@ -188,16 +201,18 @@ class LungeStrategy:
         else:
             requests = self._step_requests(controller, T, e_now, indices)
         for index, request, note in requests:
-            adj = distribute(controller.plan, index, request, p.limits, nominal=self._nominal,
-                             horizon=1 + p.carry_steps)
+            adj = distribute(
+                controller.plan, index, request, p.limits, nominal=self._nominal, horizon=1 + p.carry_steps
+            )
             plan = controller.plan
             for s in adj.steps:
                 if s.applied == (0.0, 0.0):
                     continue
                 plan = plan.shifted(s.index, *s.applied)
                 frame, shift = self._reference_change(controller, plan, s.index, np.array(s.applied))
-                controller.apply(Modification(frame=frame, shift=shift, plan=plan, requested=np.array(request),
-                                              note=note))
+                controller.apply(
+                    Modification(frame=frame, shift=shift, plan=plan, requested=np.array(request), note=note)
+                )
                 rec = self._record(s.index)
                 rec["applied"] = rec["applied"] + np.array(s.applied)
                 rec["ticks"] += 1

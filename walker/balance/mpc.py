@@ -109,13 +109,13 @@ class HerdtMpc:
         T, n = self.params.sample_time, int(self.params.horizon)
         pattern = tuple(min(bisect.bisect_right(ends, t + (j + 1) * T), last) - cur for j in range(n))
         first_free = max(1, 2 - cur)
-        if (first_free == 1 and cur + 1 < len(plan)
-                and plan[cur + 1].t_begin - t < self.params.freeze_before_touchdown):
+        if first_free == 1 and cur + 1 < len(plan) and plan[cur + 1].t_begin - t < self.params.freeze_before_touchdown:
             first_free = 2
         return cur, pattern, first_free
 
-    def _sample_bounds(self, qp: PatternQp, axis: int, cur: int,
-                       plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _sample_bounds(
+        self, qp: PatternQp, axis: int, cur: int, plan: FootstepPlan
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per sample: ZMP bounds and centring target, relative to a free footstep or absolute."""
         sole = self.params.sole
         k = len(qp.supports)
@@ -135,8 +135,9 @@ class HerdtMpc:
                 ref[i] = (ref[i] + g_pos + sole.centre(g.side)[axis]) / 2
         return lo[qp.support_of_sample], hi[qp.support_of_sample], ref[qp.support_of_sample]
 
-    def qp_vectors(self, qp: PatternQp, axis: int, x: np.ndarray, cur: int,
-                   plan: FootstepPlan) -> tuple[np.ndarray, np.ndarray]:
+    def qp_vectors(
+        self, qp: PatternQp, axis: int, x: np.ndarray, cur: int, plan: FootstepPlan
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Gradient and constraint upper bounds for plane ``axis`` from the CoM state ``x`` = (c, c', c'')."""
         lim = self.params.limits
         m = qp.n_steps
@@ -167,8 +168,10 @@ class HerdtMpc:
             raise ConfigError("HerdtMpc supports straight walks only: every footstep yaw must be 0")
         cur, pattern, first_free = self.support_pattern(t, plan)
         if cur + max(pattern) >= len(plan) - 1:
-            raise ConfigError(f"HerdtMpc: the plan ends before the horizon (t = {t:g} s, "
-                              f"horizon {p.horizon * p.sample_time:g} s, plan end {plan.t_final:g} s)")
+            raise ConfigError(
+                f"HerdtMpc: the plan ends before the horizon (t = {t:g} s, "
+                f"horizon {p.horizon * p.sample_time:g} s, plan end {plan.t_final:g} s)"
+            )
         qp = self.pattern_qp(pattern, first_free)
         n, m = len(pattern), qp.n_steps
         out: dict[str, np.ndarray] = {"cur": np.array(cur), "first_free": np.array(first_free)}
@@ -176,8 +179,7 @@ class HerdtMpc:
         for axis, key in enumerate("xy"):
             grad, h = self.qp_vectors(qp, axis, state[:, axis], cur, plan)
             hess, gmat = qp.hess, qp.g_matrix
-            f_plan = np.array([(plan[cur + first_free + k].x, plan[cur + first_free + k].y)[axis]
-                               for k in range(m)])
+            f_plan = np.array([(plan[cur + first_free + k].x, plan[cur + first_free + k].y)[axis] for k in range(m)])
             if not p.optimize_footsteps:  # substitute F = plan positions; drop the footstep rows
                 grad = grad[:n] + hess[:n, n:] @ f_plan
                 h = h[: 2 * n] - gmat[: 2 * n, n:] @ f_plan
@@ -186,8 +188,10 @@ class HerdtMpc:
             init = self._warm.get(wkey) if p.warm_start else None
             sol = solve_problem(Problem(hess, grad, gmat, h), solver=p.solver, initvals=init)
             if not sol.found or sol.x is None:
-                raise MpcInfeasible(f"MPC QP ({key}) infeasible at t = {t:.3f} s: the ZMP cannot stay in "
-                                    "the support polygon within the step limits")
+                raise MpcInfeasible(
+                    f"MPC QP ({key}) infeasible at t = {t:.3f} s: the ZMP cannot stay in "
+                    "the support polygon within the step limits"
+                )
             w = np.asarray(sol.x)
             solver_time += float(sol.solve_time or 0.0)
             self._warm[wkey] = w
@@ -214,8 +218,7 @@ class HerdtMpc:
         return PatternOutput(nxt[0], nxt[1], nxt[2], zmp, new_plan, elapsed)
 
     @staticmethod
-    def plan_with_footsteps(plan: FootstepPlan, first: int, fx: np.ndarray,
-                            fy: np.ndarray) -> FootstepPlan:
+    def plan_with_footsteps(plan: FootstepPlan, first: int, fx: np.ndarray, fy: np.ndarray) -> FootstepPlan:
         """``plan`` with footsteps ``first, first+1, ...`` moved to ``(fx, fy)``.
 
         Footsteps beyond the horizon keep their positions: only their side and timing matter to the MPC,

@@ -77,8 +77,7 @@ class MpcParams:
         check_range("MpcParams.gravity", self.gravity, lo=0.0, lo_open=True, unit="m/s^2")
         check_range("MpcParams.sample_time", self.sample_time, lo=0.0, lo_open=True, unit="s")
         check_range("MpcParams.horizon", self.horizon, lo=1)
-        check_range("MpcParams.control_dt", self.control_dt, lo=0.0, hi=self.sample_time, lo_open=True,
-                    unit="s")
+        check_range("MpcParams.control_dt", self.control_dt, lo=0.0, hi=self.sample_time, lo_open=True, unit="s")
         for name in ("w_velocity", "w_zmp"):
             check_range(f"MpcParams.{name}", getattr(self, name), lo=0.0)
         check_range("MpcParams.w_jerk", self.w_jerk, lo=0.0, lo_open=True)
@@ -170,8 +169,7 @@ class PatternQp:
         return (np.ascontiguousarray(self.hess[:n, :n]), np.ascontiguousarray(self.g_matrix[: 2 * n, :n]))
 
 
-def build_pattern_qp(pattern: tuple[int, ...], first_free: int, pred: Prediction,
-                     p: MpcParams) -> PatternQp:
+def build_pattern_qp(pattern: tuple[int, ...], first_free: int, pred: Prediction, p: MpcParams) -> PatternQp:
     """Hessian, gradient maps and constraint matrix for one support pattern."""
     n = len(pattern)
     m = max(0, max(pattern) - first_free + 1)

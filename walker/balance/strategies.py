@@ -10,8 +10,13 @@ from walker.errors import check_choice
 
 
 def step_limits(balance: Any) -> StepLimits:
-    return StepLimits(max_dx=balance.max_dx, max_dy=balance.max_dy, min_width=balance.min_width,
-                      max_width=balance.max_width, max_length=balance.max_length)
+    return StepLimits(
+        max_dx=balance.max_dx,
+        max_dy=balance.max_dy,
+        min_width=balance.min_width,
+        max_width=balance.max_width,
+        max_length=balance.max_length,
+    )
 
 
 def make_mpc(scenario: Any) -> Any:
@@ -21,10 +26,19 @@ def make_mpc(scenario: Any) -> Any:
     from walker.balance.mpc_walker import MpcWalkerPattern
 
     b, w = scenario.balance, scenario.walker
-    params = MpcParams(com_height=w.com_height, gravity=w.gravity, sample_time=b.mpc_sample_time,
-                       horizon=b.mpc_horizon, control_dt=w.control_dt, w_zmp=b.mpc_w_zmp, w_jerk=b.mpc_w_jerk,
-                       sole=SoleRectangle(margin=b.mpc_sole_margin), limits=step_limits(b),
-                       freeze_before_touchdown=b.freeze_before_touchdown, solver=b.mpc_solver)
+    params = MpcParams(
+        com_height=w.com_height,
+        gravity=w.gravity,
+        sample_time=b.mpc_sample_time,
+        horizon=b.mpc_horizon,
+        control_dt=w.control_dt,
+        w_zmp=b.mpc_w_zmp,
+        w_jerk=b.mpc_w_jerk,
+        sole=SoleRectangle(margin=b.mpc_sole_margin),
+        limits=step_limits(b),
+        freeze_before_touchdown=b.freeze_before_touchdown,
+        solver=b.mpc_solver,
+    )
     return MpcWalkerPattern(HerdtMpc(params), (scenario.gait.speed_x, scenario.gait.speed_y))
 
 
@@ -45,15 +59,29 @@ def make_strategy(scenario: Any) -> Any:
     if b.strategy == "capture_point":
         from walker.balance.capture_point_strategy import CapturePointStrategy
 
-        return CapturePointStrategy(step_limits(b), TriggerThreshold(on=b.dcm_threshold, off=b.dcm_release),
-                                    b.freeze_before_touchdown, b.dcm_signal,
-                                    b.dcm_gain)
+        return CapturePointStrategy(
+            step_limits(b),
+            TriggerThreshold(on=b.dcm_threshold, off=b.dcm_release),
+            b.freeze_before_touchdown,
+            b.dcm_signal,
+            b.dcm_gain,
+        )
     trigger = TriggerThreshold(on=b.threshold, off=b.release)
-    return LungeStrategy(LungeParams(ratios=tuple(b.ratios), trigger=trigger, limits=step_limits(b),
-                                     variant=b.variant, freeze_before_touchdown=b.freeze_before_touchdown,
-                                     max_lookahead=int(b.lookahead), carry_steps=int(b.carry_steps),
-                                     bias_time_constant=b.bias_time_constant, end_at_landing=b.end_at_landing,
-                                     shape=b.shape, fraction=b.fraction))
+    return LungeStrategy(
+        LungeParams(
+            ratios=tuple(b.ratios),
+            trigger=trigger,
+            limits=step_limits(b),
+            variant=b.variant,
+            freeze_before_touchdown=b.freeze_before_touchdown,
+            max_lookahead=int(b.lookahead),
+            carry_steps=int(b.carry_steps),
+            bias_time_constant=b.bias_time_constant,
+            end_at_landing=b.end_at_landing,
+            shape=b.shape,
+            fraction=b.fraction,
+        )
+    )
 
 
 def is_pattern(strategy: Any) -> bool:

@@ -54,8 +54,7 @@ def _fast(with_error: bool, n: int) -> np.ndarray:
 
     def tick(i: int) -> None:
         k = i % nf
-        _, state["x"], state["i"], _, shares = ctrl.step(state["x"], state["i"], buf[k:k + N2],
-                                                         deltas[i % 64], 9_900)
+        _, state["x"], state["i"], _, shares = ctrl.step(state["x"], state["i"], buf[k : k + N2], deltas[i % 64], 9_900)
         if shares:
             apply_shares(far, shares)
 
@@ -75,8 +74,9 @@ def _plain(with_error: bool, n: int) -> np.ndarray:
 
     def tick(i: int) -> None:
         k = i % nf
-        _, state["x"], state["i"], _, shares = slow.step(state["x"], state["i"], buf_l[k:k + N2],
-                                                         deltas_l[i % 64], 9_900)
+        _, state["x"], state["i"], _, shares = slow.step(
+            state["x"], state["i"], buf_l[k : k + N2], deltas_l[i % 64], 9_900
+        )
         for frame, m in shares:
             for row in far[frame:]:
                 row[0] += m[0]
@@ -91,16 +91,20 @@ def run() -> str:
     for label, with_error in (("no error", False), ("with error + 2 lunges", True)):
         fast = stats(_fast(with_error, 20_000))
         plain = stats(_plain(with_error, 4_000))
-        rows.append(f"| {label} | {fast[0]:.1f} | {fast[1]:.1f} | {plain[0]:.1f} | {plain[1]:.1f} | "
-                    f"{plain[0] / fast[0]:.1f}x |")
+        rows.append(
+            f"| {label} | {fast[0]:.1f} | {fast[1]:.1f} | {plain[0]:.1f} | {plain[1]:.1f} | {plain[0] / fast[0]:.1f}x |"
+        )
         verdicts.append(fast[0] <= GOAL_US)
     goal = "met" if all(verdicts) else "NOT met"
-    return "\n".join([
-        DESCRIPTION, "",
-        "| tick | fast median [us] | fast p99 [us] | plain-Python median [us] | plain-Python p99 [us] "
-        "| speed-up |",
-        "|---|---|---|---|---|---|",
-        *rows, "",
-        f"Goal: fast median <= {GOAL_US:g} us per tick for both planes: **{goal}**. 20 000 fast and 4 000 "
-        "plain ticks per row, each timed on its own with the garbage collector off.",
-    ])
+    return "\n".join(
+        [
+            DESCRIPTION,
+            "",
+            "| tick | fast median [us] | fast p99 [us] | plain-Python median [us] | plain-Python p99 [us] | speed-up |",
+            "|---|---|---|---|---|---|",
+            *rows,
+            "",
+            f"Goal: fast median <= {GOAL_US:g} us per tick for both planes: **{goal}**. 20 000 fast and 4 000 "
+            "plain ticks per row, each timed on its own with the garbage collector off.",
+        ]
+    )

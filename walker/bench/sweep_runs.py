@@ -17,11 +17,13 @@ def _push_spec(name: str) -> object:
     from walker.sweep import spec_from_table
 
     forces = [20.0 + 5.0 * i for i in range(N_PUSH // 2)]
-    return spec_from_table({
-        "sweep": {"name": name, "target": "push", "scenario": "paper-push", "seeds": [0]},
-        "fixed": {"duration": 5.0, "push.duration": 0.05, "push.at": 2.0},
-        "grid": {"push.force": forces, "balance.strategy": ["none", "lunge"]},
-    })
+    return spec_from_table(
+        {
+            "sweep": {"name": name, "target": "push", "scenario": "paper-push", "seeds": [0]},
+            "fixed": {"duration": 5.0, "push.duration": 0.05, "push.at": 2.0},
+            "grid": {"push.force": forces, "balance.strategy": ["none", "lunge"]},
+        }
+    )
 
 
 def _timed(spec: object, workers: int, root: Path) -> float:
@@ -40,17 +42,21 @@ def run() -> str:
         spec = _push_spec("bench")
         _timed(_push_spec("warm-up"), 2, root)  # disk caches and first imports out of the measurement
         walls = {w: _timed(spec, w, root) for w in (1, 2)}
-        cpu = spec_from_table({
-            "sweep": {"name": "cpu", "target": "synthetic", "scenario": "x", "seeds": [0]},
-            "fixed": {"work": 60000},
-            "grid": {"impulse": [0.01 * (i + 1) for i in range(N_PUSH // 2)]},
-        })
+        cpu = spec_from_table(
+            {
+                "sweep": {"name": "cpu", "target": "synthetic", "scenario": "x", "seeds": [0]},
+                "fixed": {"work": 60000},
+                "grid": {"impulse": [0.01 * (i + 1) for i in range(N_PUSH // 2)]},
+            }
+        )
         cpu_walls = {w: _timed(cpu, w, root) for w in (1, 2)}
-        sleepy = spec_from_table({
-            "sweep": {"name": "overhead", "target": "synthetic", "scenario": "x", "seeds": [0]},
-            "fixed": {"sleep_s": SLEEP_S, "work": 1},
-            "grid": {"impulse": [0.01 * (i + 1) for i in range(N_SLEEP)]},
-        })
+        sleepy = spec_from_table(
+            {
+                "sweep": {"name": "overhead", "target": "synthetic", "scenario": "x", "seeds": [0]},
+                "fixed": {"sleep_s": SLEEP_S, "work": 1},
+                "grid": {"impulse": [0.01 * (i + 1) for i in range(N_SLEEP)]},
+            }
+        )
         t_sleep = _timed(sleepy, 1, root)
     overhead = (t_sleep - N_SLEEP * SLEEP_S) / N_SLEEP
     rpm = {w: 60.0 * N_PUSH / t for w, t in walls.items()}

@@ -31,8 +31,11 @@ def gaits(duration: float = DURATION) -> dict[str, object]:
         "sideways 3 cm/s, 0.5 s steps": WalkCommand(speed_y=0.03, step_duration=0.5),
         "sideways 3 cm/s, 1 s steps": WalkCommand(speed_y=0.03, step_duration=1.0),
         "turning 0.2 rad/s, 1 s steps": WalkCommand(turn_rate=0.2, step_duration=1.0),
-        "stand -> 5 cm/s -> stand": [(0.0, stand), (5.0, WalkCommand(speed_x=0.05, step_duration=1.0)),
-                                     (duration - 10.0, stand)],
+        "stand -> 5 cm/s -> stand": [
+            (0.0, stand),
+            (5.0, WalkCommand(speed_x=0.05, step_duration=1.0)),
+            (duration - 10.0, stand),
+        ],
     }
 
 
@@ -45,17 +48,22 @@ def row(name: str, command: Any, duration: float = DURATION) -> str:
     d = 3
     com_err = np.hypot(c["com_odo_x"][d:] - c["com_true_x"][:-d], c["com_odo_y"][d:] - c["com_true_y"][:-d])[d:]
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:.1f} s ({res.reason})"
-    return (f"| {name} | {status} | {1e3 * m.zmp_error_median:.1f} | {1e3 * m.zmp_error_p99:.1f} | "
-            f"{m.tilt_max:.2f} | {1e3 * m.slip_max:.1f} | {1e3 * m.cop_margin_min:.1f} | "
-            f"{1e3 * float(np.nanmax(com_err)):.1f} | {m.distance:.2f} | {res.t_end / wall:.1f} |")
+    return (
+        f"| {name} | {status} | {1e3 * m.zmp_error_median:.1f} | {1e3 * m.zmp_error_p99:.1f} | "
+        f"{m.tilt_max:.2f} | {1e3 * m.slip_max:.1f} | {1e3 * m.cop_margin_min:.1f} | "
+        f"{1e3 * float(np.nanmax(com_err)):.1f} | {m.distance:.2f} | {res.t_end / wall:.1f} |"
+    )
 
 
 def run() -> str:
     rows = [row(name, cmd) for name, cmd in gaits().items()]
-    return "\n".join([
-        DESCRIPTION, "",
-        "| gait | status | ZMP error median [mm] | p99 [mm] | max tilt [deg] | max slip [mm] | min CoP margin [mm] "
-        "| max CoM error [mm] | CoM travel [m] | real-time factor |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-        *rows,
-    ])
+    return "\n".join(
+        [
+            DESCRIPTION,
+            "",
+            "| gait | status | ZMP error median [mm] | p99 [mm] | max tilt [deg] | max slip [mm] | min CoP margin [mm] "
+            "| max CoM error [mm] | CoM travel [m] | real-time factor |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+            *rows,
+        ]
+    )

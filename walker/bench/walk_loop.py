@@ -42,8 +42,10 @@ class TruthProbe:
     def __init__(self, controller: WalkingController, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         self.controller, self.data = controller, data
         self.sensors = MujocoSensors(model)
-        self.sites = {s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
-                      for s, n in (("left", "l_sole"), ("right", "r_sole"))}
+        self.sites = {
+            s: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
+            for s, n in (("left", "l_sole"), ("right", "r_sole"))
+        }
         self.boxes = {s: _sole_box(s) for s in self.sites}
 
     def step(self, record: SensorRecord) -> JointCommand:
@@ -61,28 +63,44 @@ class TruthProbe:
         return cmd
 
 
-def plan_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], duration: float,
-              t_start: float = 0.5):
+def plan_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], duration: float, t_start: float = 0.5):
     """The footstep plan of a walk from the stand pose that ends standing within ``duration``."""
     setup = nao_like_setup()
     soles = setup.sole_positions()
-    walk = FootstepPlanner().plan(command, left=(soles["left"][0], soles["left"][1], 0.0),
-                                  right=(soles["right"][0], soles["right"][1], 0.0),
-                                  t_start=t_start, duration=duration - t_start)
+    walk = FootstepPlanner().plan(
+        command,
+        left=(soles["left"][0], soles["left"][1], 0.0),
+        right=(soles["right"][0], soles["right"][1], 0.0),
+        t_start=t_start,
+        duration=duration - t_start,
+    )
     return setup, walk.footsteps
 
 
-def run_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], duration: float, *,
-             physics_dt: float = 0.002, seed: int = 0, config: WalkerConfig | None = None,
-             sensor_model: SensorModel | None = None, probe: bool = True) -> tuple[LoopResult, WalkingController]:
+def run_walk(
+    command: WalkCommand | Sequence[tuple[float, WalkCommand]],
+    duration: float,
+    *,
+    physics_dt: float = 0.002,
+    seed: int = 0,
+    config: WalkerConfig | None = None,
+    sensor_model: SensorModel | None = None,
+    probe: bool = True,
+) -> tuple[LoopResult, WalkingController]:
     """Walk ``command`` (or a schedule) in MuJoCo for ``duration`` seconds from the stand keyframe."""
     setup, plan = plan_walk(command, duration)
     ctrl = WalkingController(setup, plan, config)
     model = load_mujoco("nao_like")
     data = keyframe_data(model)
     runner = TruthProbe(ctrl, model, data) if probe else ctrl
-    res = run_closed_loop(model, data, runner, config=LoopConfig(physics_dt=physics_dt, duration=duration),
-                          sensor_model=SensorModel() if sensor_model is None else sensor_model, seed=seed)
+    res = run_closed_loop(
+        model,
+        data,
+        runner,
+        config=LoopConfig(physics_dt=physics_dt, duration=duration),
+        sensor_model=SensorModel() if sensor_model is None else sensor_model,
+        seed=seed,
+    )
     return res, ctrl
 
 
@@ -112,8 +130,8 @@ def walk_metrics(c: dict[str, np.ndarray], delay: int = 3, skip: float = 0.0) ->
     """Metrics of a log from :func:`run_walk` (columns of :class:`LoopResult`), ignoring the first ``skip`` s."""
     t = c["t"]
     k0 = int(np.searchsorted(t, skip))
-    ex = c["zmp_x"][k0 + delay:] - c["zmp_ref_x"][k0:len(t) - delay]
-    ey = c["zmp_y"][k0 + delay:] - c["zmp_ref_y"][k0:len(t) - delay]
+    ex = c["zmp_x"][k0 + delay :] - c["zmp_ref_x"][k0 : len(t) - delay]
+    ey = c["zmp_y"][k0 + delay :] - c["zmp_ref_y"][k0 : len(t) - delay]
     err = np.hypot(ex, ey)
     err = err[np.isfinite(err)]
     tilt, slip = 0.0, 0.0
@@ -125,5 +143,11 @@ def walk_metrics(c: dict[str, np.ndarray], delay: int = 3, skip: float = 0.0) ->
     margins = np.concatenate([c["cop_margin_left"], c["cop_margin_right"]])
     margins = margins[np.isfinite(margins)]
     dist = float(np.hypot(c["com_true_x"][-1] - c["com_true_x"][0], c["com_true_y"][-1] - c["com_true_y"][0]))
-    return WalkMetrics(float(np.median(err)), float(np.percentile(err, 99)), tilt, slip,
-                       float(margins.min()) if len(margins) else np.nan, dist)
+    return WalkMetrics(
+        float(np.median(err)),
+        float(np.percentile(err, 99)),
+        tilt,
+        slip,
+        float(margins.min()) if len(margins) else np.nan,
+        dist,
+    )

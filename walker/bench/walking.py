@@ -119,22 +119,26 @@ def run() -> str:
     prof = cProfile.Profile()
     _closed_loop(prof)
     goal = "met" if ratio <= GOAL_RATIO else "NOT met"
-    return "\n".join([
-        DESCRIPTION, "",
-        "| quantity | value |",
-        "|---|---|",
-        f"| status | {res.status} {res.reason} |",
-        f"| physics steps | {steps} ({ticks} control ticks) |",
-        f"| closed loop wall time | {wall:.2f} s (real-time factor {res.t_end / wall:.1f}) |",
-        f"| bare `mj_step` loop wall time | {bare_wall:.3f} s (real-time factor {res.t_end / bare_wall:.1f}, "
-        f"{1e6 * bare_wall / steps:.0f} us per step) |",
-        f"| ratio closed loop / bare | **{ratio:.1f}** (goal <= {GOAL_RATIO:g}: **{goal}**) |",
-        f"| IK per tick | median {np.median(ik_us):.0f} us, p99 {np.percentile(ik_us, 99):.0f} us |",
-        f"| controller tick (closed loop minus bare, per tick) | {1e6 * (wall - bare_wall) / ticks:.0f} us |",
-        "",
-        "Where the closed loop's time goes (a second run under `cProfile`, which inflates Python-heavy stages; "
-        "cumulative time per control tick):", "",
-        "| stage | us per tick |",
-        "|---|---|",
-        *_profile_rows(prof, ticks),
-    ])
+    return "\n".join(
+        [
+            DESCRIPTION,
+            "",
+            "| quantity | value |",
+            "|---|---|",
+            f"| status | {res.status} {res.reason} |",
+            f"| physics steps | {steps} ({ticks} control ticks) |",
+            f"| closed loop wall time | {wall:.2f} s (real-time factor {res.t_end / wall:.1f}) |",
+            f"| bare `mj_step` loop wall time | {bare_wall:.3f} s (real-time factor {res.t_end / bare_wall:.1f}, "
+            f"{1e6 * bare_wall / steps:.0f} us per step) |",
+            f"| ratio closed loop / bare | **{ratio:.1f}** (goal <= {GOAL_RATIO:g}: **{goal}**) |",
+            f"| IK per tick | median {np.median(ik_us):.0f} us, p99 {np.percentile(ik_us, 99):.0f} us |",
+            f"| controller tick (closed loop minus bare, per tick) | {1e6 * (wall - bare_wall) / ticks:.0f} us |",
+            "",
+            "Where the closed loop's time goes (a second run under `cProfile`, which inflates Python-heavy stages; "
+            "cumulative time per control tick):",
+            "",
+            "| stage | us per tick |",
+            "|---|---|",
+            *_profile_rows(prof, ticks),
+        ]
+    )

@@ -7,9 +7,11 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("compare", help="plot and tabulate run logs side by side",
-                       description="Overlays ZMP and reference of the logs (Fig. 4 style) and prints a metrics "
-                                   "table in Markdown.")
+    p = sub.add_parser(
+        "compare",
+        help="plot and tabulate run logs side by side",
+        description="Overlays ZMP and reference of the logs (Fig. 4 style) and prints a metrics table in Markdown.",
+    )
     p.add_argument("logs", nargs="+", help="two or more log.parquet files")
     p.add_argument("--out", default="compare.png", help="figure to write (default: compare.png)")
     p.add_argument("--plane", choices=("x", "y"), default=None, help="one plane only")
@@ -19,8 +21,14 @@ def register(sub: argparse._SubParsersAction) -> None:
 def compare_table(logs: dict[str, object]) -> str:
     from walker.experiments.metrics import push_metrics, walk_metrics
 
-    keys = ("max_zmp_error_m", "median_zmp_error_m", "zmp_error_integral_after_push", "steps_to_stabilize",
-            "time_to_stabilize_s", "max_step_modification_m")
+    keys = (
+        "max_zmp_error_m",
+        "median_zmp_error_m",
+        "zmp_error_integral_after_push",
+        "steps_to_stabilize",
+        "time_to_stabilize_s",
+        "max_step_modification_m",
+    )
     lines = ["| metric | " + " | ".join(logs) + " |", "|---|" + "---|" * len(logs)]
     rows = {}
     for name, log in logs.items():

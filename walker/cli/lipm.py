@@ -72,7 +72,8 @@ def _numbers(figure: str, runs: list) -> dict[str, Any]:
         nums["section4_ratio.com_error_1.7s_one_lunge_1.95s"] = px.section4_ratio(first, ((1.95, 1.0),))
         nums["section4_ratio.com_error_1.7s_80_20"] = px.section4_ratio(first)
         nums["max_zmp_deviation_ratio.with_over_without"] = (
-            nums["with_lunges.max_zmp_deviation_m"] / nums["without_lunges.max_zmp_deviation_m"])
+            nums["with_lunges.max_zmp_deviation_m"] / nums["without_lunges.max_zmp_deviation_m"]
+        )
     return nums
 
 
@@ -90,8 +91,7 @@ def _plot(runs: list, titles: list[str], layout: tuple[int, int], path: Path) ->
         ax.plot(t[sel], r.log.com[sel], color="tab:blue", lw=1.4, label="CoM")
         ax.plot(t[sel], r.log.zmp[sel], color="tab:red", lw=1.0, label="ZMP")
         if r.example.lunges:
-            ax.plot(t[sel], r.example.zmp_ref[sel], color="0.6", lw=1.0, ls=":",
-                    label="Reference (unmodified)")
+            ax.plot(t[sel], r.example.zmp_ref[sel], color="0.6", lw=1.0, ls=":", label="Reference (unmodified)")
         for k in px.error_frames(r.example):
             ax.axvline(t[k], color="tab:orange", lw=0.8, ls="--")
         for lunge in r.example.lunges:
@@ -107,8 +107,7 @@ def _plot(runs: list, titles: list[str], layout: tuple[int, int], path: Path) ->
     if any(r.example.lunges for r in runs):
         handles.append(plt.Line2D([], [], color="tab:green", ls="-.", lw=0.8))
         labels.append("lunge")
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels) if cols > 1 else 3, frameon=False,
-               fontsize=9)
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels) if cols > 1 else 3, frameon=False, fontsize=9)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=130)
     plt.close(fig)
@@ -123,12 +122,21 @@ def _write_log(path: Path, figure: str, runs: list, numbers: dict[str, Any]) -> 
     meta_runs = {}
     for r in runs:
         n = r.example.name
-        cols.update({f"{n}.zmp_ref": r.log.zmp_ref, f"{n}.com": r.log.com, f"{n}.com_vel": r.log.com_vel,
-                     f"{n}.zmp": r.log.zmp, f"{n}.u": r.log.u, f"{n}.modification": r.log.modification,
-                     f"{n}.com_err": r.example.com_err, f"{n}.zmp_err": r.example.zmp_err,
-                     f"{n}.zmp_ref_unmodified": r.example.zmp_ref,
-                     f"{n}.undisturbed_same_ref.zmp": r.undisturbed_same_ref.zmp,
-                     f"{n}.undisturbed_original.zmp": r.undisturbed_original.zmp})
+        cols.update(
+            {
+                f"{n}.zmp_ref": r.log.zmp_ref,
+                f"{n}.com": r.log.com,
+                f"{n}.com_vel": r.log.com_vel,
+                f"{n}.zmp": r.log.zmp,
+                f"{n}.u": r.log.u,
+                f"{n}.modification": r.log.modification,
+                f"{n}.com_err": r.example.com_err,
+                f"{n}.zmp_err": r.example.zmp_err,
+                f"{n}.zmp_ref_unmodified": r.example.zmp_ref,
+                f"{n}.undisturbed_same_ref.zmp": r.undisturbed_same_ref.zmp,
+                f"{n}.undisturbed_original.zmp": r.undisturbed_original.zmp,
+            }
+        )
         meta_runs[n] = {
             "lunges": [dataclasses.asdict(lg) for lg in r.example.lunges],
             "shares": [{**s._asdict(), "m": s.m.tolist()} for s in r.log.shares],

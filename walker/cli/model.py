@@ -23,11 +23,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     view.add_argument("--key", default="stand", help="keyframe to start from (default: %(default)s)")
     view.set_defaults(func=_view)
 
-    info = subparsers.add_parser("model-info", help="print a model's mass, stand CoM and sole frames "
-                                                    "(MuJoCo and Pinocchio)")
+    info = subparsers.add_parser(
+        "model-info", help="print a model's mass, stand CoM and sole frames (MuJoCo and Pinocchio)"
+    )
     info.add_argument("--model", default="nao_like", help="model name or folder (default: %(default)s)")
-    info.add_argument("--stand-seconds", type=float, default=10.0,
-                      help="then hold the stand keyframe this long under the servos and report (default: %(default)s)")
+    info.add_argument(
+        "--stand-seconds",
+        type=float,
+        default=10.0,
+        help="then hold the stand keyframe this long under the servos and report (default: %(default)s)",
+    )
     info.set_defaults(func=_info)
 
 
@@ -47,8 +52,10 @@ def _render(args: argparse.Namespace) -> int:
 
 def _view(args: argparse.Namespace) -> int:
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise WalkerError("no display (neither DISPLAY nor WAYLAND_DISPLAY is set): the interactive viewer needs "
-                          "one; use `walker render --out FILE.png` for a headless picture")
+        raise WalkerError(
+            "no display (neither DISPLAY nor WAYLAND_DISPLAY is set): the interactive viewer needs "
+            "one; use `walker render --out FILE.png` for a headless picture"
+        )
     import mujoco.viewer
 
     from walker.sim.mujoco_model import keyframe_data, load_mujoco
@@ -76,11 +83,12 @@ def _info(args: argparse.Namespace) -> int:
     np.set_printoptions(precision=6, suppress=True)
     print(f"model {args.model}: nq {model.nq}, nv {model.nv}, actuators {model.nu}, sensors {model.nsensor}")
     print(f"total mass [kg]: MuJoCo {mass_mj:.6f}, Pinocchio (URDF) {pin_data.mass[0]:.6f}")
-    print(f"stand CoM [m] (world, soles on z = 0): MuJoCo {data.subtree_com[model.body('torso').id]}, "
-          f"Pinocchio {com}")
+    print(f"stand CoM [m] (world, soles on z = 0): MuJoCo {data.subtree_com[model.body('torso').id]}, Pinocchio {com}")
     for site in ("l_sole", "r_sole"):
-        print(f"stand {site} [m]: MuJoCo {data.site(site).xpos}, "
-              f"Pinocchio {pin_data.oMf[frame_id(pin_model, site)].translation}")
+        print(
+            f"stand {site} [m]: MuJoCo {data.site(site).xpos}, "
+            f"Pinocchio {pin_data.oMf[frame_id(pin_model, site)].translation}"
+        )
     if args.stand_seconds > 0:
         _hold_stand(model, data, args.stand_seconds)
     return 0
@@ -103,8 +111,9 @@ def _hold_stand(model, data, seconds: float) -> None:
     weight = float(model.body_subtreemass[torso]) * -model.opt.gravity[2]
     fsr = np.array([sensor_value(model, data, name)[0] for name in FSR_SITES])
     feet = [-sensor_value(model, data, f"{side}_foot_contact")[3] for side in "lr"]
-    print(f"after {seconds:g} s held by the servos: CoM {data.subtree_com[torso]}, max CoM drift "
-          f"{1000 * drift:.2f} mm")
+    print(f"after {seconds:g} s held by the servos: CoM {data.subtree_com[torso]}, max CoM drift {1000 * drift:.2f} mm")
     print(f"FSRs [N] {dict(zip(FSR_SITES, fsr.round(2).tolist(), strict=True))}")
-    print(f"FSR sum {fsr.sum():.3f} N = {100 * fsr.sum() / weight:.2f} % of m g ({weight:.3f} N); "
-          f"foot contact sensors {feet[0]:.3f} N + {feet[1]:.3f} N")
+    print(
+        f"FSR sum {fsr.sum():.3f} N = {100 * fsr.sum() / weight:.2f} % of m g ({weight:.3f} N); "
+        f"foot contact sensors {feet[0]:.3f} N + {feet[1]:.3f} N"
+    )

@@ -6,8 +6,11 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("report", help="survival maps and tables of a finished sweep",
-                       description="Writes survival_map.png and report.md into the sweep folder.")
+    p = sub.add_parser(
+        "report",
+        help="survival maps and tables of a finished sweep",
+        description="Writes survival_map.png and report.md into the sweep folder.",
+    )
     p.add_argument("sweep_dir")
     p.add_argument("--x", default=None, help="column on the x axis (default: impulse_Ns)")
     p.add_argument("--y", default=None, help="column on the y axis (default: push.direction)")

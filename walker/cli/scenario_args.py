@@ -10,8 +10,12 @@ from walker.errors import ConfigError
 
 # option dest -> dotted scenario parameter
 GAIT_OPTIONS = {
-    "speed_x": "gait.speed_x", "speed_y": "gait.speed_y", "turn": "gait.turn_rate",
-    "step_duration": "gait.step_duration", "duration": "duration", "seed": "seed",
+    "speed_x": "gait.speed_x",
+    "speed_y": "gait.speed_y",
+    "turn": "gait.turn_rate",
+    "step_duration": "gait.step_duration",
+    "duration": "duration",
+    "seed": "seed",
 }
 
 
@@ -21,11 +25,22 @@ def add_gait_options(p: argparse.ArgumentParser, *, duration_dest: str = "durati
     p.add_argument("--speed-y", dest="speed_y", type=float, default=None, help="lateral speed [m/s], + = left")
     p.add_argument("--turn", type=float, default=None, help="turn rate [rad/s], + = counter-clockwise")
     p.add_argument("--step-duration", dest="step_duration", type=float, default=None, help="step duration [s]")
-    p.add_argument(f"--{duration_dest.replace('_', '-')}", dest=duration_dest, type=float, default=None,
-                   help="length of the run [s]")
+    p.add_argument(
+        f"--{duration_dest.replace('_', '-')}",
+        dest=duration_dest,
+        type=float,
+        default=None,
+        help="length of the run [s]",
+    )
     p.add_argument("--seed", type=int, default=None, help="seed of the sensor noise")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="NAME=VALUE",
-                   help="override any scenario parameter, e.g. --set walker.R=1e-5 (repeatable)")
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override any scenario parameter, e.g. --set walker.R=1e-5 (repeatable)",
+    )
     p.add_argument("--out", required=True, help="output folder")
 
 

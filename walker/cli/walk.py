@@ -10,9 +10,12 @@ from walker.cli.scenario_args import GAIT_OPTIONS, add_gait_options, build_scena
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("walk", help="walk in MuJoCo and log it",
-                       description="Walks the nao_like robot with the whole-body walker (no push) and writes "
-                                   "DIR/log.parquet, DIR/summary.json and DIR/zmp.png.")
+    p = sub.add_parser(
+        "walk",
+        help="walk in MuJoCo and log it",
+        description="Walks the nao_like robot with the whole-body walker (no push) and writes "
+        "DIR/log.parquet, DIR/summary.json and DIR/zmp.png.",
+    )
     add_gait_options(p)
     p.add_argument("--balance", choices=("none", "lunge"), default="none", help="balance strategy (default none)")
     p.set_defaults(func=_run)
@@ -28,11 +31,16 @@ def _run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     outcome.write(out / "log.parquet")
     g = scenario.gait
-    plot_walk(outcome.columns, out / "zmp.png",
-              title=f"walk {g.speed_x:g} m/s x, {g.speed_y:g} m/s y, {g.turn_rate:g} rad/s, {g.step_duration:g} s "
-                    f"steps: {outcome.status}")
+    plot_walk(
+        outcome.columns,
+        out / "zmp.png",
+        title=f"walk {g.speed_x:g} m/s x, {g.speed_y:g} m/s y, {g.turn_rate:g} rad/s, {g.step_duration:g} s "
+        f"steps: {outcome.status}",
+    )
     summary = {**outcome.metrics, "status": outcome.status, "reason": outcome.reason, "seed": scenario.seed}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
-    print(f"{outcome.status} after {outcome.t_end:.2f} s ({outcome.reason or 'ran to the end'}); "
-          f"median ZMP error {summary.get('median_zmp_error_m', float('nan')) * 100:.2f} cm; wrote {out}")
+    print(
+        f"{outcome.status} after {outcome.t_end:.2f} s ({outcome.reason or 'ran to the end'}); "
+        f"median ZMP error {summary.get('median_zmp_error_m', float('nan')) * 100:.2f} cm; wrote {out}"
+    )
     return 0

@@ -43,12 +43,20 @@ class ComplianceFeedforward:
         coupled_joints: (driver, follower) pairs: the driver's motor holds the follower's torque too.
     """
 
-    def __init__(self, robot: RobotKinematics, stiffness: np.ndarray, left_sole: str, right_sole: str,
-                 coupled_joints: tuple[tuple[str, str], ...] = ()) -> None:
+    def __init__(
+        self,
+        robot: RobotKinematics,
+        stiffness: np.ndarray,
+        left_sole: str,
+        right_sole: str,
+        coupled_joints: tuple[tuple[str, str], ...] = (),
+    ) -> None:
         kp = np.asarray(stiffness, dtype=float)
         if kp.shape != (robot.n_joints,):
-            raise ConfigError(f"servo stiffness has shape {kp.shape}; expected ({robot.n_joints},) in the order "
-                              f"of RobotKinematics.joint_names")
+            raise ConfigError(
+                f"servo stiffness has shape {kp.shape}; expected ({robot.n_joints},) in the order "
+                f"of RobotKinematics.joint_names"
+            )
         if np.any(kp < 0.0) or not np.all(np.isfinite(kp)):
             raise ConfigError(f"servo stiffness must be finite and >= 0 N m/rad, got {kp.tolist()}")
         self.robot = robot
@@ -65,8 +73,9 @@ class ComplianceFeedforward:
         self._zero = np.zeros(robot.model.nv)
         self._fext = [pin.Force.Zero() for _ in range(robot.model.njoints)]
 
-    def wrenches(self, q_sole: dict[str, np.ndarray], support: str | None, zmp: np.ndarray,
-                 force: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    def wrenches(
+        self, q_sole: dict[str, np.ndarray], support: str | None, zmp: np.ndarray, force: np.ndarray
+    ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Ground force and centre of pressure per loaded foot: side -> (f (3,), r (3,))."""
         p = np.array([zmp[0], zmp[1], 0.0])
         if support is not None:
@@ -83,13 +92,15 @@ class ComplianceFeedforward:
                 out[side] = (share * force, np.array([o[0] + off[0], o[1] + off[1], o[2]]))
         return out
 
-    def torques(self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray,
-                gravity: float, com_height: float) -> np.ndarray:
+    def torques(
+        self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
+    ) -> np.ndarray:
         """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`."""
         return self.generalized(q, support, zmp, com, gravity, com_height)[6:]
 
-    def generalized(self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray,
-                    gravity: float, com_height: float) -> np.ndarray:
+    def generalized(
+        self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
+    ) -> np.ndarray:
         """Generalised forces (nv,) g(q) - sum J_i^T w_i holding ``q`` against gravity and the ground reaction.
 
         The first six (free-flyer) rows are the unbalanced wrench on the base: zero when the ground force and

@@ -37,8 +37,9 @@ def feet_samples(plan: FootstepPlan, t0: float, dt: float, n: int, step_height: 
     return out
 
 
-def foot_mass_terms(samples: np.ndarray, dt: float, foot_mass: float, mass_height: float,
-                    gravity: float) -> tuple[np.ndarray, np.ndarray]:
+def foot_mass_terms(
+    samples: np.ndarray, dt: float, foot_mass: float, mass_height: float, gravity: float
+) -> tuple[np.ndarray, np.ndarray]:
     """D (n,) [N / kg ... as in the module docstring, times 1] and S (n, 2) of the module docstring.
 
     Args:
@@ -51,6 +52,5 @@ def foot_mass_terms(samples: np.ndarray, dt: float, foot_mass: float, mass_heigh
     zdd = acc[:, :, 2]
     z = p[:, :, 2] + mass_height
     D = foot_mass * zdd.sum(axis=1)  # plus M g, added by the caller (it knows M)
-    S = foot_mass * np.stack([(p[:, :, k] * (gravity + zdd) - z * acc[:, :, k]).sum(axis=1) for k in (0, 1)],
-                             axis=1)
+    S = foot_mass * np.stack([(p[:, :, k] * (gravity + zdd) - z * acc[:, :, k]).sum(axis=1) for k in (0, 1)], axis=1)
     return D, S

@@ -31,17 +31,26 @@ class RobotSetup:
     servo_damping: np.ndarray | None = None
 
     def ik_config(self, iterations: int) -> IKConfig:
-        posture = tuple((name, float(self.q_stand[7 + self.kinematics.joint_names.index(name)]))
-                        for name in self.held_joints)
-        return IKConfig(self.frames.left_sole, self.frames.right_sole, self.torso_frame,
-                        coupled_joints=self.coupled_joints, posture=posture, max_iterations=iterations)
+        posture = tuple(
+            (name, float(self.q_stand[7 + self.kinematics.joint_names.index(name)])) for name in self.held_joints
+        )
+        return IKConfig(
+            self.frames.left_sole,
+            self.frames.right_sole,
+            self.torso_frame,
+            coupled_joints=self.coupled_joints,
+            posture=posture,
+            max_iterations=iterations,
+        )
 
     def sole_positions(self, q: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """World positions of both sole frames at ``q`` (default the stand pose)."""
         kin = self.kinematics
         kin.update(self.q_stand if q is None else q)
-        return {side: kin.placement(name).translation.copy()
-                for side, name in (("left", self.frames.left_sole), ("right", self.frames.right_sole))}
+        return {
+            side: kin.placement(name).translation.copy()
+            for side, name in (("left", self.frames.left_sole), ("right", self.frames.right_sole))
+        }
 
     def com(self, q: np.ndarray | None = None) -> np.ndarray:
         kin = self.kinematics
@@ -66,10 +75,15 @@ def nao_like_setup(model: str = "nao_like") -> RobotSetup:
 
     # The model's FSR touch volumes catch the sole-box corner contacts: their readings act at the corners
     # (model card, "How the FSRs split the load"), so the ZMP is computed from the corners.
-    frames = SensorFrames(imu="imu", left_sole="l_sole", right_sole="r_sole",
-                          left_fsr=("LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR"),
-                          right_fsr=("RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"),
-                          left_fsr_points=fsr_load_points("L"), right_fsr_points=fsr_load_points("R"))
+    frames = SensorFrames(
+        imu="imu",
+        left_sole="l_sole",
+        right_sole="r_sole",
+        left_fsr=("LFsrFL", "LFsrFR", "LFsrRL", "LFsrRR"),
+        right_fsr=("RFsrFL", "RFsrFR", "RFsrRL", "RFsrRR"),
+        left_fsr_points=fsr_load_points("L"),
+        right_fsr_points=fsr_load_points("R"),
+    )
     legs = ("HipYawPitch", "HipRoll", "HipPitch", "KneePitch", "AnklePitch", "AnkleRoll")
     held = tuple(n for n in kin.joint_names if not any(n.endswith(j) for j in legs))
     from walker.model.generate import motor_of, servo_parameters
@@ -77,6 +91,13 @@ def nao_like_setup(model: str = "nao_like") -> RobotSetup:
 
     kp = np.array([servo_parameters(motor_of(n))["kp"] if JOINTS[n].actuated else 0.0 for n in kin.joint_names])
     kv = np.array([servo_parameters(motor_of(n))["kv"] if JOINTS[n].actuated else 0.0 for n in kin.joint_names])
-    return RobotSetup(kinematics=kin, frames=frames, torso_frame="torso",
-                      coupled_joints=(("LHipYawPitch", "RHipYawPitch"),), held_joints=held, q_stand=q,
-                      servo_stiffness=kp, servo_damping=kv)
+    return RobotSetup(
+        kinematics=kin,
+        frames=frames,
+        torso_frame="torso",
+        coupled_joints=(("LHipYawPitch", "RHipYawPitch"),),
+        held_joints=held,
+        q_stand=q,
+        servo_stiffness=kp,
+        servo_damping=kv,
+    )

@@ -65,8 +65,7 @@ class Modification:
 def forward_stride(plan: FootstepPlan) -> float:
     """[m] Mean forward distance of a footstep from the one before it, in that one's sole frame (walking steps)."""
     steps = list(plan)
-    strides = [abs(np.cos(a.yaw) * (b.x - a.x) + np.sin(a.yaw) * (b.y - a.y))
-               for a, b in itertools.pairwise(steps[1:])]
+    strides = [abs(np.cos(a.yaw) * (b.x - a.x) + np.sin(a.yaw) * (b.y - a.y)) for a, b in itertools.pairwise(steps[1:])]
     return float(np.mean(strides)) if strides else 0.0
 
 
@@ -85,8 +84,9 @@ def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
 class BalanceStrategy(Protocol):
     """The balance hook: called once per tick with a non-zero observer correction (see WalkingController)."""
 
-    def update(self, controller: WalkingController, frame: int, e: np.ndarray,
-               delta: np.ndarray) -> Modification | None: ...
+    def update(
+        self, controller: WalkingController, frame: int, e: np.ndarray, delta: np.ndarray
+    ) -> Modification | None: ...
 
 
 class WalkingController:
@@ -103,8 +103,15 @@ class WalkingController:
             ``zmp_ref_now`` is logged as the reference ZMP.
     """
 
-    def __init__(self, robot: RobotSetup, plan: FootstepPlan, config: WalkerConfig | None = None,
-                 balance: BalanceStrategy | None = None, t0: float = 0.0, pattern: object | None = None) -> None:
+    def __init__(
+        self,
+        robot: RobotSetup,
+        plan: FootstepPlan,
+        config: WalkerConfig | None = None,
+        balance: BalanceStrategy | None = None,
+        t0: float = 0.0,
+        pattern: object | None = None,
+    ) -> None:
         config = WalkerConfig() if config is None else config
         self.robot, self.config, self.balance, self.pattern = robot, config, balance, pattern
         cfg = config
@@ -148,16 +155,18 @@ class WalkingController:
         self._lag = None  # kv / kp per joint [s]: a servo's steady lag behind a moving target
         if cfg.velocity_feedforward and robot.servo_stiffness is not None and robot.servo_damping is not None:
             kp = np.asarray(robot.servo_stiffness, dtype=float)
-            self._lag = np.divide(np.asarray(robot.servo_damping, dtype=float), kp, out=np.zeros_like(kp),
-                                  where=kp > 0.0)
+            self._lag = np.divide(
+                np.asarray(robot.servo_damping, dtype=float), kp, out=np.zeros_like(kp), where=kp > 0.0
+            )
             for a, b in robot.coupled_joints:
                 self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
         self._q_ik_prev: np.ndarray | None = None
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
-            self.compliance = ComplianceFeedforward(kin, robot.servo_stiffness, robot.frames.left_sole,
-                                                    robot.frames.right_sole, robot.coupled_joints)
+            self.compliance = ComplianceFeedforward(
+                kin, robot.servo_stiffness, robot.frames.left_sole, robot.frames.right_sole, robot.coupled_joints
+            )
 
     @property
     def x_hat(self) -> np.ndarray:
@@ -191,7 +200,7 @@ class WalkingController:
         """The reference the preview tracks over frames k .. k + N + 1: the LIPM body's ZMP reference
         (walker.control.foot_masses; equal to ``ref`` when foot_mass = 0)."""
         k = min(k, len(self.ref) - self.N - 2)
-        ref = self.ref[k:k + self.N + 2]
+        ref = self.ref[k : k + self.N + 2]
         if not self.m_foot:
             return ref
         sl = slice(k, k + self.N + 2)
@@ -232,8 +241,8 @@ class WalkingController:
             # accelerations are exact inside the slice; its end frames use a neighbour outside it
             first = lo if lo == 0 else lo + 1
             last = stop if stop == n else stop - 1
-            self.D[first:last] = self.mass * cfg.gravity + D[first - lo:last - lo]
-            self.S[first:last] = S[first - lo:last - lo]
+            self.D[first:last] = self.mass * cfg.gravity + D[first - lo : last - lo]
+            self.S[first:last] = S[first - lo : last - lo]
         self._valid = upto
 
     def _frame(self, t: float) -> int:
@@ -264,11 +273,11 @@ class WalkingController:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
         shift = np.asarray(mod.shift, dtype=float)
         if shift.ndim == 1:
-            self.ref[mod.frame:] += shift
+            self.ref[mod.frame :] += shift
         else:
             n = min(len(shift), len(self.ref) - mod.frame)
-            self.ref[mod.frame:mod.frame + n] += shift[:n]
-            self.ref[mod.frame + n:] += shift[n - 1]
+            self.ref[mod.frame : mod.frame + n] += shift[:n]
+            self.ref[mod.frame + n :] += shift[n - 1]
             shift = shift[n - 1]
         self.step_shift = self.step_shift + shift
         self.plan = mod.plan
@@ -293,7 +302,7 @@ class WalkingController:
         plan = self.plan.shifted(index, dx, dy)
         new_ref = self._reference(plan)
         frame = min(frame, len(self.ref) - 1)
-        self.ref[frame:] = new_ref[frame:len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
+        self.ref[frame:] = new_ref[frame : len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
         self.plan = plan
         self.feet.replan(plan, self.time(self.k))
         self._foot_terms(plan, frame - int(self.config.sensor_delay_frames) - 2)
@@ -314,8 +323,9 @@ class WalkingController:
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
             j = self._frame(record.t)
-            delta = obs.error(self._body_com(est.com[:2], self.samples[j, :, :2]),
-                              self._body_zmp(np.asarray(zmp_measured[:2]), j))
+            delta = obs.error(
+                self._body_com(est.com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp_measured[:2]), j)
+            )
         e, e_now, dT = obs.correct(delta)
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
@@ -346,8 +356,11 @@ class WalkingController:
         com_target = np.array([com_xy[0], com_xy[1], self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
-        target = IKTarget(com=com_target, left_sole=sole_placement(left.x, left.y, left.z, left.yaw),
-                          right_sole=sole_placement(right.x, right.y, right.z, right.yaw))
+        target = IKTarget(
+            com=com_target,
+            left_sole=sole_placement(left.x, left.y, left.z, left.yaw),
+            right_sole=sole_placement(right.x, right.y, right.z, right.yaw),
+        )
         result = self.ik.solve(target)
         self.last_ik = result
         q_target = result.joint_targets
@@ -369,19 +382,31 @@ class WalkingController:
         info = {
             "frame": float(k),
             "sensor_t": record.t,
-            "zmp_ref_x": ref_now[0], "zmp_ref_y": ref_now[1],
-            "zmp_x": float(zmp_meas[0]), "zmp_y": float(zmp_meas[1]),
-            "com_x": float(est.com[0]), "com_y": float(est.com[1]), "com_z": float(est.com[2]),
+            "zmp_ref_x": ref_now[0],
+            "zmp_ref_y": ref_now[1],
+            "zmp_x": float(zmp_meas[0]),
+            "zmp_y": float(zmp_meas[1]),
+            "com_x": float(est.com[0]),
+            "com_y": float(est.com[1]),
+            "com_z": float(est.com[2]),
             # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
             # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
-            "com_odo_x": float(odo[0]), "com_odo_y": float(odo[1]),
-            "com_ref_x": float(com_xy[0]), "com_ref_y": float(com_xy[1]),
-            "obs_zmp_x": float(zmp_next[0]), "obs_zmp_y": float(zmp_next[1]),
-            "obs_com_vel_x": float(x_next[1, 0]), "obs_com_vel_y": float(x_next[1, 1]),
-            "e_com_x": float(e[0, 0]), "e_com_y": float(e[0, 1]),
-            "step_index": float(ph.index), "support": float(SUPPORT_CODES[support]),
-            "step_mod_x": float(self.step_shift[0]), "step_mod_y": float(self.step_shift[1]),
-            "ik_iterations": float(result.report.iterations), "ik_com_error": float(result.report.com_error),
+            "com_odo_x": float(odo[0]),
+            "com_odo_y": float(odo[1]),
+            "com_ref_x": float(com_xy[0]),
+            "com_ref_y": float(com_xy[1]),
+            "obs_zmp_x": float(zmp_next[0]),
+            "obs_zmp_y": float(zmp_next[1]),
+            "obs_com_vel_x": float(x_next[1, 0]),
+            "obs_com_vel_y": float(x_next[1, 1]),
+            "e_com_x": float(e[0, 0]),
+            "e_com_y": float(e[0, 1]),
+            "step_index": float(ph.index),
+            "support": float(SUPPORT_CODES[support]),
+            "step_mod_x": float(self.step_shift[0]),
+            "step_mod_y": float(self.step_shift[1]),
+            "ik_iterations": float(result.report.iterations),
+            "ik_com_error": float(result.report.com_error),
         }
         self.k += 1
         return JointCommand(self.joint_names, q_target, info)

@@ -44,9 +44,7 @@ class JointMap:
         index = {n: i for i, n in enumerate(names)}
         missing = [j for j in robot.joint_names if j not in index]
         if missing:
-            raise ConfigError(
-                f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}"
-            )
+            raise ConfigError(f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}")
         self.names = names
         self.take = np.array([index[j] for j in robot.joint_names], dtype=int)
 
@@ -95,18 +93,12 @@ class FloatingBaseEstimator:
         # Points on a sole's body (FSRs) are rigid in that sole frame: keep their offsets, so that their world
         # positions are one matrix product per foot; any other point is looked up frame by frame.
         frames = robot.model.frames
-        self._rigid: list[
-            tuple[str, slice | np.ndarray, np.ndarray]
-        ] = []  # (side, point rows, offsets (n, 3))
+        self._rigid: list[tuple[str, slice | np.ndarray, np.ndarray]] = []  # (side, point rows, offsets (n, 3))
         taken: set[int] = set()
         for side, sid in self._sole.items():
             sole = frames[sid]
-            rows = [
-                i for i, p in enumerate(points) if frames[robot.frame_id(p)].parentJoint == sole.parentJoint
-            ]
-            offsets = [
-                sole.placement.actInv(frames[robot.frame_id(points[i])].placement.translation) for i in rows
-            ]
+            rows = [i for i, p in enumerate(points) if frames[robot.frame_id(p)].parentJoint == sole.parentJoint]
+            offsets = [sole.placement.actInv(frames[robot.frame_id(points[i])].placement.translation) for i in rows]
             if rows:
                 contiguous = rows == list(range(rows[0], rows[0] + len(rows)))
                 index = slice(rows[0], rows[0] + len(rows)) if contiguous else np.array(rows)

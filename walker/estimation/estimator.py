@@ -91,9 +91,7 @@ class EstimatorConfig:
             lo_open=True,
             hi_open=True,
         )
-        check_range(
-            "EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz"
-        )
+        check_range("EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz")
         check_finite("EstimatorConfig.ground_height", self.ground_height)
 
 
@@ -184,8 +182,12 @@ class StateEstimator:
             self._map = JointMap(self.robot, record.joint_names)
         return self._map(record.q)
 
-    def update(self, record: SensorRecord, p_world_support: Sequence[float] | np.ndarray | None = None,
-               p_world_soles: dict[str, np.ndarray] | None = None) -> Estimate:
+    def update(
+        self,
+        record: SensorRecord,
+        p_world_support: Sequence[float] | np.ndarray | None = None,
+        p_world_soles: dict[str, np.ndarray] | None = None,
+    ) -> Estimate:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
         walker that references everything to its footstep plan)."""

@@ -25,9 +25,7 @@ class SupportTracker:
     """
 
     def __init__(self, hysteresis: float = 0.1, min_force: float = 1.0, initial: Side | None = None) -> None:
-        self.hysteresis = check_range(
-            "SupportTracker.hysteresis", hysteresis, 0.0, 0.5, lo_open=True, hi_open=True
-        )
+        self.hysteresis = check_range("SupportTracker.hysteresis", hysteresis, 0.0, 0.5, lo_open=True, hi_open=True)
         self.min_force = check_range("SupportTracker.min_force", min_force, 0.0, unit="N")
         if initial is not None:
             check_choice("SupportTracker.initial", initial, ("left", "right"))

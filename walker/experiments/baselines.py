@@ -99,10 +99,17 @@ def timed_run(scenario: Scenario) -> tuple[Any, TickTimer]:
     return run_scenario(scenario, instrument=timer), timer
 
 
-def compare(scenario_name: str, base: dict[str, Any], directions: dict[str, float], *,
-            strategies: tuple[str, ...] = STRATEGIES, ref_shares: tuple[float, ...] = (0.9, 0.7, 0.5, 0.3),
-            workers: int = 2,
-            tolerance: float = 0.1, hi: float = 2.0) -> tuple[list[StrategyResult], float, dict[str, Any]]:
+def compare(
+    scenario_name: str,
+    base: dict[str, Any],
+    directions: dict[str, float],
+    *,
+    strategies: tuple[str, ...] = STRATEGIES,
+    ref_shares: tuple[float, ...] = (0.9, 0.7, 0.5, 0.3),
+    workers: int = 2,
+    tolerance: float = 0.1,
+    hi: float = 2.0,
+) -> tuple[list[StrategyResult], float, dict[str, Any]]:
     """Bisect every (strategy, direction), then run the reference push per strategy with tick timing.
 
     ``base`` holds the dotted overrides shared by every run (gait, phase, push duration); ``directions`` maps a
@@ -129,24 +136,45 @@ def compare(scenario_name: str, base: dict[str, Any], directions: dict[str, floa
         ref_impulse = share * limit
         runs = {}
         for s in strategies:
-            sc = sc0.with_params({"balance.strategy": s, "push.direction": directions[first],
-                                  "push.force": ref_impulse / sc0.push.duration})
+            sc = sc0.with_params(
+                {
+                    "balance.strategy": s,
+                    "push.direction": directions[first],
+                    "push.force": ref_impulse / sc0.push.duration,
+                }
+            )
             runs[s] = timed_run(sc)
         if all(out.status == "recovered" for out, _ in runs.values()):
             break
     results = []
     for s, (out, timer) in runs.items():
         m = out.metrics
-        steps = push_metrics(out.columns, fell=out.status != "recovered", impulse_Ns=ref_impulse,
-                             criteria=WALKER_STABILITY)["steps_to_stabilize"]
-        results.append(StrategyResult(s, largest[s], failed[s], out.status,
-                                      float(m.get("zmp_error_integral_after_push", math.nan)), float(steps),
-                                      TickTimer.stats(timer.balance_s), TickTimer.stats(timer.tick_s),
-                                      float(m.get("distance_m", math.nan))))
-    settings = {"scenario": scenario_name, "base": base, "directions": directions, "ref_share": share,
-                "tolerance_Ns": tolerance, "push_duration_s": sc0.push.duration,
-                "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
-                        f"{sc0.gait.double_support:g} double support share"}
+        steps = push_metrics(
+            out.columns, fell=out.status != "recovered", impulse_Ns=ref_impulse, criteria=WALKER_STABILITY
+        )["steps_to_stabilize"]
+        results.append(
+            StrategyResult(
+                s,
+                largest[s],
+                failed[s],
+                out.status,
+                float(m.get("zmp_error_integral_after_push", math.nan)),
+                float(steps),
+                TickTimer.stats(timer.balance_s),
+                TickTimer.stats(timer.tick_s),
+                float(m.get("distance_m", math.nan)),
+            )
+        )
+    settings = {
+        "scenario": scenario_name,
+        "base": base,
+        "directions": directions,
+        "ref_share": share,
+        "tolerance_Ns": tolerance,
+        "push_duration_s": sc0.push.duration,
+        "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
+        f"{sc0.gait.double_support:g} double support share",
+    }
     return results, ref_impulse, settings
 
 
@@ -157,27 +185,54 @@ def _fmt(v: float, spec: str = ".2f") -> str:
 def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[str, Any]) -> str:
     """The comparison as a markdown section (table + settings + the issue's goals, met or missed)."""
     labels = list(settings["directions"])
-    head = ["strategy"] + [f"largest survived {lab} [N s]" for lab in labels] + [
-        f"ref. push {ref_impulse:.2f} N s", "ZMP err. integral [mm s]", "steps to stabilize",
-        "balance part med / p99 [us]", "whole tick med / p99 [us]", "walked [m]"]
+    head = (
+        ["strategy"]
+        + [f"largest survived {lab} [N s]" for lab in labels]
+        + [
+            f"ref. push {ref_impulse:.2f} N s",
+            "ZMP err. integral [mm s]",
+            "steps to stabilize",
+            "balance part med / p99 [us]",
+            "whole tick med / p99 [us]",
+            "walked [m]",
+        ]
+    )
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in results:
         lim = [f"{r.largest_Ns[lab]:.2f} (fails {_fmt(r.failed_Ns[lab])})" for lab in labels]
         bal = "none (no hook)" if math.isnan(r.balance_us[0]) else f"{r.balance_us[0]:.0f} / {r.balance_us[1]:.0f}"
-        rows.append("| " + " | ".join([r.strategy, *lim, r.ref_status, _fmt(r.zmp_error_integral * 1e3, ".1f"),
-                                       _fmt(r.steps_to_stabilize, ".0f"), bal,
-                                       f"{r.tick_us[0]:.0f} / {r.tick_us[1]:.0f}", _fmt(r.distance_m)]) + " |")
-    lines = [f"Gait: {settings['gait']}; scenario `{settings['scenario']}` with "
-             + ", ".join(f"`{k} = {v}`" for k, v in settings["base"].items())
-             + f"; push {settings['push_duration_s']:g} s long, directions "
-             + ", ".join(f"{k} = {v:g} deg" for k, v in settings["directions"].items())
-             + f"; bisection tolerance {settings['tolerance_Ns']:g} N s. Reference push: "
-             f"{settings['ref_share']:g} x the smallest lateral limit = {ref_impulse:.2f} N s in the "
-             f"{labels[0]} direction; steps to stabilize with ZMP error <= "
-             f"RMS {WALKER_STABILITY.zmp_error * 100:g} cm and RMS CoM velocity error <= "
-             f"{WALKER_STABILITY.com_velocity_error * 100:g} cm/s over a whole step. Machine: "
-             f"{platform.processor() or platform.machine()}, "
-             "2 cores shared with other jobs (timings are wall clock).", "", *rows, ""]
+        rows.append(
+            "| "
+            + " | ".join(
+                [
+                    r.strategy,
+                    *lim,
+                    r.ref_status,
+                    _fmt(r.zmp_error_integral * 1e3, ".1f"),
+                    _fmt(r.steps_to_stabilize, ".0f"),
+                    bal,
+                    f"{r.tick_us[0]:.0f} / {r.tick_us[1]:.0f}",
+                    _fmt(r.distance_m),
+                ]
+            )
+            + " |"
+        )
+    lines = [
+        f"Gait: {settings['gait']}; scenario `{settings['scenario']}` with "
+        + ", ".join(f"`{k} = {v}`" for k, v in settings["base"].items())
+        + f"; push {settings['push_duration_s']:g} s long, directions "
+        + ", ".join(f"{k} = {v:g} deg" for k, v in settings["directions"].items())
+        + f"; bisection tolerance {settings['tolerance_Ns']:g} N s. Reference push: "
+        f"{settings['ref_share']:g} x the smallest lateral limit = {ref_impulse:.2f} N s in the "
+        f"{labels[0]} direction; steps to stabilize with ZMP error <= "
+        f"RMS {WALKER_STABILITY.zmp_error * 100:g} cm and RMS CoM velocity error <= "
+        f"{WALKER_STABILITY.com_velocity_error * 100:g} cm/s over a whole step. Machine: "
+        f"{platform.processor() or platform.machine()}, "
+        "2 cores shared with other jobs (timings are wall clock).",
+        "",
+        *rows,
+        "",
+    ]
     lines += goals(results, labels)
     return "\n".join(lines) + "\n"
 
@@ -192,13 +247,17 @@ def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
             winner = max(results, key=lambda r: r.largest_Ns[lab]).strategy
             mine = by["lunge"].largest_Ns[lab]
             ok = mine >= 0.9 * best
-            out.append(f"- Goal, lunge within 10 % of the best survived impulse ({lab}): "
-                       f"{'met' if ok else 'missed'}: lunge {mine:.2f} N s, best {best:.2f} N s ({winner}).")
+            out.append(
+                f"- Goal, lunge within 10 % of the best survived impulse ({lab}): "
+                f"{'met' if ok else 'missed'}: lunge {mine:.2f} N s, best {best:.2f} N s ({winner})."
+            )
     if "lunge" in by and "mpc" in by:
         lb, mb = by["lunge"].balance_us[0], by["mpc"].balance_us[0]
         lt, mt = by["lunge"].tick_us[0], by["mpc"].tick_us[0]
-        out.append(f"- Goal, lunge tick cost >= 100x below the MPC's: balance part {mb / lb:.0f}x "
-                   f"({lb:.1f} vs {mb:.0f} us median): {'met' if mb >= 100 * lb else 'missed'}; whole "
-                   f"controller tick {mt / lt:.2f}x ({lt:.0f} vs {mt:.0f} us): the shared estimation, observer "
-                   "and IK dominate a tick, so no strategy can make the whole tick 100x cheaper.")
+        out.append(
+            f"- Goal, lunge tick cost >= 100x below the MPC's: balance part {mb / lb:.0f}x "
+            f"({lb:.1f} vs {mb:.0f} us median): {'met' if mb >= 100 * lb else 'missed'}; whole "
+            f"controller tick {mt / lt:.2f}x ({lt:.0f} vs {mt:.0f} us): the shared estimation, observer "
+            "and IK dominate a tick, so no strategy can make the whole tick 100x cheaper."
+        )
     return out

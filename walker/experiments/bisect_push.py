@@ -33,8 +33,9 @@ def survives(scenario: Scenario, impulse: float) -> tuple[bool, str]:
     return out.status == "recovered", out.reason
 
 
-def largest_survived(scenario: Scenario, *, lo: float = 0.0, hi: float = 4.0, tolerance: float = 0.1,
-                     max_impulse: float = 30.0) -> BisectionResult:
+def largest_survived(
+    scenario: Scenario, *, lo: float = 0.0, hi: float = 4.0, tolerance: float = 0.1, max_impulse: float = 30.0
+) -> BisectionResult:
     check_range("bisection.tolerance", tolerance, 0.0, 10.0, lo_open=True, unit="N s")
     check_range("bisection.hi", hi, lo, max_impulse, lo_open=True, unit="N s")
     runs = 0

@@ -47,8 +47,14 @@ def plot_walk(log: Any, out: str | Path, title: str = "") -> Path:
     return _finish(plt, fig, axes[0], axes[-1], title, out, ncol=3)
 
 
-def plot_compare(logs: Mapping[str, Any], out: str | Path, *, plane: str | None = None, title: str = "",
-                 window: tuple[float, float] | None = None) -> Path:
+def plot_compare(
+    logs: Mapping[str, Any],
+    out: str | Path,
+    *,
+    plane: str | None = None,
+    title: str = "",
+    window: tuple[float, float] | None = None,
+) -> Path:
     """ZMP and reference of several runs over each other (the paper's Fig. 4: "ZMP/Reference with/without").
 
     ``plane`` picks one plane (``"x"`` or ``"y"``); by default both are drawn.

@@ -15,8 +15,12 @@ from pathlib import Path
 
 from walker.experiments.bisect_push import bisect_many
 
-DIRECTIONS = {"lateral (left, 90 deg)": 90.0, "lateral (right, 270 deg)": 270.0, "sagittal (forward, 0 deg)": 0.0,
-              "sagittal (backward, 180 deg)": 180.0}
+DIRECTIONS = {
+    "lateral (left, 90 deg)": 90.0,
+    "lateral (right, 270 deg)": 270.0,
+    "sagittal (forward, 0 deg)": 0.0,
+    "sagittal (backward, 180 deg)": 180.0,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -29,15 +33,29 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tolerance", type=float, default=0.1, help="bisection tolerance [N s]")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    configs = [{"gait.step_duration": T, "push.phase": args.phase, "push.progress": args.progress,
-                "push.direction": d, "push.duration": 0.01, "balance.strategy": s, "duration": 8.0}
-               for T in args.step_durations for d in DIRECTIONS.values() for s in args.strategies]
+    configs = [
+        {
+            "gait.step_duration": T,
+            "push.phase": args.phase,
+            "push.progress": args.progress,
+            "push.direction": d,
+            "push.duration": 0.01,
+            "balance.strategy": s,
+            "duration": 8.0,
+        }
+        for T in args.step_durations
+        for d in DIRECTIONS.values()
+        for s in args.strategies
+    ]
     t0 = time.perf_counter()
-    results = bisect_many("paper-push", configs, workers=args.workers, lo=0.0, hi=1.0,
-                          tolerance=args.tolerance, max_impulse=12.0)
+    results = bisect_many(
+        "paper-push", configs, workers=args.workers, lo=0.0, hi=1.0, tolerance=args.tolerance, max_impulse=12.0
+    )
     wall = time.perf_counter() - t0
-    table = {(c["gait.step_duration"], c["push.direction"], c["balance.strategy"]): r
-             for c, r in zip(configs, results, strict=True)}
+    table = {
+        (c["gait.step_duration"], c["push.direction"], c["balance.strategy"]): r
+        for c, r in zip(configs, results, strict=True)
+    }
     lines = [
         "# Largest survived push, by strategy",
         "",
@@ -46,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.phase.replace('_', ' ')} support after 2 s; bisection to {args.tolerance:g} N s on the impulse. "
         "A run survives when it walks on to the end (8 s) without a fall.",
         "",
-        "| step duration | push | " + " | ".join(f"{s} [N s]" for s in args.strategies)
+        "| step duration | push | "
+        + " | ".join(f"{s} [N s]" for s in args.strategies)
         + (" | lunge / none |" if {"lunge", "none"} <= set(args.strategies) else " |"),
         "|---|---|" + "---|" * len(args.strategies) + ("---|" if {"lunge", "none"} <= set(args.strategies) else ""),
     ]
@@ -61,11 +80,13 @@ def main(argv: list[str] | None = None) -> int:
             lines.append(row)
     lines += ["", "How the smallest failing push of each bisection ended:", ""]
     for (T, d, s), r in table.items():
-        lines.append(f"- {T:g} s steps, {d:g} deg, {s}: survived {r.largest_survived_Ns:.2f} N s, fell at "
-                     f"{r.smallest_failed_Ns:.2f} N s ({r.failure or 'no failure up to the maximum'}); {r.runs} runs")
+        lines.append(
+            f"- {T:g} s steps, {d:g} deg, {s}: survived {r.largest_survived_Ns:.2f} N s, fell at "
+            f"{r.smallest_failed_Ns:.2f} N s ({r.failure or 'no failure up to the maximum'}); {r.runs} runs"
+        )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines[:6 + 1 + len(args.step_durations) * len(DIRECTIONS) + 1]))
+    print("\n".join(lines[: 6 + 1 + len(args.step_durations) * len(DIRECTIONS) + 1]))
     return 0
 
 

@@ -44,8 +44,20 @@ class StabilityCriteria:
         check_range("metrics.integral_window", self.integral_window, 0.0, 3600.0, lo_open=True, unit="s")
 
 
-REQUIRED = ("t", "zmp_ref_x", "zmp_ref_y", "zmp_x", "zmp_y", "com_x", "com_y", "com_ref_x", "com_ref_y",
-            "step_index", "push_fx", "push_fy")
+REQUIRED = (
+    "t",
+    "zmp_ref_x",
+    "zmp_ref_y",
+    "zmp_x",
+    "zmp_y",
+    "com_x",
+    "com_y",
+    "com_ref_x",
+    "com_ref_y",
+    "step_index",
+    "push_fx",
+    "push_fy",
+)
 
 
 def _col(log: Any, name: str) -> np.ndarray:
@@ -67,8 +79,9 @@ def _rms(x: np.ndarray) -> float:
 def check_columns(log: Any) -> None:
     missing = [c for c in REQUIRED if c not in log]
     if missing:
-        raise ConfigError(f"log lacks column(s) {', '.join(missing)} needed for metrics; "
-                          f"required: {', '.join(REQUIRED)}")
+        raise ConfigError(
+            f"log lacks column(s) {', '.join(missing)} needed for metrics; required: {', '.join(REQUIRED)}"
+        )
 
 
 def zmp_error(log: Any) -> np.ndarray:
@@ -100,8 +113,9 @@ def walk_metrics(log: Any) -> dict[str, float]:
     }
 
 
-def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
-                 criteria: StabilityCriteria = StabilityCriteria()) -> dict[str, float]:
+def push_metrics(
+    log: Any, *, fell: bool, impulse_Ns: float, criteria: StabilityCriteria = StabilityCriteria()
+) -> dict[str, float]:
     """Metrics after the push; NaN where undefined (no push, or never stabilized)."""
     check_columns(log)
     t = _col(log, "t")
@@ -113,8 +127,12 @@ def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
     out["max_step_modification_m"] = float(np.nanmax(np.hypot(*mods))) if len(mods) == 2 and len(t) else 0.0
     out["max_zmp_error_m"] = float(np.nanmax(err)) if len(err) else float("nan")
     if window is None:
-        out.update(steps_to_stabilize=float("nan"), time_to_stabilize_s=float("nan"),
-                   zmp_error_integral_after_push=float("nan"), max_zmp_error_after_push_m=float("nan"))
+        out.update(
+            steps_to_stabilize=float("nan"),
+            time_to_stabilize_s=float("nan"),
+            zmp_error_integral_after_push=float("nan"),
+            max_zmp_error_after_push_m=float("nan"),
+        )
         return out
     t0, t1 = window
     after = t >= t0
@@ -122,8 +140,10 @@ def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
     out["zmp_error_integral_after_push"] = float(np.nansum(err[window_mask]) * dt)
     out["max_zmp_error_after_push_m"] = float(np.nanmax(err[after])) if after.any() else float("nan")
     w = criteria.velocity_window
-    vel_err = np.hypot(_velocity(_col(log, "com_x"), dt, w) - _velocity(_col(log, "com_ref_x"), dt, w),
-                       _velocity(_col(log, "com_y"), dt, w) - _velocity(_col(log, "com_ref_y"), dt, w))
+    vel_err = np.hypot(
+        _velocity(_col(log, "com_x"), dt, w) - _velocity(_col(log, "com_ref_x"), dt, w),
+        _velocity(_col(log, "com_y"), dt, w) - _velocity(_col(log, "com_ref_y"), dt, w),
+    )
     steps = _col(log, "step_index")
     push_step = steps[np.searchsorted(t, t0)]
     out["steps_to_stabilize"] = float("nan")
@@ -135,8 +155,7 @@ def push_metrics(log: Any, *, fell: bool, impulse_Ns: float,
             if t_begin < t1:
                 continue
             complete = bool(np.flatnonzero(in_step)[-1] < len(t) - 1)  # the log saw this step end
-            ok = (_rms(err[in_step]) <= criteria.zmp_error
-                  and _rms(vel_err[in_step]) <= criteria.com_velocity_error)
+            ok = _rms(err[in_step]) <= criteria.zmp_error and _rms(vel_err[in_step]) <= criteria.com_velocity_error
             if ok and complete:
                 out["steps_to_stabilize"] = float(s - push_step)
                 out["time_to_stabilize_s"] = t_begin - t0

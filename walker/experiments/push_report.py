@@ -9,12 +9,15 @@ import json
 import sys
 from pathlib import Path
 
-KEYS = (("status", "status", "{}"), ("impulse_Ns", "impulse [N s]", "{:.2f}"),
-        ("steps_to_stabilize", "steps to stabilize", "{:.0f}"), ("time_to_stabilize_s", "time to stabilize [s]",
-                                                                 "{:.2f}"),
-        ("zmp_error_integral_after_push", "ZMP error integral, 2 s after the push [m s]", "{:.4f}"),
-        ("max_zmp_error_after_push_m", "max ZMP error after the push [m]", "{:.3f}"),
-        ("max_step_modification_m", "max step modification [m]", "{:.3f}"))
+KEYS = (
+    ("status", "status", "{}"),
+    ("impulse_Ns", "impulse [N s]", "{:.2f}"),
+    ("steps_to_stabilize", "steps to stabilize", "{:.0f}"),
+    ("time_to_stabilize_s", "time to stabilize [s]", "{:.2f}"),
+    ("zmp_error_integral_after_push", "ZMP error integral, 2 s after the push [m s]", "{:.4f}"),
+    ("max_zmp_error_after_push_m", "max ZMP error after the push [m]", "{:.3f}"),
+    ("max_step_modification_m", "max step modification [m]", "{:.3f}"),
+)
 
 
 def _fmt(value: object, pattern: str) -> str:
@@ -27,14 +30,25 @@ def _fmt(value: object, pattern: str) -> str:
 
 
 def report(root: Path) -> str:
-    lines = ["# Push comparisons", "", "Made by `make demo` (`walker push ... --compare`, then "
-             "`python -m walker.experiments.push_report results/push`). Definitions of the metrics: "
-             "`walker/experiments/metrics.py`.", ""]
+    lines = [
+        "# Push comparisons",
+        "",
+        "Made by `make demo` (`walker push ... --compare`, then "
+        "`python -m walker.experiments.push_report results/push`). Definitions of the metrics: "
+        "`walker/experiments/metrics.py`.",
+        "",
+    ]
     for summary in sorted(root.glob("*/summary.json")):
         data = json.loads(summary.read_text())
         variants = list(data)
-        lines += [f"## {summary.parent.name}", "", f"![fig4]({summary.parent.name}/fig4.png)", "",
-                  "| metric | " + " | ".join(variants) + " |", "|---|" + "---|" * len(variants)]
+        lines += [
+            f"## {summary.parent.name}",
+            "",
+            f"![fig4]({summary.parent.name}/fig4.png)",
+            "",
+            "| metric | " + " | ".join(variants) + " |",
+            "|---|" + "---|" * len(variants),
+        ]
         for key, label, pattern in KEYS:
             lines.append(f"| {label} | " + " | ".join(_fmt(data[v].get(key), pattern) for v in variants) + " |")
         reasons = [f"{v}: {data[v]['reason']}" for v in variants if data[v].get("reason")]

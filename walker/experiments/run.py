@@ -46,10 +46,17 @@ class RunOutcome:
         return self.status == "diverged"
 
     def metadata(self) -> dict[str, Any]:
-        return {"scenario": self.scenario.to_table(), "seed": self.scenario.seed, "status": self.status,
-                "reason": self.reason, "push_time": self.push_time, "metrics": self.metrics,
-                "balance_events": self.events, "provenance": provenance(),
-                "notes": "measured columns (zmp_x/y, com_x/y/z) are aligned to t: the sensor delay is undone"}
+        return {
+            "scenario": self.scenario.to_table(),
+            "seed": self.scenario.seed,
+            "status": self.status,
+            "reason": self.reason,
+            "push_time": self.push_time,
+            "metrics": self.metrics,
+            "balance_events": self.events,
+            "provenance": provenance(),
+            "notes": "measured columns (zmp_x/y, com_x/y/z) are aligned to t: the sensor delay is undone",
+        }
 
     def write(self, path: str | Path) -> Path:
         return write_log(path, self.columns, self.metadata())
@@ -72,8 +79,10 @@ def push_start(scenario: Scenario, plan: Any) -> float:
         t = t0 + p.progress * (t1 - t0)
         if t >= p.at - 1e-9:
             return t
-    raise ConfigError(f"push.phase = {p.phase!r} at progress {p.progress} does not occur after push.at = {p.at} s "
-                      f"in this gait (plan ends at {plan.t_final:g} s)")
+    raise ConfigError(
+        f"push.phase = {p.phase!r} at progress {p.progress} does not occur after push.at = {p.at} s "
+        f"in this gait (plan ends at {plan.t_final:g} s)"
+    )
 
 
 def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
@@ -86,8 +95,9 @@ def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
             columns[key] = v
 
 
-def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Path | None = None,
-                 instrument: Any = None) -> RunOutcome:
+def run_scenario(
+    scenario: Scenario, *, progress: bool = False, video: str | Path | None = None, instrument: Any = None
+) -> RunOutcome:
     """Simulate ``scenario`` and return its log and metrics (module docstring).
 
     ``instrument(controller)``, if given, returns the object whose ``step(record)`` the loop calls instead of the
@@ -107,11 +117,20 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
     if scenario.push.force > 0:
         push_t = push_start(scenario, plan)
         if push_t >= scenario.duration:
-            raise ConfigError(f"the push would start at {push_t:.3f} s, after the end of the run "
-                              f"(duration = {scenario.duration} s)")
+            raise ConfigError(
+                f"the push would start at {push_t:.3f} s, after the end of the run (duration = {scenario.duration} s)"
+            )
         pc = scenario.push
-        pushes = (Push(force=pc.force, direction=pc.direction, duration=pc.duration, t_start=push_t, body=pc.body,
-                       point=pc.point),)
+        pushes = (
+            Push(
+                force=pc.force,
+                direction=pc.direction,
+                duration=pc.duration,
+                t_start=push_t,
+                body=pc.body,
+                point=pc.point,
+            ),
+        )
     strategy = make_strategy(scenario)
     if is_pattern(strategy):
         # The MPC plans the whole robot as one LIPM; the walker's feet-as-point-masses split (walker.foot_mass) is
@@ -122,8 +141,9 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
         controller = WalkingController(setup, plan, scenario.walker, balance=strategy)
     model = load_mujoco(scenario.sim.model, servo=scenario.sim.servo)
     data = keyframe_data(model)
-    loop = LoopConfig(physics_dt=scenario.sim.physics_dt, control_dt=scenario.walker.control_dt,
-                      duration=scenario.duration)
+    loop = LoopConfig(
+        physics_dt=scenario.sim.physics_dt, control_dt=scenario.walker.control_dt, duration=scenario.duration
+    )
     bar = _progress(loop.ticks, scenario.name) if progress else None
     recorder = None
     if video is not None:
@@ -132,10 +152,17 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
         recorder = VideoRecorder(model, video)
     try:
         stepper = controller if instrument is None else instrument(controller)
-        result = run_closed_loop(model, data, stepper, config=loop, sensor_model=scenario.sensors,
-                                 seed=scenario.seed, pushes=pushes,
-                                 progress=(lambda _tick: bar.update(1)) if bar is not None else None,
-                                 on_tick=recorder.capture if recorder is not None else None)
+        result = run_closed_loop(
+            model,
+            data,
+            stepper,
+            config=loop,
+            sensor_model=scenario.sensors,
+            seed=scenario.seed,
+            pushes=pushes,
+            progress=(lambda _tick: bar.update(1)) if bar is not None else None,
+            on_tick=recorder.capture if recorder is not None else None,
+        )
     finally:
         if bar is not None:
             bar.close()
@@ -146,12 +173,22 @@ def run_scenario(scenario: Scenario, *, progress: bool = False, video: str | Pat
     status = {"ok": "recovered"}.get(result.status, result.status)
     metrics = summary_metrics(columns, scenario, status, result.t_end, push_t)
     events = list(getattr(strategy, "events", []))
-    return RunOutcome(scenario=scenario, status=status, reason=result.reason, t_end=result.t_end, push_time=push_t,
-                      columns=columns, metrics=metrics, events=events, plan=controller.plan)
+    return RunOutcome(
+        scenario=scenario,
+        status=status,
+        reason=result.reason,
+        t_end=result.t_end,
+        push_time=push_t,
+        columns=columns,
+        metrics=metrics,
+        events=events,
+        plan=controller.plan,
+    )
 
 
-def summary_metrics(columns: dict[str, np.ndarray], scenario: Scenario, status: str, t_end: float,
-                    push_t: float | None) -> dict[str, float]:
+def summary_metrics(
+    columns: dict[str, np.ndarray], scenario: Scenario, status: str, t_end: float, push_t: float | None
+) -> dict[str, float]:
     fell = status == "fell"
     m: dict[str, float] = {"fell": fell, "diverged": status == "diverged", "duration_s": float(t_end)}
     if len(columns.get("t", ())) < 2:

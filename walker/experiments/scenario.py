@@ -67,9 +67,14 @@ class GaitConfig:
     def command(self) -> Any:
         from walker.gait import WalkCommand
 
-        return WalkCommand(speed_x=self.speed_x, speed_y=self.speed_y, turn_rate=self.turn_rate,
-                           step_duration=self.step_duration, double_support=self.double_support,
-                           step_width=self.step_width)
+        return WalkCommand(
+            speed_x=self.speed_x,
+            speed_y=self.speed_y,
+            turn_rate=self.turn_rate,
+            step_duration=self.step_duration,
+            double_support=self.double_support,
+            step_width=self.step_width,
+        )
 
 
 @dataclass(frozen=True)
@@ -162,8 +167,9 @@ class BalanceConfig:
         check_range("balance.dcm_gain", self.dcm_gain, 0.0, 2.0)
         check_range("balance.mpc_sample_time", self.mpc_sample_time, 0.01, 0.5, unit="s")
         if isinstance(self.mpc_horizon, bool) or not isinstance(self.mpc_horizon, int):
-            raise ConfigError(f"balance.mpc_horizon = {self.mpc_horizon!r} must be an integer number of samples "
-                              "in [2, 60]")
+            raise ConfigError(
+                f"balance.mpc_horizon = {self.mpc_horizon!r} must be an integer number of samples in [2, 60]"
+            )
         check_range("balance.mpc_horizon", self.mpc_horizon, 2, 60, unit="samples")
         check_range("balance.mpc_w_zmp", self.mpc_w_zmp, 0.0, 1e6, lo_open=True, unit="1/m^2")
         check_range("balance.mpc_w_jerk", self.mpc_w_jerk, 0.0, 1.0, lo_open=True)
@@ -200,18 +206,26 @@ class Scenario:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed = {self.seed!r} must be an integer >= 0")
         if self.push.force > 0 and self.push.at >= self.duration:
-            raise ConfigError(f"push.at = {self.push.at} s is after the end of the run (duration = "
-                              f"{self.duration} s); valid range is [0, {self.duration})")
-        if abs(self.walker.control_dt / self.sim.physics_dt - round(self.walker.control_dt / self.sim.physics_dt)) \
-                > 1e-9:
-            raise ConfigError(f"walker.control_dt = {self.walker.control_dt} s must be a multiple of "
-                              f"sim.physics_dt = {self.sim.physics_dt} s")
+            raise ConfigError(
+                f"push.at = {self.push.at} s is after the end of the run (duration = "
+                f"{self.duration} s); valid range is [0, {self.duration})"
+            )
+        if (
+            abs(self.walker.control_dt / self.sim.physics_dt - round(self.walker.control_dt / self.sim.physics_dt))
+            > 1e-9
+        ):
+            raise ConfigError(
+                f"walker.control_dt = {self.walker.control_dt} s must be a multiple of "
+                f"sim.physics_dt = {self.sim.physics_dt} s"
+            )
         preview = self.walker.horizon * self.walker.control_dt
         if self.gait.step_duration > preview + 1e-9:
-            raise ConfigError(f"gait.step_duration = {self.gait.step_duration} s is longer than the preview "
-                              f"horizon (walker.horizon x walker.control_dt = {preview:g} s): the controller would "
-                              f"not see where the next foot lands; valid range is (0, {preview:g}] s, or raise "
-                              f"walker.horizon")
+            raise ConfigError(
+                f"gait.step_duration = {self.gait.step_duration} s is longer than the preview "
+                f"horizon (walker.horizon x walker.control_dt = {preview:g} s): the controller would "
+                f"not see where the next foot lands; valid range is (0, {preview:g}] s, or raise "
+                f"walker.horizon"
+            )
         self.plan()  # the gait must fit the run (raises with the planner's message otherwise)
 
     def plan(self, left: tuple[float, float] | None = None, right: tuple[float, float] | None = None) -> Any:
@@ -223,8 +237,11 @@ class Scenario:
         lx, ly = left if left is not None else (0.0, w)
         rx, ry = right if right is not None else (0.0, -w)
         horizon = self.duration if g.stop_at_end else self.duration + 2 * g.step_duration + 2.0
-        return FootstepPlanner(standing_time=g.standing_time).plan(
-            g.command(), left=(lx, ly, 0.0), right=(rx, ry, 0.0), t_start=0.0, duration=horizon).footsteps
+        return (
+            FootstepPlanner(standing_time=g.standing_time)
+            .plan(g.command(), left=(lx, ly, 0.0), right=(rx, ry, 0.0), t_start=0.0, duration=horizon)
+            .footsteps
+        )
 
     def with_params(self, params: dict[str, Any]) -> Scenario:
         """A copy with dotted-name overrides (``{"push.force": 500}``), validated."""

@@ -27,9 +27,7 @@ def _sinc(a: float) -> float:
     return float(np.sinc(a / math.pi))
 
 
-def integrate_twist(
-    pose: Sequence[float] | np.ndarray, v_x: float, v_y: float, omega: float, tau: float
-) -> np.ndarray:
+def integrate_twist(pose: Sequence[float] | np.ndarray, v_x: float, v_y: float, omega: float, tau: float) -> np.ndarray:
     """Pose after moving ``tau`` seconds from ``pose`` = (x, y, yaw) with the body-frame twist (v_x, v_y,
     omega)."""
     x0, y0, th0 = (float(p) for p in pose)

@@ -62,9 +62,7 @@ class WalkLimits:
             "min_step_width",
         ):
             check_range(f"WalkLimits.{name}", getattr(self, name), lo=0.0, lo_open=True)
-        check_range(
-            "WalkLimits.max_step_duration", self.max_step_duration, lo=self.min_step_duration, unit="s"
-        )
+        check_range("WalkLimits.max_step_duration", self.max_step_duration, lo=self.min_step_duration, unit="s")
         check_range("WalkLimits.max_step_width", self.max_step_width, lo=self.min_step_width, unit="m")
 
 
@@ -125,9 +123,7 @@ class WalkCommand:
             unit="s",
         )
         check_range("WalkCommand.double_support", self.double_support, 0.0, 1.0, hi_open=True)
-        check_range(
-            "WalkCommand.step_width", self.step_width, lim.min_step_width, lim.max_step_width, unit="m"
-        )
+        check_range("WalkCommand.step_width", self.step_width, lim.min_step_width, lim.max_step_width, unit="m")
         _check_speed(
             "WalkCommand.speed_x",
             self.speed_x,

@@ -47,7 +47,8 @@ class Footstep:
         if not 0.0 <= self.double_support <= self.t_end - self.t_begin:
             raise ConfigError(
                 f"Footstep.double_support = {self.double_support} s; valid range is "
-                f"[0, {self.t_end - self.t_begin:g}] s (the support duration)")
+                f"[0, {self.t_end - self.t_begin:g}] s (the support duration)"
+            )
 
     @property
     def t_single(self) -> float:
@@ -71,7 +72,8 @@ class FootstepPlan:
             a, b = self.steps[i - 1], self.steps[i]
             if abs(b.t_begin - a.t_end) > 1e-9:
                 raise ConfigError(
-                    f"FootstepPlan: footstep {i} begins at {b.t_begin:g} s but footstep {i - 1} ends at {a.t_end:g} s")
+                    f"FootstepPlan: footstep {i} begins at {b.t_begin:g} s but footstep {i - 1} ends at {a.t_end:g} s"
+                )
 
     @classmethod
     def of(cls, steps: Sequence[Footstep]) -> FootstepPlan:
@@ -103,5 +105,6 @@ class FootstepPlan:
         """The plan with every footstep from ``from_index`` on moved by (dx, dy) (a lunge, paper eqs. 17-19)."""
         if not 0 <= from_index < len(self.steps):
             raise ConfigError(
-                f"FootstepPlan.shifted: from_index = {from_index}; valid range is [0, {len(self.steps) - 1}]")
+                f"FootstepPlan.shifted: from_index = {from_index}; valid range is [0, {len(self.steps) - 1}]"
+            )
         return FootstepPlan(self.steps[:from_index] + tuple(s.moved(dx, dy) for s in self.steps[from_index:]))

@@ -102,9 +102,7 @@ class _Schedule:
                 raise ConfigError("the command schedule is empty; give at least one (t, WalkCommand)")
             for i, (t, c) in enumerate(items):
                 if not isinstance(c, WalkCommand):
-                    raise ConfigError(
-                        f"command schedule entry {i} is a {type(c).__name__}, not a WalkCommand"
-                    )
+                    raise ConfigError(f"command schedule entry {i} is a {type(c).__name__}, not a WalkCommand")
                 check_finite(f"command schedule time {i}", t)
             if any(b[0] < a[0] for a, b in itertools.pairwise(items)):
                 raise ConfigError(f"command schedule times must increase, got {[t for t, _ in items]}")
@@ -286,9 +284,7 @@ class FootstepPlanner:
             last.x + math.sin(last.yaw) * s * cmd.step_width,
             last.y - math.cos(last.yaw) * s * cmd.step_width,
         )
-        beside = (
-            math.hypot(bx - before.x, by - before.y) < 1e-6 and abs(wrap_angle(last.yaw - before.yaw)) < 1e-6
-        )
+        beside = math.hypot(bx - before.x, by - before.y) < 1e-6 and abs(wrap_angle(last.yaw - before.yaw)) < 1e-6
         if beside:
             t_end = last.t_begin + final_ds
             return [

@@ -182,9 +182,7 @@ class SwingTrajectory:
         if self.landed:
             raise ConfigError(f"cannot retarget a swing that touched down early at t = {self.t_contact:g} s")
         if not t < self.t_touchdown:
-            raise ConfigError(
-                f"retarget time t = {t:g} s must be before the touch-down at {self.t_touchdown:g} s"
-            )
+            raise ConfigError(f"retarget time t = {t:g} s must be before the touch-down at {self.t_touchdown:g} s")
         t_from = max(float(t), self.t_liftoff)
         c = _Correction(t_from, _delta(self.target.array(), target.array()))
         return replace(self, target=target, corrections=(*self.corrections, c))

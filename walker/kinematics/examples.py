@@ -111,9 +111,7 @@ def example_robots_dir() -> Path:
         d = base / "cmeel.prefix/share/example-robot-data/robots"
         if d.is_dir():
             return d
-    raise ModelError(
-        "example-robot-data is not installed (no cmeel.prefix/share/example-robot-data on sys.path)"
-    )
+    raise ModelError("example-robot-data is not installed (no cmeel.prefix/share/example-robot-data on sys.path)")
 
 
 def example_robot(name: str) -> ExampleRobot:
@@ -125,8 +123,6 @@ def example_robot(name: str) -> ExampleRobot:
     stand = {j: v for j, v in spec.stand.items() if j in robot.joint_names}
     q = robot.configuration(stand)
     robot.update(q, jacobians=False)
-    q[2] -= 0.5 * (
-        robot.placement(spec.left_sole).translation[2] + robot.placement(spec.right_sole).translation[2]
-    )
+    q[2] -= 0.5 * (robot.placement(spec.left_sole).translation[2] + robot.placement(spec.right_sole).translation[2])
     held = tuple(j for j in robot.joint_names if j.startswith(spec.held_prefixes))
     return ExampleRobot(robot, q, spec.left_sole, spec.right_sole, spec.torso, held)

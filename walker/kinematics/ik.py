@@ -88,18 +88,10 @@ class IKConfig:
             check_range(f"IKConfig.{name}", getattr(self, name), 0.0)
         check_range("IKConfig.damping", self.damping, 0.0)
         check_range("IKConfig.lm_damping", self.lm_damping, 0.0)
-        if (
-            isinstance(self.max_iterations, bool)
-            or not isinstance(self.max_iterations, int)
-            or self.max_iterations < 1
-        ):
-            raise ConfigError(
-                f"IKConfig.max_iterations = {self.max_iterations!r}; valid range is integers >= 1"
-            )
+        if isinstance(self.max_iterations, bool) or not isinstance(self.max_iterations, int) or self.max_iterations < 1:
+            raise ConfigError(f"IKConfig.max_iterations = {self.max_iterations!r}; valid range is integers >= 1")
         check_range("IKConfig.tolerance_position", self.tolerance_position, 0.0, lo_open=True, unit="m")
-        check_range(
-            "IKConfig.tolerance_orientation", self.tolerance_orientation, 0.0, lo_open=True, unit="rad"
-        )
+        check_range("IKConfig.tolerance_orientation", self.tolerance_orientation, 0.0, lo_open=True, unit="rad")
         check_range("IKConfig.limit_margin", self.limit_margin, 0.0, unit="rad")
         check_range("IKConfig.max_joint_step", self.max_joint_step, 0.0, lo_open=True, unit="rad")
         for a, b in self.coupled_joints:
@@ -257,9 +249,7 @@ class WholeBodyIK:
         self._e = np.zeros(18)
         self._A = np.zeros((18, robot.model.nv))
         self._row_scale = np.sqrt(
-            np.repeat(
-                [config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3]
-            )
+            np.repeat([config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3])
         )
         self._row_scale_yaw_free = self._row_scale.copy()
         self._row_scale_yaw_free[17] = 0.0  # world-z row of the torso orientation error
@@ -341,9 +331,7 @@ class WholeBodyIK:
             e[15:18] = pin.log3(Rt @ R_torso.T)
         return e.copy(), self._posture_target - self._q[self._posture_q]
 
-    def _normal_equations(
-        self, goal: tuple, e: np.ndarray, e_p: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, float]:
+    def _normal_equations(self, goal: tuple, e: np.ndarray, e_p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """H = A^T A, g = A^T b of the weighted step problem, and the weighted squared error (needs the
         Jacobians of the last update)."""
         rb, d = self.robot, self.robot.data
@@ -426,9 +414,7 @@ class WholeBodyIK:
             # whose error is second order in the tick length, instead of the last solution, whose error is
             # first order. Only converged solutions enter the history, so the extrapolated motion is the
             # targets' motion, not the iteration's progress towards them.
-            q = pin.integrate(
-                model, self._history[1], pin.difference(model, self._history[0], self._history[1])
-            )
+            q = pin.integrate(model, self._history[1], pin.difference(model, self._history[0], self._history[1]))
             self._project(q[7:])
             self._q = q
         taken = constrained = 0
@@ -451,9 +437,7 @@ class WholeBodyIK:
         self._history = [*self._history[-1:], result.q] if converged else []
         return result
 
-    def _result(
-        self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int, converged: bool
-    ) -> IKResult:
+    def _result(self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int, converged: bool) -> IKResult:
         rb = self.robot
         return IKResult(
             self._q.copy(),

@@ -135,9 +135,7 @@ class RobotKinematics:
         m, d = self.model, self.data
         if jacobians:
             pin.computeJointJacobians(m, d, q)
-            pin.jacobianCenterOfMass(
-                m, d, False
-            )  # uses the joint Jacobians just computed; also sets d.com[0]
+            pin.jacobianCenterOfMass(m, d, False)  # uses the joint Jacobians just computed; also sets d.com[0]
         else:
             pin.forwardKinematics(m, d, q)
             pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)  # from the kinematics just computed
@@ -147,9 +145,7 @@ class RobotKinematics:
 
     def _need(self, jacobians: bool = False) -> None:
         if self._q is None or (jacobians and not self._jacobians):
-            raise ConfigError(
-                "call RobotKinematics.update(q) first" + (" with jacobians=True" if jacobians else "")
-            )
+            raise ConfigError("call RobotKinematics.update(q) first" + (" with jacobians=True" if jacobians else ""))
 
     def com(self) -> np.ndarray:
         """[m] CoM in the world at the last update."""

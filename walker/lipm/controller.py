@@ -40,8 +40,9 @@ class ObservedPreviewController:
         self.L = np.asarray(L, dtype=float)
         self.planner = planner
 
-    def step(self, x_hat: np.ndarray, integral: np.ndarray, window: np.ndarray, delta: np.ndarray,
-             frame: int) -> TickResult:
+    def step(
+        self, x_hat: np.ndarray, integral: np.ndarray, window: np.ndarray, delta: np.ndarray, frame: int
+    ) -> TickResult:
         integral = integral + (x_hat[2] - window[0])
         u = -self.GI * integral - self.Gx @ x_hat - self.Gd @ window[1:]
         e = self.L @ delta
@@ -54,7 +55,7 @@ class ObservedPreviewController:
 def apply_shares(reference: np.ndarray, shares: Sequence[LungeShare]) -> None:
     """Add every share's shift to ``reference`` (frames x planes, modified in place) from its frame on."""
     for s in shares:
-        reference[s.frame:] += s.m
+        reference[s.frame :] += s.m
 
 
 class ReferenceTick:
@@ -80,7 +81,7 @@ class ReferenceTick:
         ident = 1.0 if planner.variant == "paper" else 0.0
         row = [-dt * self.Gx[0], -dt * self.Gx[1], 1.0 + ident - dt * self.GI - dt * self.Gx[2]]
         # sums[t]: the preview gains of u(T + 1) (frames T + 2 + i) acting on frames >= T + t
-        sums = {t: sum(Gd[t - 2:]) for t in range(3, N + 1)}
+        sums = {t: sum(Gd[t - 2 :]) for t in range(3, N + 1)}
         best = max(abs(v) for v in sums.values())
         usable = [t for t in range(3, N + 1) if abs(sums[t]) >= planner.conditioning * best]
         self.nearest = [_nearest(usable, r) for r in range(N + 1)]
@@ -89,9 +90,14 @@ class ReferenceTick:
         self.weights = [lg.weight for lg in planner.lunges]
         self.N = N
 
-    def step(self, x_hat: list[list[float]], integral: list[float], window: list[list[float]],
-             delta: list[list[float]], frame: int) -> tuple[list[float], list[list[float]], list[float],
-                                                            list[list[float]], list[tuple[int, list[float]]]]:
+    def step(
+        self,
+        x_hat: list[list[float]],
+        integral: list[float],
+        window: list[list[float]],
+        delta: list[list[float]],
+        frame: int,
+    ) -> tuple[list[float], list[list[float]], list[float], list[list[float]], list[tuple[int, list[float]]]]:
         GI, Gx, Gd, A0, Lm, dt = self.GI, self.Gx, self.Gd, self.A0, self.L, self.dt
         P = len(integral)
         new_integral = [integral[p] + x_hat[2][p] - window[0][p] for p in range(P)]
@@ -104,8 +110,10 @@ class ReferenceTick:
                 acc -= Gd[j] * window[j + 1][p]
             u.append(acc)
         e = [[Lm[r][0] * delta[0][p] + Lm[r][1] * delta[1][p] for p in range(P)] for r in range(3)]
-        x_next = [[A0[r][0] * x_hat[0][p] + A0[r][1] * x_hat[1][p] + A0[r][2] * x_hat[2][p] + e[r][p]
-                   for p in range(P)] for r in range(3)]
+        x_next = [
+            [A0[r][0] * x_hat[0][p] + A0[r][1] * x_hat[1][p] + A0[r][2] * x_hat[2][p] + e[r][p] for p in range(P)]
+            for r in range(3)
+        ]
         for p in range(P):
             x_next[2][p] += dt * u[p]
         shares: list[tuple[int, list[float]]] = []
@@ -121,8 +129,9 @@ class ReferenceTick:
                     plan.append((self.nearest[min(max(self.frames[i] - frame, 0), self.N)], alpha))
             for t, alpha in plan:
                 g = self.Ge[t]
-                shares.append((frame + t, [alpha * (g[0] * e[0][p] + g[1] * e[1][p] + g[2] * e[2][p])
-                                           for p in range(P)]))
+                shares.append(
+                    (frame + t, [alpha * (g[0] * e[0][p] + g[1] * e[1][p] + g[2] * e[2][p]) for p in range(P)])
+                )
         return u, x_next, new_integral, e, shares
 
 

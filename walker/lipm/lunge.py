@@ -134,8 +134,9 @@ class LungePlanner:
     in :attr:`LungeShare.fallback`.
     """
 
-    def __init__(self, gains: PreviewGains, lunges: Sequence[Lunge], variant: Variant = "paper",
-                 conditioning: float = 1e-2) -> None:
+    def __init__(
+        self, gains: PreviewGains, lunges: Sequence[Lunge], variant: Variant = "paper", conditioning: float = 1e-2
+    ) -> None:
         check_choice("LungePlanner.variant", variant, VARIANTS)
         check_range("LungePlanner.conditioning", conditioning, lo=0.0, hi=1.0, hi_open=True)
         lunges = tuple(lunges)
@@ -146,8 +147,10 @@ class LungePlanner:
         if frames != sorted(frames) or len(set(frames)) != len(frames):
             raise ConfigError(f"lunges must have strictly increasing frames, got {frames}")
         if lunges and abs(sum(lg.weight for lg in lunges) - 1.0) > 1e-9:
-            raise ConfigError(f"lunge weights must sum to 1, got {[lg.weight for lg in lunges]} "
-                              f"(sum {sum(lg.weight for lg in lunges):g})")
+            raise ConfigError(
+                f"lunge weights must sum to 1, got {[lg.weight for lg in lunges]} "
+                f"(sum {sum(lg.weight for lg in lunges):g})"
+            )
         self.gains = gains
         self.lunges = lunges
         self.variant = variant
@@ -174,8 +177,9 @@ class LungePlanner:
             return tt, f"t = {t} > N = {N} (beyond the preview); moved to t = {tt}"
         tt = self._nearest[t]
         if tt != t:
-            return tt, (f"t = {t} ill-conditioned (|sum G_d| below {self.conditioning:g} of its maximum); "
-                        f"moved to t = {tt}")
+            return tt, (
+                f"t = {t} ill-conditioned (|sum G_d| below {self.conditioning:g} of its maximum); moved to t = {tt}"
+            )
         return t, ""
 
     def plan(self, T: int, e: np.ndarray) -> list[LungeShare]:

@@ -37,8 +37,9 @@ def observer_error_matrix(lipm: LipmParams, L: np.ndarray) -> np.ndarray:
     return m.A0 - np.asarray(L) @ m.Cm
 
 
-def observer_update(A0: np.ndarray, b: np.ndarray, L: np.ndarray, x_hat: np.ndarray, u: np.ndarray,
-                    delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def observer_update(
+    A0: np.ndarray, b: np.ndarray, L: np.ndarray, x_hat: np.ndarray, u: np.ndarray, delta: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 14 for P planes: returns (x_hat(k+1), e(k) = L delta(k)); x_hat (3, P), u (P,), delta (2, P)."""
     e = L @ delta
     return A0 @ x_hat + e + np.outer(b, u), e

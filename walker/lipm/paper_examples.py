@@ -35,8 +35,7 @@ STEP_LENGTH = 0.04  # [m]
 
 # (time [s], CoM error [m], ZMP error [m]): delta(t) = y - Cm x_hat
 FIG2_ERRORS = {"com": ((1.77, 0.005, 0.0),), "zmp": ((1.77, 0.0, -0.05),)}
-FIG3_ERRORS = ((1.70, -0.005, 0.0), (1.77, 0.0, 0.05), (1.85, 0.0, -0.02),
-               (2.00, 0.003, 0.0), (2.05, -0.003, 0.0))
+FIG3_ERRORS = ((1.70, -0.005, 0.0), (1.77, 0.0, 0.05), (1.85, 0.0, -0.02), (2.00, 0.003, 0.0), (2.05, -0.003, 0.0))
 FIG3_LUNGES = ((1.95, 0.8), (2.30, 0.2))  # (time [s], weight)
 
 
@@ -44,8 +43,10 @@ def walk_plan(n_steps: int = 6) -> FootstepPlan:
     """Standing start, weight onto the right foot, then ``n_steps`` alternating steps, standing end."""
     half = FOOT_SEPARATION / 2
     start, first = 1.02, 1.25
-    steps = [Footstep("right", 0.0, -half, 0.0, start, first, first - start),
-             Footstep("left", 0.0, half, 0.0, first, first + STEP_PERIOD, DOUBLE_SUPPORT)]
+    steps = [
+        Footstep("right", 0.0, -half, 0.0, start, first, first - start),
+        Footstep("left", 0.0, half, 0.0, first, first + STEP_PERIOD, DOUBLE_SUPPORT),
+    ]
     t = first + STEP_PERIOD
     for i in range(n_steps):
         side: Side = "right" if i % 2 == 0 else "left"
@@ -91,8 +92,10 @@ def fig2_examples() -> list[Example]:
     return out
 
 
-def fig3_examples(errors: tuple[tuple[float, float, float], ...] = FIG3_ERRORS,
-                  lunge_plan: tuple[tuple[float, float], ...] = FIG3_LUNGES) -> list[Example]:
+def fig3_examples(
+    errors: tuple[tuple[float, float, float], ...] = FIG3_ERRORS,
+    lunge_plan: tuple[tuple[float, float], ...] = FIG3_LUNGES,
+) -> list[Example]:
     ref = lateral_reference()
     c, z = _errors(len(ref), errors)
     lunges = tuple(Lunge(frame(t), w) for t, w in lunge_plan)
@@ -113,8 +116,7 @@ class ExampleRun:
 def run_example(example: Example) -> ExampleRun:
     gains = preview_gains(LIPM, PREVIEW)
     L = observer_gain(LIPM, OBSERVER)
-    log = simulate_observed_walk(LIPM, gains, L, example.zmp_ref, example.com_err, example.zmp_err,
-                                 example.lunges)
+    log = simulate_observed_walk(LIPM, gains, L, example.zmp_ref, example.com_err, example.zmp_err, example.lunges)
     z = np.zeros_like(example.zmp_ref)
     same = simulate_observed_walk(LIPM, gains, L, log.zmp_ref, z, z)
     orig = simulate_observed_walk(LIPM, gains, L, example.zmp_ref, z, z)
@@ -133,14 +135,15 @@ def summary(run: ExampleRun) -> dict[str, float]:
     return {
         "first_error_frame": T,
         "max_zmp_deviation": float(dev.max()),  # vs the undisturbed run on the same reference
-        "max_zmp_deviation_after_T2": float(dev[T + 3:].max()),
+        "max_zmp_deviation_after_T2": float(dev[T + 3 :].max()),
         "max_zmp_tracking_error": float(np.abs(run.log.zmp - run.log.zmp_ref)[T:].max()),
         "final_modification": float(run.log.modification[-1]),
     }
 
 
-def section4_ratio(errors: tuple[tuple[float, float, float], ...],
-                   lunge_plan: tuple[tuple[float, float], ...] = FIG3_LUNGES) -> float:
+def section4_ratio(
+    errors: tuple[tuple[float, float, float], ...], lunge_plan: tuple[tuple[float, float], ...] = FIG3_LUNGES
+) -> float:
     """The section-4 measure for ``errors`` and lunges ``lunge_plan`` ((time [s], weight), ...).
 
     Max |ZMP deviation| after the first error's T + 2, with lunges against the undisturbed run on the same
@@ -148,6 +151,6 @@ def section4_ratio(errors: tuple[tuple[float, float, float], ...],
     """
     without, with_ = (run_example(ex) for ex in fig3_examples(errors, lunge_plan))
     T = int(error_frames(without.example)[0])
-    first = np.abs(with_.log.zmp - with_.undisturbed_same_ref.zmp)[T + 3:].max()
-    second = np.abs(without.log.zmp - without.undisturbed_original.zmp)[T + 3:].max()
+    first = np.abs(with_.log.zmp - with_.undisturbed_same_ref.zmp)[T + 3 :].max()
+    second = np.abs(without.log.zmp - without.undisturbed_original.zmp)[T + 3 :].max()
     return float(first / second)

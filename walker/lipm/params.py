@@ -49,16 +49,14 @@ class PreviewWeights:
 
     def __post_init__(self) -> None:
         if isinstance(self.horizon, bool) or not isinstance(self.horizon, int | np.integer):
-            raise ConfigError(
-                f"PreviewWeights.horizon must be an integer number of frames, got {self.horizon!r}")
+            raise ConfigError(f"PreviewWeights.horizon must be an integer number of frames, got {self.horizon!r}")
         check_range("PreviewWeights.horizon", self.horizon, lo=4, unit="frames")
         check_range("PreviewWeights.Qe", self.Qe, lo=0.0, lo_open=True)
         check_range("PreviewWeights.Qx", self.Qx, lo=0.0)
         check_range("PreviewWeights.R", self.R, lo=0.0, lo_open=True)
 
 
-def _check_symmetric_definite(name: str, value: np.ndarray, shape: tuple[int, int],
-                              strict: bool) -> np.ndarray:
+def _check_symmetric_definite(name: str, value: np.ndarray, shape: tuple[int, int], strict: bool) -> np.ndarray:
     m = np.asarray(value, dtype=float)
     if m.shape != shape:
         raise ConfigError(f"{name} must have shape {shape}, got {m.shape}")
@@ -68,11 +66,11 @@ def _check_symmetric_definite(name: str, value: np.ndarray, shape: tuple[int, in
     lo = float(np.linalg.eigvalsh(m).min())
     tol = 1e-12 * max(1.0, float(np.abs(m).max()))
     if strict and lo <= tol:
-        raise ConfigError(
-            f"{name} must be positive definite; smallest eigenvalue is {lo:.3g}, valid range is (0, inf)")
+        raise ConfigError(f"{name} must be positive definite; smallest eigenvalue is {lo:.3g}, valid range is (0, inf)")
     if not strict and lo < -tol:
         raise ConfigError(
-            f"{name} must be positive semidefinite; smallest eigenvalue is {lo:.3g}, valid range is [0, inf)")
+            f"{name} must be positive semidefinite; smallest eigenvalue is {lo:.3g}, valid range is [0, inf)"
+        )
     m.setflags(write=False)
     return m
 

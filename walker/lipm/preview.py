@@ -92,8 +92,7 @@ def preview_gains(lipm: LipmParams, weights: PreviewWeights) -> PreviewGains:
         X = Ac.T @ X
     for arr in (Gx, Gd, P, Ac, A, B, Q):
         arr.setflags(write=False)
-    return PreviewGains(lipm=lipm, weights=weights, GI=float(GI), Gx=Gx, Gd=Gd, P=P, Ac=Ac, A=A, B=B, Q=Q,
-                        model=m)
+    return PreviewGains(lipm=lipm, weights=weights, GI=float(GI), Gx=Gx, Gd=Gd, P=P, Ac=Ac, A=A, B=B, Q=Q, model=m)
 
 
 class PreviewController:

@@ -86,8 +86,9 @@ def zmp_waypoints(plan: FootstepPlan, shape: ZmpShape = ZmpShape()) -> tuple[np.
     return np.asarray(times), np.asarray(points)
 
 
-def reference_zmp(plan: FootstepPlan, dt: float, shape: ZmpShape = ZmpShape(),
-                  t_end: float | None = None) -> np.ndarray:
+def reference_zmp(
+    plan: FootstepPlan, dt: float, shape: ZmpShape = ZmpShape(), t_end: float | None = None
+) -> np.ndarray:
     """The reference ZMP sampled at frames k dt, k = 0 .. round(t_end / dt), as (frames, 2) world (x, y) [m].
 
     Before the plan's first waypoint the reference holds the start point, after the last one the end point.
@@ -123,8 +124,9 @@ def footstep_for_frame(plan: FootstepPlan, frame: int, dt: float) -> int | None:
     return None
 
 
-def shifted_plan(plan: FootstepPlan, shares: Sequence[LungeShare], dt: float,
-                 planes: Sequence[str] = ("x", "y")) -> tuple[FootstepPlan, list[str]]:
+def shifted_plan(
+    plan: FootstepPlan, shares: Sequence[LungeShare], dt: float, planes: Sequence[str] = ("x", "y")
+) -> tuple[FootstepPlan, list[str]]:
     """Apply each lunge share to the footsteps from its lunge step on (FootstepPlan.shifted).
 
     ``planes`` names the world axis of every entry of ``share.m`` ("x" or "y"). Returns the new plan and a
@@ -140,8 +142,10 @@ def shifted_plan(plan: FootstepPlan, shares: Sequence[LungeShare], dt: float,
             raise ConfigError(f"shifted_plan: share has {m.shape[0]} planes but planes = {tuple(planes)}")
         i = footstep_for_frame(plan, s.frame, dt)
         if i is None:
-            notes.append(f"share of the error at frame {s.error_frame} starts at frame {s.frame}, after the "
-                         "plan's last landing; no footstep moved")
+            notes.append(
+                f"share of the error at frame {s.error_frame} starts at frame {s.frame}, after the "
+                "plan's last landing; no footstep moved"
+            )
             continue
         d = dict(zip(planes, m.tolist(), strict=True))
         plan = plan.shifted(i, d.get("x", 0.0), d.get("y", 0.0))

@@ -51,19 +51,26 @@ class ObservedWalkLog:
 def _as_frames(name: str, value: object, n: int | None) -> np.ndarray:
     arr = np.array(value, dtype=float)
     if arr.ndim not in (1, 2) or arr.shape[0] == 0:
-        raise ConfigError(
-            f"{name} must be a non-empty array of shape (frames,) or (frames, planes), got {arr.shape}")
+        raise ConfigError(f"{name} must be a non-empty array of shape (frames,) or (frames, planes), got {arr.shape}")
     check_finite(name, arr)
     if n is not None and arr.shape[0] != n:
-        raise ConfigError(
-            f"{name} has {arr.shape[0]} frames but zmp_ref has {n}; all arrays need the same length")
+        raise ConfigError(f"{name} has {arr.shape[0]} frames but zmp_ref has {n}; all arrays need the same length")
     return arr
 
 
-def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray, zmp_ref: object,
-                           com_err: object, zmp_err: object, lunges: Sequence[Lunge] = (), *,
-                           variant: Variant = "paper", conditioning: float = 1e-2,
-                           x0: object | None = None) -> ObservedWalkLog:
+def simulate_observed_walk(
+    lipm: LipmParams,
+    gains: PreviewGains,
+    L: np.ndarray,
+    zmp_ref: object,
+    com_err: object,
+    zmp_err: object,
+    lunges: Sequence[Lunge] = (),
+    *,
+    variant: Variant = "paper",
+    conditioning: float = 1e-2,
+    x0: object | None = None,
+) -> ObservedWalkLog:
     """Run eqs. 6 and 14 over ``zmp_ref`` with measured errors and optional lunges.
 
     Args:
@@ -84,8 +91,7 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
     cerr = _as_frames("com_err", com_err, n)
     zerr = _as_frames("zmp_err", zmp_err, n)
     if cerr.shape != ref.shape or zerr.shape != ref.shape:
-        raise ConfigError(
-            f"com_err {cerr.shape} and zmp_err {zerr.shape} must have the shape of zmp_ref {ref.shape}")
+        raise ConfigError(f"com_err {cerr.shape} and zmp_err {zerr.shape} must have the shape of zmp_ref {ref.shape}")
     L = np.asarray(L, dtype=float)
     if L.shape != (3, 2):
         raise ConfigError(f"L must have shape (3, 2), got {L.shape}")
@@ -110,7 +116,7 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
     offsets = np.zeros((len(lunges), P))
     for k in range(n):
         states[k] = x
-        u, x, integral, _, new = ctrl.step(x, integral, buf[k:k + N + 2], delta[k], k)
+        u, x, integral, _, new = ctrl.step(x, integral, buf[k : k + N + 2], delta[k], k)
         us[k] = u
         if new:
             apply_shares(buf, new)
@@ -121,7 +127,13 @@ def simulate_observed_walk(lipm: LipmParams, gains: PreviewGains, L: np.ndarray,
     squeeze = (lambda a: a[:, 0]) if one_plane else (lambda a: a)
     final_ref = buf[:n]
     return ObservedWalkLog(
-        dt=lipm.dt, zmp_ref=squeeze(final_ref.copy()), com=squeeze(states[:, 0]),
-        com_vel=squeeze(states[:, 1]), zmp=squeeze(states[:, 2]), u=squeeze(us),
+        dt=lipm.dt,
+        zmp_ref=squeeze(final_ref.copy()),
+        com=squeeze(states[:, 0]),
+        com_vel=squeeze(states[:, 1]),
+        zmp=squeeze(states[:, 2]),
+        u=squeeze(us),
         modification=squeeze(final_ref - ref2),
-        shares=tuple(shares), lunge_offsets=offsets)
+        shares=tuple(shares),
+        lunge_offsets=offsets,
+    )

@@ -65,8 +65,9 @@ def find_model(model: str | Path = "nao_like") -> RobotFiles:
     """
     folder = _resolve_folder(model)
     name = folder.name
-    files = RobotFiles(name=name, root=folder, mjcf=folder / f"{name}.xml", scene=folder / SCENE_FILE,
-                       urdf=folder / f"{name}.urdf")
+    files = RobotFiles(
+        name=name, root=folder, mjcf=folder / f"{name}.xml", scene=folder / SCENE_FILE, urdf=folder / f"{name}.urdf"
+    )
     check_xml(files.mjcf, "mujoco")
     check_xml(files.scene, "mujoco")
     check_xml(files.urdf, "robot")
@@ -84,5 +85,7 @@ def _resolve_folder(model: str | Path) -> Path:
         if folder.is_dir():
             return folder
     searched = ", ".join(str(p) for p in model_search_paths())
-    raise ModelError(f"unknown model {str(model)!r}; available models: {', '.join(available_models()) or 'none'} "
-                     f"(searched {searched})")
+    raise ModelError(
+        f"unknown model {str(model)!r}; available models: {', '.join(available_models()) or 'none'} "
+        f"(searched {searched})"
+    )

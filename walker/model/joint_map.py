@@ -36,11 +36,13 @@ def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) (normalised first)."""
     w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -108,14 +110,20 @@ class JointMap:
         if set(mj_joints) != set(pin_joints):
             only_mj = sorted(set(mj_joints) - set(pin_joints))
             only_pin = sorted(set(pin_joints) - set(mj_joints))
-            raise ModelError(f"MuJoCo and Pinocchio joints differ: only in MuJoCo {only_mj}, only in Pinocchio "
-                             f"{only_pin}")
+            raise ModelError(
+                f"MuJoCo and Pinocchio joints differ: only in MuJoCo {only_mj}, only in Pinocchio {only_pin}"
+            )
         names = tuple(sorted(mj_joints, key=lambda n: mj_joints[n][0]))
         return cls(
             joint_names=names,
-            mj_qpos=np.array([mj_joints[n][0] for n in names]), mj_dof=np.array([mj_joints[n][1] for n in names]),
-            pin_q=np.array([pin_joints[n][0] for n in names]), pin_v=np.array([pin_joints[n][1] for n in names]),
-            mj_base_qpos=mj_base[0], mj_base_dof=mj_base[1], pin_base_q=pin_base[0], pin_base_v=pin_base[1],
+            mj_qpos=np.array([mj_joints[n][0] for n in names]),
+            mj_dof=np.array([mj_joints[n][1] for n in names]),
+            pin_q=np.array([pin_joints[n][0] for n in names]),
+            pin_v=np.array([pin_joints[n][1] for n in names]),
+            mj_base_qpos=mj_base[0],
+            mj_base_dof=mj_base[1],
+            pin_base_q=pin_base[0],
+            pin_base_v=pin_base[1],
         )
 
     # --- configurations ---------------------------------------------------------------------------------------
@@ -124,8 +132,8 @@ class JointMap:
         qpos = np.asarray(qpos, dtype=float)
         q = np.empty(self.nq)
         b, pb = self.mj_base_qpos, self.pin_base_q
-        q[pb:pb + 3] = qpos[b:b + 3]
-        q[pb + 3:pb + 7] = quat_wxyz_to_xyzw(qpos[b + 3:b + 7])
+        q[pb : pb + 3] = qpos[b : b + 3]
+        q[pb + 3 : pb + 7] = quat_wxyz_to_xyzw(qpos[b + 3 : b + 7])
         q[self.pin_q] = qpos[self.mj_qpos]
         return q
 
@@ -133,8 +141,8 @@ class JointMap:
         q = np.asarray(q, dtype=float)
         qpos = np.empty(self.nq)
         b, pb = self.mj_base_qpos, self.pin_base_q
-        qpos[b:b + 3] = q[pb:pb + 3]
-        qpos[b + 3:b + 7] = quat_xyzw_to_wxyz(q[pb + 3:pb + 7])
+        qpos[b : b + 3] = q[pb : pb + 3]
+        qpos[b + 3 : b + 7] = quat_xyzw_to_wxyz(q[pb + 3 : pb + 7])
         qpos[self.mj_qpos] = q[self.pin_q]
         return qpos
 
@@ -142,11 +150,11 @@ class JointMap:
     def qvel_to_v(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """MuJoCo qvel -> Pinocchio v: base linear velocity rotated into the base frame (v = R^T v_world)."""
         qvel = np.asarray(qvel, dtype=float)
-        rot = quat_wxyz_to_matrix(np.asarray(qpos, dtype=float)[self.mj_base_qpos + 3:self.mj_base_qpos + 7])
+        rot = quat_wxyz_to_matrix(np.asarray(qpos, dtype=float)[self.mj_base_qpos + 3 : self.mj_base_qpos + 7])
         v = np.empty(self.nv)
         b, pb = self.mj_base_dof, self.pin_base_v
-        v[pb:pb + 3] = rot.T @ qvel[b:b + 3]
-        v[pb + 3:pb + 6] = qvel[b + 3:b + 6]
+        v[pb : pb + 3] = rot.T @ qvel[b : b + 3]
+        v[pb + 3 : pb + 6] = qvel[b + 3 : b + 6]
         v[self.pin_v] = qvel[self.mj_dof]
         return v
 
@@ -154,11 +162,11 @@ class JointMap:
         """Pinocchio v -> MuJoCo qvel: base linear velocity rotated into the world frame (v_world = R v)."""
         v = np.asarray(v, dtype=float)
         pb = self.pin_base_q
-        rot = quat_wxyz_to_matrix(quat_xyzw_to_wxyz(np.asarray(q, dtype=float)[pb + 3:pb + 7]))
+        rot = quat_wxyz_to_matrix(quat_xyzw_to_wxyz(np.asarray(q, dtype=float)[pb + 3 : pb + 7]))
         qvel = np.empty(self.nv)
         b, vb = self.mj_base_dof, self.pin_base_v
-        qvel[b:b + 3] = rot @ v[vb:vb + 3]
-        qvel[b + 3:b + 6] = v[vb + 3:vb + 6]
+        qvel[b : b + 3] = rot @ v[vb : vb + 3]
+        qvel[b + 3 : b + 6] = v[vb + 3 : vb + 6]
         qvel[self.mj_dof] = v[self.pin_v]
         return qvel
 
@@ -169,16 +177,18 @@ class JointMap:
         unknown = sorted(set(angles) - set(self.joint_names))
         missing = [n for n in order if n not in angles]
         if unknown or missing:
-            raise ModelError(f"joint angles: unknown {unknown}, missing {missing}; joints: "
-                             f"{', '.join(self.joint_names)}")
+            raise ModelError(
+                f"joint angles: unknown {unknown}, missing {missing}; joints: {', '.join(self.joint_names)}"
+            )
         return np.array([float(angles[n]) for n in order])
 
-    def pin_configuration(self, angles: Mapping[str, float], base_position=(0.0, 0.0, 0.0),
-                          base_quat_wxyz=(1.0, 0.0, 0.0, 0.0)) -> np.ndarray:
+    def pin_configuration(
+        self, angles: Mapping[str, float], base_position=(0.0, 0.0, 0.0), base_quat_wxyz=(1.0, 0.0, 0.0, 0.0)
+    ) -> np.ndarray:
         """Pinocchio q from joint angles by name and a base pose (quaternion given as (w, x, y, z))."""
         qpos = np.zeros(self.nq)
         b = self.mj_base_qpos
-        qpos[b:b + 3] = base_position
-        qpos[b + 3:b + 7] = base_quat_wxyz
+        qpos[b : b + 3] = base_position
+        qpos[b + 3 : b + 7] = base_quat_wxyz
         qpos[self.mj_qpos] = self.joint_vector(angles)
         return self.qpos_to_q(qpos)

@@ -68,14 +68,17 @@ class Motor:
 
 # DS6 (NAO6 datasheet): type 1/5 22NT 65 mN m stall, 8700 rpm; type 3 16GT 14.3 mN m, 10700 rpm;
 # type 4 DCX 16S 22.4 mN m, 11400 rpm; type 2 17N 9.4 mN m, 8400 rpm. Gear ratios: ALD-motors32, URDF5, DS6.
-MOTORS: dict[str, Motor] = {m.name: m for m in (
-    Motor("leg_roll", "22NT82213P (type 1)", 0.065, 8700.0, 201.3, 1.0e-7),
-    Motor("leg_pitch", "22NT Z20 (type 5)", 0.065, 8700.0, 130.85, 1.0e-7),
-    Motor("head_arm_150", "16GT83210E (type 3)", 0.0143, 10700.0, 150.27, 0.3e-7),
-    Motor("head_arm_173", "16GT83210E (type 3)", 0.0143, 10700.0, 173.22, 0.3e-7),
-    Motor("shoulder_pitch", "DCX 16S (type 4)", 0.0224, 11400.0, 150.27, 0.4e-7),
-    Motor("wrist", "17N88208E (type 2)", 0.0094, 8400.0, 50.61, 0.3e-7),
-)}
+MOTORS: dict[str, Motor] = {
+    m.name: m
+    for m in (
+        Motor("leg_roll", "22NT82213P (type 1)", 0.065, 8700.0, 201.3, 1.0e-7),
+        Motor("leg_pitch", "22NT Z20 (type 5)", 0.065, 8700.0, 130.85, 1.0e-7),
+        Motor("head_arm_150", "16GT83210E (type 3)", 0.0143, 10700.0, 150.27, 0.3e-7),
+        Motor("head_arm_173", "16GT83210E (type 3)", 0.0143, 10700.0, 173.22, 0.3e-7),
+        Motor("shoulder_pitch", "DCX 16S (type 4)", 0.0224, 11400.0, 150.27, 0.4e-7),
+        Motor("wrist", "17N88208E (type 2)", 0.0094, 8400.0, 50.61, 0.3e-7),
+    )
+}
 
 # Servo model: a position controller that commands the full stall torque at this error, i.e. kp = stall / error.
 SERVO_SATURATION_ERROR = 0.1  # [rad]
@@ -168,7 +171,7 @@ JOINTS: dict[str, Joint] = {j.name: j for j in _JOINTS}
 JOINT_NAMES: tuple[str, ...] = tuple(j.name for j in _JOINTS)
 UNACTUATED_JOINTS: dict[str, str] = {
     "RHipYawPitch": "driven by the single HipYawPitch motor of the real Nao: joint equality RHipYawPitch = "
-                    "LHipYawPitch, actuated through LHipYawPitch",
+    "LHipYawPitch, actuated through LHipYawPitch",
 }
 
 # Geometry: primitive shapes sized like B-Human's SimRobot NaoV6H25 collision geometry (BH), torso box and head
@@ -181,8 +184,9 @@ _SOLE_CENTRE_Y = 0.0065  # [m] towards the outside of the foot
 def _sole_box(side: str) -> Geom:
     s = 1.0 if side == "l" else -1.0
     group = "left_leg" if side == "l" else "right_leg"
-    return Geom(f"{side}_sole", "box", _SOLE_HALF,
-                (_SOLE_CENTRE_X, s * _SOLE_CENTRE_Y, -FOOT_HEIGHT + _SOLE_HALF[2]), group)
+    return Geom(
+        f"{side}_sole", "box", _SOLE_HALF, (_SOLE_CENTRE_X, s * _SOLE_CENTRE_Y, -FOOT_HEIGHT + _SOLE_HALF[2]), group
+    )
 
 
 def _arm_links(side: str) -> list[Link]:
@@ -191,37 +195,92 @@ def _arm_links(side: str) -> list[Link]:
     arm_rgba = (0.85, 0.85, 0.88, 1.0)
     # URDF5 inertials (left from reference section 8.2, right from section 2.1, which lists URDF5's right tensors).
     if side == "l":
-        shoulder = Inertial(0.09304, (-0.00165, -0.02663, 0.00014),
-                            (1.83025e-5, 1.39005e-5, 2.01862e-5, 2.06011e-6, 1.88776e-9, -3.66592e-7))
-        bicep = Inertial(0.15777, (0.02455, 0.00563, 0.00330),
-                         (8.71810e-5, 2.74712e-4, 2.41812e-4, -2.53381e-5, -1.42130e-5, 4.71439e-7))
-        forearm = Inertial(0.07761, (0.02556, 0.00281, 0.00076),
-                           (2.46746e-5, 3.83837e-5, 3.59708e-5, 3.23152e-6, 1.58221e-6, 1.39194e-7))
-        wrist = Inertial(0.18533, (0.03434, -0.00088, 0.00308),
-                         (6.86477e-5, 1.35756e-4, 1.33228e-4, 1.15465e-7, -2.87254e-6, 2.67539e-6))
+        shoulder = Inertial(
+            0.09304,
+            (-0.00165, -0.02663, 0.00014),
+            (1.83025e-5, 1.39005e-5, 2.01862e-5, 2.06011e-6, 1.88776e-9, -3.66592e-7),
+        )
+        bicep = Inertial(
+            0.15777,
+            (0.02455, 0.00563, 0.00330),
+            (8.71810e-5, 2.74712e-4, 2.41812e-4, -2.53381e-5, -1.42130e-5, 4.71439e-7),
+        )
+        forearm = Inertial(
+            0.07761,
+            (0.02556, 0.00281, 0.00076),
+            (2.46746e-5, 3.83837e-5, 3.59708e-5, 3.23152e-6, 1.58221e-6, 1.39194e-7),
+        )
+        wrist = Inertial(
+            0.18533,
+            (0.03434, -0.00088, 0.00308),
+            (6.86477e-5, 1.35756e-4, 1.33228e-4, 1.15465e-7, -2.87254e-6, 2.67539e-6),
+        )
     else:
-        shoulder = Inertial(0.09304, (-0.00165, 0.02663, 0.00014),
-                            (1.8302e-05, 1.3901e-05, 2.0186e-05, -2.0601e-06, 1.8878e-09, 3.6659e-07))
-        bicep = Inertial(0.15777, (0.02455, -0.00563, 0.00330),
-                         (1.0340e-04, 2.7077e-04, 2.5453e-04, 5.4885e-05, -1.3264e-05, 9.1671e-06))
-        forearm = Inertial(0.07761, (0.02556, -0.00281, 0.00076),
-                           (2.4733e-05, 3.8472e-05, 3.5932e-05, -3.2418e-06, 9.0645e-07, -1.3880e-07))
-        wrist = Inertial(0.18533, (0.03434, 0.00088, 0.00308),
-                         (6.8648e-05, 1.3576e-04, 1.3323e-04, 1.1317e-05, -2.8725e-06, 3.6800e-06))
-    elbow = Inertial(0.06483, (-0.02744, 0.0, -0.00014),
-                     (5.59588e-6, 2.66179e-5, 2.76294e-5, 4.21e-9, 2.92241e-7, -1.84e-9))
+        shoulder = Inertial(
+            0.09304,
+            (-0.00165, 0.02663, 0.00014),
+            (1.8302e-05, 1.3901e-05, 2.0186e-05, -2.0601e-06, 1.8878e-09, 3.6659e-07),
+        )
+        bicep = Inertial(
+            0.15777,
+            (0.02455, -0.00563, 0.00330),
+            (1.0340e-04, 2.7077e-04, 2.5453e-04, 5.4885e-05, -1.3264e-05, 9.1671e-06),
+        )
+        forearm = Inertial(
+            0.07761,
+            (0.02556, -0.00281, 0.00076),
+            (2.4733e-05, 3.8472e-05, 3.5932e-05, -3.2418e-06, 9.0645e-07, -1.3880e-07),
+        )
+        wrist = Inertial(
+            0.18533,
+            (0.03434, 0.00088, 0.00308),
+            (6.8648e-05, 1.3576e-04, 1.3323e-04, 1.1317e-05, -2.8725e-06, 3.6800e-06),
+        )
+    elbow = Inertial(
+        0.06483, (-0.02744, 0.0, -0.00014), (5.59588e-6, 2.66179e-5, 2.76294e-5, 4.21e-9, 2.92241e-7, -1.84e-9)
+    )
     return [
-        Link(f"{side}_shoulder", "torso", (0.0, s * SHOULDER_OFFSET_Y, SHOULDER_OFFSET_Z),
-             JOINTS[f"{up}ShoulderPitch"], shoulder),
-        Link(f"{side}_bicep", f"{side}_shoulder", (0.0, 0.0, 0.0), JOINTS[f"{up}ShoulderRoll"], bicep,
-             (Geom(f"{side}_upper_arm", "box", (0.06, 0.025, 0.025), (0.045, s * 0.0075, 0.0), "body"),), arm_rgba),
-        Link(f"{side}_elbow", f"{side}_bicep", (UPPER_ARM_LENGTH, s * ELBOW_OFFSET_Y, 0.0),
-             JOINTS[f"{up}ElbowYaw"], elbow),
-        Link(f"{side}_forearm", f"{side}_elbow", (0.0, 0.0, 0.0), JOINTS[f"{up}ElbowRoll"], forearm,
-             (Geom(f"{side}_lower_arm", "box", (0.0275, 0.0235, 0.0235), (0.03, 0.0, 0.0), "body"),), arm_rgba),
-        Link(f"{side}_wrist", f"{side}_forearm", (LOWER_ARM_LENGTH, 0.0, 0.0), JOINTS[f"{up}WristYaw"], wrist,
-             (Geom(f"{side}_hand", "box", (0.04, 0.025, 0.025), (0.04, 0.0, -0.005), "body"),),
-             (0.35, 0.35, 0.38, 1.0)),
+        Link(
+            f"{side}_shoulder",
+            "torso",
+            (0.0, s * SHOULDER_OFFSET_Y, SHOULDER_OFFSET_Z),
+            JOINTS[f"{up}ShoulderPitch"],
+            shoulder,
+        ),
+        Link(
+            f"{side}_bicep",
+            f"{side}_shoulder",
+            (0.0, 0.0, 0.0),
+            JOINTS[f"{up}ShoulderRoll"],
+            bicep,
+            (Geom(f"{side}_upper_arm", "box", (0.06, 0.025, 0.025), (0.045, s * 0.0075, 0.0), "body"),),
+            arm_rgba,
+        ),
+        Link(
+            f"{side}_elbow",
+            f"{side}_bicep",
+            (UPPER_ARM_LENGTH, s * ELBOW_OFFSET_Y, 0.0),
+            JOINTS[f"{up}ElbowYaw"],
+            elbow,
+        ),
+        Link(
+            f"{side}_forearm",
+            f"{side}_elbow",
+            (0.0, 0.0, 0.0),
+            JOINTS[f"{up}ElbowRoll"],
+            forearm,
+            (Geom(f"{side}_lower_arm", "box", (0.0275, 0.0235, 0.0235), (0.03, 0.0, 0.0), "body"),),
+            arm_rgba,
+        ),
+        Link(
+            f"{side}_wrist",
+            f"{side}_forearm",
+            (LOWER_ARM_LENGTH, 0.0, 0.0),
+            JOINTS[f"{up}WristYaw"],
+            wrist,
+            (Geom(f"{side}_hand", "box", (0.04, 0.025, 0.025), (0.04, 0.0, -0.005), "body"),),
+            (0.35, 0.35, 0.38, 1.0),
+        ),
     ]
 
 
@@ -231,62 +290,150 @@ def _leg_links(side: str) -> list[Link]:
     group = "left_leg" if side == "l" else "right_leg"
     if side == "l":  # URDF5, reference section 8.2
         inertials = [
-            Inertial(0.06981, (-0.00781, -0.01114, 0.02661),
-                     (2.34070e-5, 4.76355e-5, 4.97021e-5, 1.07922e-6, -1.76003e-6, 2.76058e-6)),
-            Inertial(0.14053, (-0.01549, 0.00029, -0.00515),
-                     (2.38445e-5, 6.08246e-5, 5.43691e-5, -6.53605e-7, 7.12893e-6, -2.14072e-7)),
-            Inertial(0.38968, (0.00138, 0.00221, -0.05373),
-                     (5.09844e-4, 4.65358e-4, 3.01098e-4, 2.11296e-6, 5.64129e-5, -7.91029e-6)),
-            Inertial(0.30142, (0.00453, 0.00225, -0.04936),
-                     (4.46171e-4, 3.88084e-4, 1.85516e-4, 3.70584e-6, -3.09008e-5, 6.01953e-6)),
-            Inertial(0.13416, (0.00045, 0.00029, 0.00685),
-                     (3.22034e-5, 6.79430e-5, 5.48269e-5, -8.83212e-9, 4.27549e-6, 2.84849e-7)),
-            Inertial(0.17184, (0.02542, 0.00330, -0.03239),
-                     (8.72911e-5, 3.53024e-4, 4.12846e-4, 8.71925e-6, -2.10563e-6, 3.73459e-7)),
+            Inertial(
+                0.06981,
+                (-0.00781, -0.01114, 0.02661),
+                (2.34070e-5, 4.76355e-5, 4.97021e-5, 1.07922e-6, -1.76003e-6, 2.76058e-6),
+            ),
+            Inertial(
+                0.14053,
+                (-0.01549, 0.00029, -0.00515),
+                (2.38445e-5, 6.08246e-5, 5.43691e-5, -6.53605e-7, 7.12893e-6, -2.14072e-7),
+            ),
+            Inertial(
+                0.38968,
+                (0.00138, 0.00221, -0.05373),
+                (5.09844e-4, 4.65358e-4, 3.01098e-4, 2.11296e-6, 5.64129e-5, -7.91029e-6),
+            ),
+            Inertial(
+                0.30142,
+                (0.00453, 0.00225, -0.04936),
+                (4.46171e-4, 3.88084e-4, 1.85516e-4, 3.70584e-6, -3.09008e-5, 6.01953e-6),
+            ),
+            Inertial(
+                0.13416,
+                (0.00045, 0.00029, 0.00685),
+                (3.22034e-5, 6.79430e-5, 5.48269e-5, -8.83212e-9, 4.27549e-6, 2.84849e-7),
+            ),
+            Inertial(
+                0.17184,
+                (0.02542, 0.00330, -0.03239),
+                (8.72911e-5, 3.53024e-4, 4.12846e-4, 8.71925e-6, -2.10563e-6, 3.73459e-7),
+            ),
         ]
     else:  # URDF5 right-leg values, reference section 2.1
         inertials = [
-            Inertial(0.06981, (-0.00781, 0.01114, 0.02661),
-                     (3.1877e-05, 5.1836e-05, 5.3966e-05, -1.0715e-06, -1.7729e-06, -7.0066e-06)),
-            Inertial(0.14053, (-0.01549, -0.00029, -0.00515),
-                     (2.3848e-05, 6.0824e-05, 5.4373e-05, 6.1209e-07, 7.1023e-06, 2.1239e-07)),
-            Inertial(0.38968, (0.00138, -0.00221, -0.05373),
-                     (5.1061e-04, 4.6650e-04, 3.0133e-04, -2.0280e-06, 5.6989e-05, 7.0956e-06)),
-            Inertial(0.30142, (0.00453, -0.00225, -0.04936),
-                     (4.4692e-04, 3.8771e-04, 1.8374e-04, -3.9687e-06, -3.9401e-05, -5.0003e-06)),
-            Inertial(0.13416, (0.00045, -0.00029, 0.00685),
-                     (3.2202e-05, 6.7988e-05, 5.4875e-05, 4.6832e-08, 4.2882e-06, -2.7109e-07)),
-            Inertial(0.17184, (0.02542, -0.00330, -0.03239),
-                     (8.7151e-05, 3.5216e-04, 4.1213e-04, -8.5399e-06, -2.3518e-06, -4.8171e-07)),
+            Inertial(
+                0.06981,
+                (-0.00781, 0.01114, 0.02661),
+                (3.1877e-05, 5.1836e-05, 5.3966e-05, -1.0715e-06, -1.7729e-06, -7.0066e-06),
+            ),
+            Inertial(
+                0.14053,
+                (-0.01549, -0.00029, -0.00515),
+                (2.3848e-05, 6.0824e-05, 5.4373e-05, 6.1209e-07, 7.1023e-06, 2.1239e-07),
+            ),
+            Inertial(
+                0.38968,
+                (0.00138, -0.00221, -0.05373),
+                (5.1061e-04, 4.6650e-04, 3.0133e-04, -2.0280e-06, 5.6989e-05, 7.0956e-06),
+            ),
+            Inertial(
+                0.30142,
+                (0.00453, -0.00225, -0.04936),
+                (4.4692e-04, 3.8771e-04, 1.8374e-04, -3.9687e-06, -3.9401e-05, -5.0003e-06),
+            ),
+            Inertial(
+                0.13416,
+                (0.00045, -0.00029, 0.00685),
+                (3.2202e-05, 6.7988e-05, 5.4875e-05, 4.6832e-08, 4.2882e-06, -2.7109e-07),
+            ),
+            Inertial(
+                0.17184,
+                (0.02542, -0.00330, -0.03239),
+                (8.7151e-05, 3.5216e-04, 4.1213e-04, -8.5399e-06, -2.3518e-06, -4.8171e-07),
+            ),
         ]
     pelvis, hip, thigh, tibia, ankle, foot = inertials
     leg_rgba = (0.85, 0.85, 0.88, 1.0)
     return [
         Link(f"{side}_pelvis", "torso", (0.0, s * HIP_OFFSET_Y, -HIP_OFFSET_Z), JOINTS[f"{up}HipYawPitch"], pelvis),
-        Link(f"{side}_hip", f"{side}_pelvis", (0.0, 0.0, 0.0), JOINTS[f"{up}HipRoll"], hip,
-             (Geom(f"{side}_hip", "sphere", (0.04,), (-0.01, 0.0, 0.0), "body"),), (0.35, 0.35, 0.38, 1.0)),
-        Link(f"{side}_thigh", f"{side}_hip", (0.0, 0.0, 0.0), JOINTS[f"{up}HipPitch"], thigh,
-             (Geom(f"{side}_thigh", "box", (0.035, 0.035, 0.045), (0.0, 0.0, -0.05), group),), leg_rgba),
-        Link(f"{side}_tibia", f"{side}_thigh", (0.0, 0.0, -THIGH_LENGTH), JOINTS[f"{up}KneePitch"], tibia,
-             (Geom(f"{side}_tibia", "box", (0.035, 0.035, 0.045), (0.0, 0.0, -0.05), group),), leg_rgba),
+        Link(
+            f"{side}_hip",
+            f"{side}_pelvis",
+            (0.0, 0.0, 0.0),
+            JOINTS[f"{up}HipRoll"],
+            hip,
+            (Geom(f"{side}_hip", "sphere", (0.04,), (-0.01, 0.0, 0.0), "body"),),
+            (0.35, 0.35, 0.38, 1.0),
+        ),
+        Link(
+            f"{side}_thigh",
+            f"{side}_hip",
+            (0.0, 0.0, 0.0),
+            JOINTS[f"{up}HipPitch"],
+            thigh,
+            (Geom(f"{side}_thigh", "box", (0.035, 0.035, 0.045), (0.0, 0.0, -0.05), group),),
+            leg_rgba,
+        ),
+        Link(
+            f"{side}_tibia",
+            f"{side}_thigh",
+            (0.0, 0.0, -THIGH_LENGTH),
+            JOINTS[f"{up}KneePitch"],
+            tibia,
+            (Geom(f"{side}_tibia", "box", (0.035, 0.035, 0.045), (0.0, 0.0, -0.05), group),),
+            leg_rgba,
+        ),
         Link(f"{side}_ankle_pitch", f"{side}_tibia", (0.0, 0.0, -TIBIA_LENGTH), JOINTS[f"{up}AnklePitch"], ankle),
-        Link(f"{side}_foot", f"{side}_ankle_pitch", (0.0, 0.0, 0.0), JOINTS[f"{up}AnkleRoll"], foot,
-             (_sole_box(side),), (0.35, 0.35, 0.38, 1.0)),
+        Link(
+            f"{side}_foot",
+            f"{side}_ankle_pitch",
+            (0.0, 0.0, 0.0),
+            JOINTS[f"{up}AnkleRoll"],
+            foot,
+            (_sole_box(side),),
+            (0.35, 0.35, 0.38, 1.0),
+        ),
     ]
 
 
 def _links() -> list[Link]:
-    torso = Link("torso", None, (0.0, 0.0, 0.0), None,
-                 Inertial(1.04956, (-0.00413, 0.0, 0.04342),  # URDF5 = URDF6 (M1)
-                          (3.08361e-3, 2.88350e-3, 1.59240e-3, 1.43116e-5, -3.30211e-5, -2.70793e-5)),
-                 (Geom("torso", "box", (0.05, 0.06, 0.095), (0.0, 0.0, 0.02), "body"),))  # BH torso box
-    neck = Link("neck", "torso", (0.0, 0.0, NECK_OFFSET_Z), JOINTS["HeadYaw"],
-                Inertial(0.07842, (-0.00001, 0.0, -0.02742),  # URDF5 V5 neck (M2)
-                         (1.60324e-5, 1.70394e-5, 5.53372e-6, 1.57e-9, 3.16276e-9, -5.295e-8)))
-    head = Link("head", "neck", (0.0, 0.0, 0.0), JOINTS["HeadPitch"],
-                Inertial(0.60533, (-0.00112, 0.0, 0.05258),  # URDF5 V4/V5 head (M3)
-                         (9.57766e-4, 8.16836e-4, 9.84976e-4, 8.78814e-6, 5.33702e-6, -2.99579e-5)),
-                (Geom("head", "sphere", (0.062,), (0.0, 0.0, 0.055), "body"),))  # BH head sphere
+    torso = Link(
+        "torso",
+        None,
+        (0.0, 0.0, 0.0),
+        None,
+        Inertial(
+            1.04956,
+            (-0.00413, 0.0, 0.04342),  # URDF5 = URDF6 (M1)
+            (3.08361e-3, 2.88350e-3, 1.59240e-3, 1.43116e-5, -3.30211e-5, -2.70793e-5),
+        ),
+        (Geom("torso", "box", (0.05, 0.06, 0.095), (0.0, 0.0, 0.02), "body"),),
+    )  # BH torso box
+    neck = Link(
+        "neck",
+        "torso",
+        (0.0, 0.0, NECK_OFFSET_Z),
+        JOINTS["HeadYaw"],
+        Inertial(
+            0.07842,
+            (-0.00001, 0.0, -0.02742),  # URDF5 V5 neck (M2)
+            (1.60324e-5, 1.70394e-5, 5.53372e-6, 1.57e-9, 3.16276e-9, -5.295e-8),
+        ),
+    )
+    head = Link(
+        "head",
+        "neck",
+        (0.0, 0.0, 0.0),
+        JOINTS["HeadPitch"],
+        Inertial(
+            0.60533,
+            (-0.00112, 0.0, 0.05258),  # URDF5 V4/V5 head (M3)
+            (9.57766e-4, 8.16836e-4, 9.84976e-4, 8.78814e-6, 5.33702e-6, -2.99579e-5),
+        ),
+        (Geom("head", "sphere", (0.062,), (0.0, 0.0, 0.055), "body"),),
+    )  # BH head sphere
     return [torso, neck, head, *_arm_links("l"), *_arm_links("r"), *_leg_links("l"), *_leg_links("r")]
 
 
@@ -349,7 +496,11 @@ FRICTION = 0.7  # [-] sole-floor Coulomb friction, BHdim soleFriction (C15)
 # The stand posture: B-Human / HULKs walking hip height (C10), torso upright, feet flat under the hips.
 STAND_HIP_HEIGHT = 0.23  # [m] sole plane -> hip joints
 STAND_ARMS = {  # arms hanging down along the body (ShoulderPitch +90 deg), slightly away from the thighs
-    "ShoulderPitch": math.pi / 2, "ShoulderRoll": 0.1, "ElbowYaw": 0.0, "ElbowRoll": -0.05, "WristYaw": 0.0,
+    "ShoulderPitch": math.pi / 2,
+    "ShoulderRoll": 0.1,
+    "ElbowYaw": 0.0,
+    "ElbowRoll": -0.05,
+    "WristYaw": 0.0,
 }
 
 

@@ -37,8 +37,9 @@ def load_pinocchio(model: str | Path | RobotFiles = "nao_like", source: str = "u
     import pinocchio as pin
 
     if source not in SOURCES:
-        raise ModelError(f"source = {source!r} is not a valid choice; valid choices: "
-                         + ", ".join(repr(s) for s in SOURCES))
+        raise ModelError(
+            f"source = {source!r} is not a valid choice; valid choices: " + ", ".join(repr(s) for s in SOURCES)
+        )
     files = model if isinstance(model, RobotFiles) else find_model(model)
     path = files.urdf if source == "urdf" else files.mjcf
     try:
@@ -50,8 +51,10 @@ def load_pinocchio(model: str | Path | RobotFiles = "nao_like", source: str = "u
     except (RuntimeError, ValueError) as exc:
         raise ModelError(f"{path}: Pinocchio could not build the model: {exc}") from None
     if built.nq < 7 or built.names[1] != ROOT_JOINT or built.joints[1].shortname() != "JointModelFreeFlyer":
-        raise ModelError(f"{path}: expected a free-flyer root joint {ROOT_JOINT!r}, got {built.names[1]!r} "
-                         f"({built.joints[1].shortname()})")
+        raise ModelError(
+            f"{path}: expected a free-flyer root joint {ROOT_JOINT!r}, got {built.names[1]!r} "
+            f"({built.joints[1].shortname()})"
+        )
     return built
 
 

@@ -45,8 +45,9 @@ class LoopConfig:
         check_range("sim.duration", self.duration, 0.0, 3600.0, lo_open=True, unit="s")
         ratio = self.control_dt / self.physics_dt
         if abs(ratio - round(ratio)) > 1e-9:
-            raise ConfigError(f"sim.control_dt = {self.control_dt} s must be a whole multiple of "
-                              f"sim.physics_dt = {self.physics_dt} s")
+            raise ConfigError(
+                f"sim.control_dt = {self.control_dt} s must be a whole multiple of sim.physics_dt = {self.physics_dt} s"
+            )
 
     @property
     def substeps(self) -> int:
@@ -96,18 +97,28 @@ def _actuator_map(model: mujoco.MjModel, joint_names: tuple[str, ...]) -> tuple[
             continue
         jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.actuator_trnid[a, 0]))
         if jname not in index:
-            raise ModelError(f"actuator on joint {jname!r} has no target in the controller's command "
-                             f"(commanded joints: {', '.join(joint_names)})")
+            raise ModelError(
+                f"actuator on joint {jname!r} has no target in the controller's command "
+                f"(commanded joints: {', '.join(joint_names)})"
+            )
         act_ids.append(a)
         cmd_idx.append(index[jname])
     return np.array(act_ids, dtype=int), np.array(cmd_idx, dtype=int)
 
 
-def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller, *,
-                    config: LoopConfig, sensor_model: SensorModel, seed: int,
-                    pushes: tuple[Push, ...] = (), fall: FallCriteria | None = None,
-                    progress: Callable[[int], None] | None = None,
-                    on_tick: Callable[[mujoco.MjData], None] | None = None) -> LoopResult:
+def run_closed_loop(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    controller: Controller,
+    *,
+    config: LoopConfig,
+    sensor_model: SensorModel,
+    seed: int,
+    pushes: tuple[Push, ...] = (),
+    fall: FallCriteria | None = None,
+    progress: Callable[[int], None] | None = None,
+    on_tick: Callable[[mujoco.MjData], None] | None = None,
+) -> LoopResult:
     """Run ``controller`` on the model from the state in ``data`` for ``config.duration`` seconds.
 
     The run ends early, with status ``fell`` or ``diverged`` and a reason, instead of raising: a sweep must record
@@ -135,8 +146,7 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
                 exact = sensors.read(data)
                 command = controller.step(delayed.push(exact))
                 if not np.all(np.isfinite(command.q_target)):
-                    bad = [n for n, v in zip(command.joint_names, command.q_target, strict=True)
-                           if not np.isfinite(v)]
+                    bad = [n for n, v in zip(command.joint_names, command.q_target, strict=True) if not np.isfinite(v)]
                     status = "diverged"
                     reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
                     break
@@ -147,10 +157,16 @@ def run_closed_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Cont
                 start = previous
                 previous = target.copy()
                 truth = sensors.truth(data)
-                row = {"t": float(data.time),
-                       "com_true_x": truth.com[0], "com_true_y": truth.com[1], "com_true_z": truth.com[2],
-                       "zmp_true_x": truth.zmp[0], "zmp_true_y": truth.zmp[1],
-                       "force_left": truth.foot_force[0], "force_right": truth.foot_force[1]}
+                row = {
+                    "t": float(data.time),
+                    "com_true_x": truth.com[0],
+                    "com_true_y": truth.com[1],
+                    "com_true_z": truth.com[2],
+                    "zmp_true_x": truth.zmp[0],
+                    "zmp_true_y": truth.zmp[1],
+                    "force_left": truth.foot_force[0],
+                    "force_right": truth.foot_force[1],
+                }
                 if l_sole >= 0 and r_sole >= 0:
                     for key, sid in (("left", l_sole), ("right", r_sole)):
                         p = data.site_xpos[sid]

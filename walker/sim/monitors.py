@@ -56,8 +56,15 @@ class FallCriteria:
 class FallDetector:
     """Classifies the robot as fallen; the reason names the criterion that fired."""
 
-    def __init__(self, model: mujoco.MjModel, criteria: FallCriteria, *, torso: str = "torso",
-                 feet: tuple[str, ...] = ("l_foot", "r_foot"), floor: str = "floor") -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        criteria: FallCriteria,
+        *,
+        torso: str = "torso",
+        feet: tuple[str, ...] = ("l_foot", "r_foot"),
+        floor: str = "floor",
+    ) -> None:
         self.criteria = criteria
         self._torso = _body_id(model, torso)
         fid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, floor)
@@ -93,8 +100,9 @@ class FallDetector:
                 if self._floor in (g1, g2):
                     other = g2 if g1 == self._floor else g1
                     if not self._allowed[other]:
-                        body = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY,
-                                                 int(self._model.geom_bodyid[other]))
+                        body = mujoco.mj_id2name(
+                            self._model, mujoco.mjtObj.mjOBJ_BODY, int(self._model.geom_bodyid[other])
+                        )
                         return f"body {body!r} touched the floor"
         return None
 

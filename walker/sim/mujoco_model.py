@@ -93,4 +93,4 @@ def sensor_value(model: mujoco.MjModel, data: mujoco.MjData, name: str):
         names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SENSOR, i) for i in range(model.nsensor)]
         raise ModelError(f"the model has no sensor {name!r}; sensors: {', '.join(names)}")
     adr, dim = int(model.sensor_adr[sensor_id]), int(model.sensor_dim[sensor_id])
-    return data.sensordata[adr:adr + dim]
+    return data.sensordata[adr : adr + dim]

@@ -65,8 +65,9 @@ class MujocoSensors:
         self._quat = _sensor_slice(model, "imu_quat")
         self._gyro = _sensor_slice(model, "imu_gyro")
         self._acc = _sensor_slice(model, "imu_acc")
-        self._fsr = {side: np.array([_sensor_slice(model, f"{side}Fsr{k}").start for k in FSR_ORDER])
-                     for side in ("L", "R")}
+        self._fsr = {
+            side: np.array([_sensor_slice(model, f"{side}Fsr{k}").start for k in FSR_ORDER]) for side in ("L", "R")
+        }
         self._contact = [_sensor_slice(model, f"{s}_foot_contact") for s in ("l", "r")]
         rid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_body)
         if rid < 0:

@@ -29,8 +29,14 @@ class CameraView:
 DEFAULT_VIEWS: tuple[CameraView, ...] = (CameraView(), CameraView(azimuth=90.0, elevation=-5.0))
 
 
-def render_keyframe(model: mujoco.MjModel, key: str = "stand", width: int = 960, height: int = 960,
-                    view: CameraView | None = None, shadows: bool = False) -> np.ndarray:
+def render_keyframe(
+    model: mujoco.MjModel,
+    key: str = "stand",
+    width: int = 960,
+    height: int = 960,
+    view: CameraView | None = None,
+    shadows: bool = False,
+) -> np.ndarray:
     """RGB image (height, width, 3) uint8 of ``model`` in keyframe ``key``."""
     check_range("render.width", width, 16, model.vis.global_.offwidth, unit="px")
     check_range("render.height", height, 16, model.vis.global_.offheight, unit="px")
@@ -48,8 +54,14 @@ def render_keyframe(model: mujoco.MjModel, key: str = "stand", width: int = 960,
         return renderer.render().copy()
 
 
-def render_views(model: mujoco.MjModel, key: str = "stand", width: int = 1280, height: int = 640,
-                 views: tuple[CameraView, ...] = DEFAULT_VIEWS, shadows: bool = False) -> np.ndarray:
+def render_views(
+    model: mujoco.MjModel,
+    key: str = "stand",
+    width: int = 1280,
+    height: int = 640,
+    views: tuple[CameraView, ...] = DEFAULT_VIEWS,
+    shadows: bool = False,
+) -> np.ndarray:
     """Several views of keyframe ``key`` side by side in one (height, width, 3) image."""
     check_range("render.width", width, 16 * len(views), None, unit="px")
     panel = int(width) // len(views)

@@ -40,8 +40,15 @@ class SensorModel:
     @classmethod
     def ideal(cls, delay_frames: int = 0) -> SensorModel:
         """Exact sensors, optionally delayed."""
-        return cls(delay_frames=delay_frames, joint_noise=0.0, joint_resolution=0.0, gyro_noise=0.0,
-                   acc_noise=0.0, orientation_noise=0.0, fsr_noise=0.0)
+        return cls(
+            delay_frames=delay_frames,
+            joint_noise=0.0,
+            joint_resolution=0.0,
+            gyro_noise=0.0,
+            acc_noise=0.0,
+            orientation_noise=0.0,
+            fsr_noise=0.0,
+        )
 
 
 def _small_rotation_quat(rng: np.random.Generator, std: float) -> np.ndarray:
@@ -57,12 +64,14 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (w, x, y, z) quaternions."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
-    return np.array([
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    ])
+    return np.array(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
+    )
 
 
 class DelayedNoisySensors:

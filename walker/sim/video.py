@@ -17,8 +17,18 @@ from walker.errors import ConfigError, check_range
 class VideoRecorder:
     """Captures a frame every ``1 / fps`` seconds of simulated time, with a camera tracking the torso."""
 
-    def __init__(self, model: mujoco.MjModel, path: str | Path, *, fps: int = 25, width: int = 640,
-                 height: int = 480, distance: float = 1.1, azimuth: float = -150.0, elevation: float = -12.0) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        path: str | Path,
+        *,
+        fps: int = 25,
+        width: int = 640,
+        height: int = 480,
+        distance: float = 1.1,
+        azimuth: float = -150.0,
+        elevation: float = -12.0,
+    ) -> None:
         try:
             import imageio.v2 as imageio
         except ImportError:

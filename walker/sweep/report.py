@@ -44,21 +44,29 @@ def largest_survived(df: Any, x: str, y: str, facet: str | None) -> Any:
     rows = []
     groups = df.groupby([facet, y]) if facet else df.groupby([y])
     for key, g in groups:
-        facet_value, y_value = (key if facet else (None, key[0]))
+        facet_value, y_value = key if facet else (None, key[0])
         g = g.sort_values(x)
         ok = g["status"] == "recovered"
         max_ok = float(g.loc[ok, x].max()) if ok.any() else 0.0
         failed = g.loc[~ok, x]
         first_fail = float(failed.min()) if len(failed) else float("inf")
         below = g.loc[ok & (g[x] < first_fail), x]
-        rows.append({"facet": facet_value, y: y_value, "max_survived": max_ok,
-                     "all_survived_up_to": float(below.max()) if len(below) else 0.0,
-                     "first_failure": first_fail, "runs": len(g)})
+        rows.append(
+            {
+                "facet": facet_value,
+                y: y_value,
+                "max_survived": max_ok,
+                "all_survived_up_to": float(below.max()) if len(below) else 0.0,
+                "first_failure": first_fail,
+                "runs": len(g),
+            }
+        )
     return pd.DataFrame(rows)
 
 
-def make_report(sweep_dir: str | Path, *, x: str | None = None, y: str | None = None,
-                facet: str | None = None) -> ReportFiles:
+def make_report(
+    sweep_dir: str | Path, *, x: str | None = None, y: str | None = None, facet: str | None = None
+) -> ReportFiles:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -103,11 +111,17 @@ def make_report(sweep_dir: str | Path, *, x: str | None = None, y: str | None = 
     plt.close(fig)
 
     table = largest_survived(df, x_col, y_col, facet_col)
-    md = [f"# Sweep report: {sweep_dir.name}", "",
-          f"{len(df)} runs (errors excluded); survival = status `recovered`. x = `{x_col}`, y = `{y_col}`"
-          + (f", facet = `{facet_col}`." if facet_col else "."), "",
-          "![survival map](survival_map.png)", "",
-          f"Largest survived `{x_col}` per `{y_col}` (max survived / all survived up to):", ""]
+    md = [
+        f"# Sweep report: {sweep_dir.name}",
+        "",
+        f"{len(df)} runs (errors excluded); survival = status `recovered`. x = `{x_col}`, y = `{y_col}`"
+        + (f", facet = `{facet_col}`." if facet_col else "."),
+        "",
+        "![survival map](survival_map.png)",
+        "",
+        f"Largest survived `{x_col}` per `{y_col}` (max survived / all survived up to):",
+        "",
+    ]
     header = [y_col] + [str(f) for f in facets]
     md.append("| " + " | ".join(header) + " |")
     md.append("|" + "---|" * len(header))
@@ -115,8 +129,7 @@ def make_report(sweep_dir: str | Path, *, x: str | None = None, y: str | None = 
         cells = [f"{yv:g}"]
         for fv in facets:
             r = table[(table[y_col] == yv) & ((table["facet"] == fv) if fv is not None else True)]
-            cells.append(f"{r['max_survived'].iloc[0]:.3g} / {r['all_survived_up_to'].iloc[0]:.3g}"
-                         if len(r) else "-")
+            cells.append(f"{r['max_survived'].iloc[0]:.3g} / {r['all_survived_up_to'].iloc[0]:.3g}" if len(r) else "-")
         md.append("| " + " | ".join(cells) + " |")
     md_path = sweep_dir / "report.md"
     md_path.write_text("\n".join(md) + "\n")

@@ -89,9 +89,16 @@ def _executor(workers: int | None, scheduler: str | None) -> Iterator[cf.Executo
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False, progress: bool = True,
-              on_result: Callable[[dict[str, Any]], None] | None = None) -> SweepOutcome:
+def run_sweep(
+    spec: SweepSpec,
+    out_dir: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+) -> SweepOutcome:
     """Run every not-yet-finished run of ``spec``, recording results in ``out_dir``."""
     t0 = time.perf_counter()
     target = resolve_target(spec.target)
@@ -111,8 +118,13 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     try:
         with _executor(workers, scheduler) as pool:
             futures = {
-                pool.submit(execute_run, spec.target, spec.scenario, run,
-                            str(store.logs_dir / f"{run.run_id}.parquet") if spec.logs else None): run
+                pool.submit(
+                    execute_run,
+                    spec.target,
+                    spec.scenario,
+                    run,
+                    str(store.logs_dir / f"{run.run_id}.parquet") if spec.logs else None,
+                ): run
                 for run in todo
             }
             for fut in cf.as_completed(futures):
@@ -134,8 +146,14 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, workers: int | None = Non
     statuses: dict[str, int] = {}
     for row in store.rows():
         statuses[row["status"]] = statuses.get(row["status"], 0) + 1
-    return SweepOutcome(total=len(runs), skipped=len(runs) - len(todo), ran=ran, statuses=statuses,
-                        summary_path=store.summary_path, wall_s=time.perf_counter() - t0)
+    return SweepOutcome(
+        total=len(runs),
+        skipped=len(runs) - len(todo),
+        ran=ran,
+        statuses=statuses,
+        summary_path=store.summary_path,
+        wall_s=time.perf_counter() - t0,
+    )
 
 
 def _progress_bar(total: int, initial: int, name: str) -> Any:

@@ -82,8 +82,10 @@ class SweepSpec:
     def runs(self) -> list[RunSpec]:
         """Expand into runs: fixed x grid x zip x random samples x seeds, in a deterministic order."""
         grid_names = list(self.grid)
-        grid_points = [dict(zip(grid_names, combo, strict=True))
-                       for combo in itertools.product(*(self.grid[n] for n in grid_names))] or [{}]
+        grid_points = [
+            dict(zip(grid_names, combo, strict=True))
+            for combo in itertools.product(*(self.grid[n] for n in grid_names))
+        ] or [{}]
         zip_names = list(self.zipped)
         n_zip = len(next(iter(self.zipped.values()))) if self.zipped else 0
         zip_points = [{n: self.zipped[n][i] for n in zip_names} for i in range(n_zip)] or [{}]
@@ -95,17 +97,26 @@ class SweepSpec:
                 params = {**self.fixed, **g, **z, **r}
                 run_id = run_identifier(params, seed)
                 if run_id in seen:
-                    raise ConfigError(f"sweep {self.name!r} expands to the same run twice (params {params}, "
-                                      f"seed {seed}); remove the duplicate values")
+                    raise ConfigError(
+                        f"sweep {self.name!r} expands to the same run twice (params {params}, "
+                        f"seed {seed}); remove the duplicate values"
+                    )
                 seen[run_id] = len(runs)
                 runs.append(RunSpec(run_id=run_id, index=len(runs), params=params, seed=int(seed)))
         return runs
 
     def to_table(self) -> dict[str, Any]:
         """The spec as the TOML tables it came from (stored next to the results)."""
-        table: dict[str, Any] = {"sweep": {"name": self.name, "target": self.target, "scenario": self.scenario,
-                                           "seeds": list(self.seeds), "logs": self.logs,
-                                           "description": self.description}}
+        table: dict[str, Any] = {
+            "sweep": {
+                "name": self.name,
+                "target": self.target,
+                "scenario": self.scenario,
+                "seeds": list(self.seeds),
+                "logs": self.logs,
+                "description": self.description,
+            }
+        }
         for key, value in (("fixed", self.fixed), ("grid", self.grid), ("zip", self.zipped), ("random", self.random)):
             if value:
                 table[key] = value
@@ -139,9 +150,11 @@ def _sample_random(table: Mapping[str, Any]) -> list[dict[str, Any]]:
 
 def _draw(name: str, dist: Any, rng: np.random.Generator) -> Any:
     if not isinstance(dist, Mapping) or len(dist) != 1:
-        raise ConfigError(f"[random].{name} must be one of {{uniform = [lo, hi]}}, {{choice = [...]}}, "
-                          f"{{integers = [lo, hi]}}; got {dist!r}")
-    (kind, arg), = dist.items()
+        raise ConfigError(
+            f"[random].{name} must be one of {{uniform = [lo, hi]}}, {{choice = [...]}}, "
+            f"{{integers = [lo, hi]}}; got {dist!r}"
+        )
+    ((kind, arg),) = dist.items()
     if kind == "uniform":
         lo, hi = _pair(name, arg)
         return float(rng.uniform(lo, hi))
@@ -194,9 +207,18 @@ def spec_from_table(table: Mapping[str, Any], *, source: str = "<table>") -> Swe
         raise ConfigError(f"parameter(s) set in more than one table: {', '.join(dupes)}")
     if "seed" in names:
         raise ConfigError("vary seeds with [sweep].seeds, not as a parameter named 'seed'")
-    spec = SweepSpec(name=sweep["name"], target=sweep["target"], scenario=sweep["scenario"],
-                     seeds=tuple(int(s) for s in seeds), logs=bool(sweep.get("logs", False)), fixed=fixed,
-                     grid=grid, zipped=zipped, random=random, description=str(sweep.get("description", "")))
+    spec = SweepSpec(
+        name=sweep["name"],
+        target=sweep["target"],
+        scenario=sweep["scenario"],
+        seeds=tuple(int(s) for s in seeds),
+        logs=bool(sweep.get("logs", False)),
+        fixed=fixed,
+        grid=grid,
+        zipped=zipped,
+        random=random,
+        description=str(sweep.get("description", "")),
+    )
     if random:
         _sample_random(random)  # validate distributions before anything runs
     return spec

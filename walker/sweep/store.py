@@ -47,13 +47,21 @@ class ResultStore:
         if meta_path.exists():
             old = json.loads(meta_path.read_text())
             if old.get("fingerprint") != fingerprint and finished:
-                raise ConfigError(f"{self.root} holds results of a different sweep spec "
-                                  f"({old.get('spec', {}).get('sweep', {}).get('name')!r}); use another --out")
+                raise ConfigError(
+                    f"{self.root} holds results of a different sweep spec "
+                    f"({old.get('spec', {}).get('sweep', {}).get('name')!r}); use another --out"
+                )
         if finished and not resume:
-            raise ConfigError(f"{self.root} already holds {len(finished)} finished run(s); pass --resume to "
-                              f"continue that sweep or choose another --out")
-        _atomic_write(meta_path, json.dumps({"fingerprint": fingerprint, "spec": spec_table}, indent=2,
-                                            sort_keys=True, default=str).encode())
+            raise ConfigError(
+                f"{self.root} already holds {len(finished)} finished run(s); pass --resume to "
+                f"continue that sweep or choose another --out"
+            )
+        _atomic_write(
+            meta_path,
+            json.dumps(
+                {"fingerprint": fingerprint, "spec": spec_table}, indent=2, sort_keys=True, default=str
+            ).encode(),
+        )
 
     def finished_ids(self) -> set[str]:
         if not self.runs_dir.is_dir():
@@ -61,8 +69,7 @@ class ResultStore:
         return {p.stem for p in self.runs_dir.glob("*.json")}
 
     def record(self, row: dict[str, Any]) -> None:
-        _atomic_write(self.runs_dir / f"{row['run_id']}.json",
-                      json.dumps(row, sort_keys=True, default=str).encode())
+        _atomic_write(self.runs_dir / f"{row['run_id']}.json", json.dumps(row, sort_keys=True, default=str).encode())
 
     def rows(self) -> list[dict[str, Any]]:
         rows = [json.loads(p.read_text()) for p in self.runs_dir.glob("*.json")]

@@ -35,8 +35,10 @@ def resolve_target(ref: str) -> SweepTarget:
     path = REGISTRY.get(ref, ref)
     module_name, sep, attr = path.partition(":")
     if not sep:
-        raise ConfigError(f"[sweep].target = {ref!r} is neither a registered target ({', '.join(sorted(REGISTRY))}) "
-                          f"nor of the form 'package.module:attribute'")
+        raise ConfigError(
+            f"[sweep].target = {ref!r} is neither a registered target ({', '.join(sorted(REGISTRY))}) "
+            f"nor of the form 'package.module:attribute'"
+        )
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
@@ -53,5 +55,7 @@ def check_parameters(target: SweepTarget, scenario: str, names: list[str]) -> No
     valid = target.parameter_names(scenario)
     unknown = [n for n in names if n not in valid]
     if unknown:
-        raise ConfigError(f"unknown sweep parameter(s) {', '.join(unknown)} for scenario {scenario!r}; "
-                          f"valid parameters: {', '.join(valid)}")
+        raise ConfigError(
+            f"unknown sweep parameter(s) {', '.join(unknown)} for scenario {scenario!r}; "
+            f"valid parameters: {', '.join(valid)}"
+        )
