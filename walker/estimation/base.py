@@ -24,6 +24,7 @@ import pinocchio as pin
 from walker.errors import ConfigError
 from walker.gait.footsteps import Side
 from walker.kinematics.robot import RobotKinematics
+from walker.model.joint_map import quat_wxyz_to_matrix as model_quat_wxyz_to_matrix
 
 
 def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -33,7 +34,7 @@ def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
     w, x, y, z = (float(v) for v in quat_wxyz)
     if not w * w + x * x + y * y + z * z > 1e-18:  # also false for NaN
         raise ConfigError(f"quaternion {[w, x, y, z]} cannot be normalised")
-    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+    return model_quat_wxyz_to_matrix(np.array([w, x, y, z]))
 
 
 class JointMap:
