@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from walker.errors import ConfigError
 from walker.model import generate as gen
 from walker.model import nao_like_spec as spec
 
@@ -48,7 +49,7 @@ def test_stand_posture_matches_the_reference_walk_stand():
     assert math.degrees(q["LKneePitch"]) == pytest.approx(48.7, abs=0.1)
     assert math.degrees(q["LAnklePitch"]) == pytest.approx(-24.0, abs=0.1)
     assert q["LShoulderRoll"] == -q["RShoulderRoll"] > 0  # arms away from the body on both sides
-    with pytest.raises(ValueError, match="not reachable"):
+    with pytest.raises(ConfigError, match=r"hip_height = 0.5 m is out of range; valid range is \[0.04809, 0.24809\] m"):
         spec.leg_pitch_angles(0.5)
 
 

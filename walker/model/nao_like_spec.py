@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from walker.errors import check_range
+
 Vec3 = tuple[float, float, float]
 
 SQRT1_2 = math.sqrt(0.5)
@@ -346,12 +348,11 @@ def leg_pitch_angles(hip_height: float) -> tuple[float, float, float]:
     cos(knee) = (d^2 - L1^2 - L2^2) / (2 L1 L2); the thigh leans forward by a = atan2(L2 sin k, L1 + L2 cos k), so
     hip pitch = -a (Nao: negative pitch swings the leg forward) and ankle pitch = a - knee keeps the sole level.
     """
-    d = hip_height - FOOT_HEIGHT
     l1, l2 = THIGH_LENGTH, TIBIA_LENGTH
+    check_range("hip_height", hip_height, FOOT_HEIGHT + abs(l1 - l2), FOOT_HEIGHT + l1 + l2, unit="m")
+    d = hip_height - FOOT_HEIGHT
     cos_k = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    if not -1.0 <= cos_k <= 1.0:
-        raise ValueError(f"hip_height = {hip_height} m is not reachable with thigh {l1} m and tibia {l2} m")
-    knee = math.acos(cos_k)
+    knee = math.acos(min(1.0, max(-1.0, cos_k)))
     a = math.atan2(l2 * math.sin(knee), l1 + l2 * math.cos(knee))
     return -a, knee, a - knee
 
