@@ -4,7 +4,7 @@
   <statistic center="0 0 0.25" extent="0.6" />
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0" />
-    <global azimuth="145" elevation="-12" offwidth="1920" offheight="1920" />
+    <global azimuth="-145" elevation="-15" offwidth="1920" offheight="1920" />
   </visual>
   <asset>
     <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072" />

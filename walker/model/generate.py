@@ -145,7 +145,7 @@ def robot_mjcf() -> ET.Element:
     root = ET.Element("mujoco", {"model": MODEL_NAME})
     root.append(ET.Comment(f" {HEADER} "))
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
-    ET.SubElement(root, "option", {"timestep": "0.002", "integrator": "implicitfast"})
+    ET.SubElement(root, "option", {"timestep": _f(spec.TIMESTEP), "integrator": "implicitfast"})
     _mjcf_defaults(root)
     world = ET.SubElement(root, "worldbody")
     children: dict[str, list[spec.Link]] = {}
@@ -156,7 +156,8 @@ def robot_mjcf() -> ET.Element:
     equality = ET.SubElement(root, "equality")
     equality.append(ET.Comment(" one motor drives both HipYawPitch joints (URDF5 mimic) "))
     ET.SubElement(equality, "joint", {"name": "hip_yaw_pitch_coupling", "joint1": "RHipYawPitch",
-                                      "joint2": "LHipYawPitch", "polycoef": "0 1 0 0 0", "solref": "0.004 1"})
+                                      "joint2": "LHipYawPitch", "polycoef": "0 1 0 0 0",
+                                      "solref": _v(spec.HIP_YAW_PITCH_SOLREF)})
 
     actuator = ET.SubElement(root, "actuator")
     for j in spec.JOINTS.values():
@@ -184,7 +185,7 @@ def scene_mjcf() -> ET.Element:
     ET.SubElement(root, "statistic", {"center": "0 0 0.25", "extent": "0.6"})
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "headlight", {"diffuse": "0.6 0.6 0.6", "ambient": "0.3 0.3 0.3", "specular": "0 0 0"})
-    ET.SubElement(visual, "global", {"azimuth": "145", "elevation": "-12", "offwidth": "1920", "offheight": "1920"})
+    ET.SubElement(visual, "global", {"azimuth": "-145", "elevation": "-15", "offwidth": "1920", "offheight": "1920"})
     asset = ET.SubElement(root, "asset")
     ET.SubElement(asset, "texture", {"type": "skybox", "builtin": "gradient", "rgb1": "0.3 0.5 0.7",
                                      "rgb2": "0 0 0", "width": "512", "height": "3072"})

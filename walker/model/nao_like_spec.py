@@ -334,6 +334,10 @@ FSR_SITES: tuple[str, ...] = tuple(s.name for s in SITES if "Fsr" in s.name)
 
 FRICTION = 0.7  # [-] sole-floor Coulomb friction, BHdim soleFriction (C15)
 
+TIMESTEP = 0.002  # [s] MuJoCo step (implicitfast; the walker runs physics at 1-2 ms)
+# Joint equality RHipYawPitch = LHipYawPitch: time constant twice the step, the stiffest MuJoCo recommends.
+HIP_YAW_PITCH_SOLREF = (2 * TIMESTEP, 1.0)  # [s, -]
+
 # The stand posture: B-Human / HULKs walking hip height (C10), torso upright, feet flat under the hips.
 STAND_HIP_HEIGHT = 0.23  # [m] sole plane -> hip joints
 STAND_ARMS = {  # arms hanging down along the body (ShoulderPitch +90 deg), slightly away from the thighs
