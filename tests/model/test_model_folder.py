@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
+import pytest
 
 from walker.model import UNACTUATED_JOINTS, available_models, find_model
 from walker.model import generate as gen
@@ -13,7 +16,7 @@ def test_model_folder_has_all_files(files):
     for path in (files.mjcf, files.scene, files.urdf, files.root / "README.md", files.root / "CHANGELOG.md"):
         assert path.is_file() and path.stat().st_size > 0, path
     assert "nao_like" in available_models()
-    assert "## [" in (files.root / "CHANGELOG.md").read_text() or "## 0." in (files.root / "CHANGELOG.md").read_text()
+    assert re.search(r"^## \[\d+\.\d+\.\d+\] - \d{4}-\d{2}-\d{2}$", (files.root / "CHANGELOG.md").read_text(), re.M)
 
 
 def test_committed_files_equal_the_generator_output(files, tmp_path):
@@ -79,3 +82,27 @@ def test_find_model_prefers_the_installed_package_copy(tmp_path, monkeypatch, fi
     found = find_model("nao_like")
     assert found.root == package / "_models" / "nao_like"
     assert found.urdf == found.root / "nao_like.urdf"
+
+
+@pytest.mark.parametrize("name", available_models())
+def test_every_model_folder_compiles_carries_the_sensor_convention_and_stands(name):
+    """Conformance over all model folders: what walker.sim expects of any robot model."""
+    import mujoco
+
+    from walker.sim.mujoco_model import keyframe_data, load_mujoco, sensor_value
+
+    model = load_mujoco(name)  # raises on any compiler warning
+    hinges = [model.joint(j).name for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+    data = keyframe_data(model, "stand")
+    for sensor in ["imu_quat", "imu_gyro", "imu_acc", "l_foot_contact", "r_foot_contact"] + [
+            f"{j}_{kind}" for j in hinges for kind in ("pos", "vel")] + [
+            f"{side}Fsr{k}" for side in "LR" for k in ("FL", "FR", "RL", "RR")]:
+        sensor_value(model, data, sensor)  # raises ModelError naming the missing sensor
+    for site in ("imu", "l_sole", "r_sole"):
+        assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site) >= 0, site
+    torso = model.body("torso").id
+    height0 = data.xpos[torso][2]
+    for _ in range(round(1.0 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+    assert abs(data.xpos[torso][2] - height0) < 0.01
+    assert sum(int(w.number) for w in data.warning) == 0
