@@ -169,7 +169,7 @@ def robot_mjcf() -> ET.Element:
     root = ET.Element("mujoco", {"model": MODEL_NAME})
     root.append(ET.Comment(f" {HEADER} "))
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
-    ET.SubElement(root, "option", {"timestep": "0.002", "integrator": "implicitfast"})
+    ET.SubElement(root, "option", {"timestep": _f(spec.TIMESTEP), "integrator": "implicitfast"})
     _mjcf_defaults(root)
     world = ET.SubElement(root, "worldbody")
     children: dict[str, list[spec.Link]] = {}
@@ -187,7 +187,7 @@ def robot_mjcf() -> ET.Element:
             "joint1": "RHipYawPitch",
             "joint2": "LHipYawPitch",
             "polycoef": "0 1 0 0 0",
-            "solref": "0.004 1",
+            "solref": _v(spec.HIP_YAW_PITCH_SOLREF),
         },
     )
 
@@ -220,7 +220,7 @@ def scene_mjcf() -> ET.Element:
     ET.SubElement(root, "statistic", {"center": "0 0 0.25", "extent": "0.6"})
     visual = ET.SubElement(root, "visual")
     ET.SubElement(visual, "headlight", {"diffuse": "0.6 0.6 0.6", "ambient": "0.3 0.3 0.3", "specular": "0 0 0"})
-    ET.SubElement(visual, "global", {"azimuth": "145", "elevation": "-12", "offwidth": "1920", "offheight": "1920"})
+    ET.SubElement(visual, "global", {"azimuth": "-145", "elevation": "-15", "offwidth": "1920", "offheight": "1920"})
     asset = ET.SubElement(root, "asset")
     ET.SubElement(
         asset,
