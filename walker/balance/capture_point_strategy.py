@@ -35,7 +35,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from walker.balance.capture_point import step_offset
-from walker.balance.limits import StepLimits, TriggerThreshold, distribute
+from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import check_choice, check_range
 
 SIGNALS = ("measured", "observer")
@@ -77,10 +77,7 @@ class CapturePointStrategy:
 
     @property
     def events(self) -> list[dict[str, Any]]:
-        return [
-            {"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
-            for i, s in sorted(self.steps.items())
-        ]
+        return footstep_events(self.steps)
 
     def dcm_error(self, controller: Any) -> np.ndarray:
         omega = controller.lipm.omega

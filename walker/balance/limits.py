@@ -225,3 +225,11 @@ def distribute(
     rest = sum(ratios[n_use:])
     unapplied = (carry[0] + rest * request[0], carry[1] + rest * request[1])
     return StepAdjustment(first_index, (float(request[0]), float(request[1])), tuple(steps), unapplied)
+
+
+def footstep_events(steps: dict[int, dict[str, object]]) -> list[dict[str, object]]:
+    """Per-footstep records of a step adjuster as JSON-ready dicts, in footstep order (for summaries and logs)."""
+    return [
+        {"footstep": i, **{k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in s.items()}}
+        for i, s in sorted(steps.items())
+    ]

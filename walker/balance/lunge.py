@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from walker.balance.limits import StepLimits, TriggerThreshold, distribute
+from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
 from walker.lipm.lunge import T_MIN, LungePlanner, Variant, lunge_gain_profile
@@ -80,10 +80,7 @@ class LungeStrategy:
     @property
     def events(self) -> list[dict[str, Any]]:
         """What the lunge did, one entry per modified footstep (for summaries and logs)."""
-        return [
-            {"footstep": i, **{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s.items()}}
-            for i, s in sorted(self.steps.items())
-        ]
+        return footstep_events(self.steps)
 
     def _lunge_footsteps(self, controller: Any, T: int) -> list[int]:
         plan, dt, t0 = controller.plan, controller.dt, controller.t0

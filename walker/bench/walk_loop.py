@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
+from walker.experiments.metrics import align_measurements, zmp_error
 from walker.gait import FootstepPlanner, WalkCommand
 from walker.interfaces import JointCommand, SensorRecord
 from walker.model.nao_like_spec import fsr_load_points
@@ -128,11 +129,10 @@ def _slip(x: np.ndarray, y: np.ndarray, loaded: np.ndarray) -> float:
 
 def walk_metrics(c: dict[str, np.ndarray], delay: int = 3, skip: float = 0.0) -> WalkMetrics:
     """Metrics of a log from :func:`run_walk` (columns of :class:`LoopResult`), ignoring the first ``skip`` s."""
-    t = c["t"]
-    k0 = int(np.searchsorted(t, skip))
-    ex = c["zmp_x"][k0 + delay :] - c["zmp_ref_x"][k0 : len(t) - delay]
-    ey = c["zmp_y"][k0 + delay :] - c["zmp_ref_y"][k0 : len(t) - delay]
-    err = np.hypot(ex, ey)
+    k0 = int(np.searchsorted(c["t"], skip))
+    aligned = dict(c)
+    align_measurements(aligned, delay)
+    err = zmp_error(aligned)[k0:]
     err = err[np.isfinite(err)]
     tilt, slip = 0.0, 0.0
     for side in ("left", "right"):

@@ -60,6 +60,21 @@ REQUIRED = (
 )
 
 
+MEASURED = ("zmp_x", "zmp_y", "com_x", "com_y", "com_z")  # columns of the (delayed) sensor side
+
+
+def align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
+    """Undo the sensor delay in place: row k of each measured column becomes the value measured at t[k] (the last
+    ``delay`` rows, not yet measured when the run ended, are NaN)."""
+    if delay <= 0:
+        return
+    for key in MEASURED:
+        if key in columns:
+            v = np.full_like(columns[key], np.nan)
+            v[:-delay] = columns[key][delay:]
+            columns[key] = v
+
+
 def _col(log: Any, name: str) -> np.ndarray:
     return np.asarray(log[name], dtype=float)
 

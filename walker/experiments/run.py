@@ -17,12 +17,10 @@ from typing import Any
 import numpy as np
 
 from walker.errors import ConfigError
-from walker.experiments.metrics import push_metrics, walk_metrics
+from walker.experiments.metrics import align_measurements, push_metrics, walk_metrics
 from walker.experiments.scenario import Scenario
 from walker.logs import write_log
 from walker.provenance import provenance
-
-MEASURED = ("zmp_x", "zmp_y", "com_x", "com_y", "com_z")
 
 
 @dataclass
@@ -83,16 +81,6 @@ def push_start(scenario: Scenario, plan: Any) -> float:
         f"push.phase = {p.phase!r} at progress {p.progress} does not occur after push.at = {p.at} s "
         f"in this gait (plan ends at {plan.t_final:g} s)"
     )
-
-
-def _align_measurements(columns: dict[str, np.ndarray], delay: int) -> None:
-    if delay <= 0:
-        return
-    for key in MEASURED:
-        if key in columns:
-            v = np.full_like(columns[key], np.nan)
-            v[:-delay] = columns[key][delay:]
-            columns[key] = v
 
 
 def run_scenario(
@@ -169,7 +157,7 @@ def run_scenario(
         if recorder is not None:
             recorder.close()
     columns = result.columns
-    _align_measurements(columns, int(scenario.walker.sensor_delay_frames))
+    align_measurements(columns, int(scenario.walker.sensor_delay_frames))
     status = {"ok": "recovered"}.get(result.status, result.status)
     metrics = summary_metrics(columns, scenario, status, result.t_end, push_t)
     events = list(getattr(strategy, "events", []))
