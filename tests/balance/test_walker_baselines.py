@@ -34,13 +34,21 @@ def test_mpc_path_logs_finite_values_and_its_footsteps_respect_the_limits():
     assert out.status == "recovered", out.reason
     for key in ("zmp_ref_x", "zmp_ref_y", "com_ref_x", "com_ref_y", "obs_zmp_x", "obs_zmp_y"):
         assert np.all(np.isfinite(out.columns[key])), key
-    # the logged reference is the MPC's ZMP, committed one tick earlier: it equals the model ZMP of that tick
-    # up to the observer's correction, which is small (Ro = 100)
-    assert np.max(np.abs(out.columns["zmp_ref_y"][1:] - out.columns["obs_zmp_y"][:-1])) < 0.01
+    # the logged reference is the MPC's ZMP of the robot's time: committed 1 + servo_lead_frames ticks earlier
+    # (the pattern runs ahead), it equals the model ZMP of that tick up to the observer's correction, which is
+    # small (Ro = 100)
+    n = 1 + sc.walker.servo_lead_frames
+    assert np.max(np.abs(out.columns["zmp_ref_y"][n:] - out.columns["obs_zmp_y"][:-n])) < 0.01
     lim = step_limits(sc.balance)
     nominal = sc.plan(*[tuple(p) for p in _standing_soles()])
     steps = out.plan.steps
-    moved = [i for i, (a, b) in enumerate(zip(steps, nominal.steps, strict=True)) if (a.x, a.y) != (b.x, b.y)]
+    # footsteps landing after the run's end were never in the MPC's horizon; an early touch-down shifts them
+    # with the landed foot (WalkingController._follow_landing), so they can differ from the nominal plan too
+    moved = [
+        i
+        for i, (a, b) in enumerate(zip(steps, nominal.steps, strict=True))
+        if (a.x, a.y) != (b.x, b.y) and a.t_begin < sc.duration
+    ]
     assert moved and min(moved) >= 2, "the MPC chooses footsteps (never the standing feet)"
     for i in moved:
         stance, step = steps[i - 1], steps[i]

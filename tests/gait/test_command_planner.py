@@ -20,7 +20,7 @@ from walker.gait import (
     plan_walk,
     swing_phases,
 )
-from walker.gait.planner import wrap_angle
+from walker.gait.planner import lateral_closed_width, wrap_angle
 
 
 def in_frame(ref, step):
@@ -130,7 +130,8 @@ def _check_plan_invariants(plan, min_width=0.08 - 1e-9):
         support = plan[sw.index - 1]
         sgn = 1.0 if sw.side == "left" else -1.0
         assert sgn * in_frame(support, sw.touchdown)[1] >= min_width
-        assert sgn * in_frame(support, sw.liftoff)[1] >= 0.06
+        # (a lateral walk closes its stance down to the minimum width, so a yawed lift-off foot can be ~0.06 m in)
+        assert sgn * in_frame(support, sw.liftoff)[1] >= 0.055
 
 
 def test_forward_walk_starts_with_a_half_stride_and_stops_side_by_side():
@@ -161,23 +162,34 @@ def test_forward_walk_starts_with_a_half_stride_and_stops_side_by_side():
 
 
 def test_lateral_steps_are_led_by_the_foot_in_the_direction_of_motion():
-    for v in (0.03, -0.03):
-        cmd = WalkCommand(speed_y=v, step_duration=1.0, step_width=0.1)
+    # closed stance w - |v| T, never below the minimum width 0.08 m: 1 s steps clamp (0.07 -> 0.08), 0.5 s do not
+    for v, T, closed in ((0.03, 1.0, 0.08), (-0.03, 1.0, 0.08), (0.03, 0.5, 0.085)):
+        cmd = WalkCommand(speed_y=v, step_duration=T, step_width=0.1)
+        assert lateral_closed_width(cmd) == pytest.approx(closed)
         lead = "left" if v > 0 else "right"
-        for n, closing in ((4, False), (5, True)):
+        opened = closed + 2 * abs(v) * T
+        for n in (4, 5):
             plan = plan_walk(cmd, n_steps=n)
-            _check_plan_invariants(plan, min_width=0.1 - 1e-12)
+            _check_plan_invariants(plan, min_width=closed - 1e-12)
             assert plan[2].side == lead
-            seps = [abs(b.y - a.y) for a, b in zip(plan.steps[1:], plan.steps[2:], strict=False)]
-            # a leading step opens the stance to w + 2 v T, the trailing step closes it to w
-            assert np.allclose(seps, [0.16, 0.1] * (len(seps) // 2) + [0.16] * (len(seps) % 2))
+            seps = [abs(b.y - a.y) for a, b in zip(plan.steps[1:-1], plan.steps[2:-1], strict=False)]
+            # the first step leaves the standing width w; then a leading step opens the stance to closed + 2 v T
+            # and the trailing step closes it again: the stance alternates about w (0.5 s steps: exactly)
+            assert seps[0] == pytest.approx(0.05 + 0.5 * closed + 2 * abs(v) * T)
+            assert np.allclose(seps[1:], [opened if i % 2 else closed for i in range(len(seps) - 1)])
             assert all(s.x == pytest.approx(0.0) for s in plan)
-            # a walk ending on the trailing foot needs no closing step; one ending on the leader gets one
-            assert len(plan) == 2 + n + closing
+            # the walk ends standing at the commanded width, with a closing step (which moves the leader out to
+            # w after a trailing step, or brings the trailer in after a leading one)
+            assert len(plan) == 2 + n + 1
             assert abs(plan[-1].y - plan[-2].y) == pytest.approx(0.1)
             assert plan[-1].double_support == pytest.approx(plan[-1].t_end - plan[-1].t_begin)
-            leading_steps = (n + 1) // 2
-            assert 0.5 * (plan[-1].y + plan[-2].y) == pytest.approx(leading_steps * 2 * v * 1.0)
+
+
+def test_forward_walks_and_turns_keep_the_step_width():
+    assert lateral_closed_width(WalkCommand(speed_x=0.05, step_duration=1.0, step_width=0.1)) == 0.1
+    assert lateral_closed_width(WalkCommand(turn_rate=0.2, step_duration=1.0, step_width=0.1)) == 0.1
+    # a width already at the minimum stays there
+    assert lateral_closed_width(WalkCommand(speed_y=0.02, step_duration=1.0, step_width=0.08)) == 0.08
 
 
 def test_turning_opens_the_leading_foot_and_never_toes_in():

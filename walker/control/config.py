@@ -38,6 +38,23 @@ class WalkerConfig:
     # shakes the ZMP (walk at 5 cm/s: median ZMP error 20 mm with Ro = 1, 10 mm with Ro = 100)
     sensor_delay_frames: int = 3  # [frames] age of the sensor data; measurements are compared with the observer
     # state of that many frames ago (Nao Devils' delay compensation)
+    servo_delay_frames: int = 1  # [frames] how far the measured CoM lags the servo targets (servo response); the
+    # observer compares a measurement with its state sensor_delay_frames + servo_delay_frames ago. Measured on the
+    # nao_like walks: MuJoCo's CoM matches the IK's CoM target of one control frame before best (RMS over the
+    # walk). Tracking barely depends on it (20 s walks, p99 ZMP error at 0 -> 1 frame with servo_lead_frames = 3:
+    # 10 cm/s 18.5 -> 18.7 mm, sideways 3 cm/s 23.3 -> 22.8 mm); it keeps the observer from comparing the
+    # measured CoM with a state servo_lead_frames ahead of it, which would read the CoM velocity times ~20 ms as
+    # a CoM error
+    servo_lead_frames: int = 3  # [frames] the pattern runs this many control frames ahead of the robot: the
+    # servo targets sent at t are the plan's for t + servo_lead_frames * control_dt, and the measured ZMP is
+    # compared with the plan's reference of t (walker.control.walking_controller, "Servo lead"). Why: the
+    # position servos low-pass the whole-body motion, and the ZMP (the CoM acceleration) lags the targets more
+    # than the CoM does: by 30-40 ms in the double supports, where the reference ZMP crosses from foot to foot at
+    # 0.6-0.9 m/s with 0.5 s steps. There the measured ZMP trailed it by up to 30-45 mm and the p99 error came
+    # from there (10 cm/s and sideways 3 cm/s with 0.5 s steps: 73 % and 100 % of the frames above the p99 in the
+    # second half of the double support). 20 s walks, median / p99 ZMP error at 0 -> 3 frames (servo_delay_frames
+    # = 1): 10 cm/s 0.5 s steps 7.5 / 26.1 -> 7.2 / 18.7 mm, sideways 3 cm/s 0.5 s steps 9.1 / 38.1 -> 8.2 / 22.8,
+    # paper gait 5.9 / 21.6 -> 5.5 / 16.9, turning 5.8 / 21.3 -> 5.5 / 15.8; 2 and 4 frames are 1-2 mm worse
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
@@ -78,7 +95,11 @@ class WalkerConfig:
         if isinstance(self.horizon, bool) or not isinstance(self.horizon, int):
             raise ConfigError(f"walker.horizon = {self.horizon!r} must be an integer number of frames in [4, 1000]")
         check_range("walker.horizon", self.horizon, 4, 1000, unit="frames")
-        check_range("walker.sensor_delay_frames", self.sensor_delay_frames, 0, 50, unit="frames")
+        for name in ("sensor_delay_frames", "servo_delay_frames", "servo_lead_frames"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"walker.{name} = {value!r} must be an integer number of frames in [0, 50]")
+            check_range(f"walker.{name}", value, 0, 50, unit="frames")
         check_range("walker.step_height", self.step_height, 0.0, 0.1, unit="m")
         check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
         check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")

@@ -23,11 +23,21 @@ One tick at frame k (time ``t0 + k dt``) flows one way:
    servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
 
 The controller keeps the tick count itself (the robot's clock); it never reads MuJoCo.
+
+**Servo lead.** Position servos low-pass the motion they are sent, and the ZMP (the CoM acceleration) lags the
+servo targets by more than the CoM does. The pattern (plan, observer, preview, feet, IK) therefore runs
+``servo_lead_frames`` = a frames ahead of the robot: tick k (robot time t0 + k dt) computes the targets of pattern
+time t0 + (k + 1 + a) dt, which the robot reaches about a frames late, on time. A measurement taken at robot time
+t describes the pattern's state of t - servo_delay_frames dt, so the observer's delay is sensor_delay_frames +
+servo_delay_frames frames on the pattern's time line (:attr:`delay`); the logged ``zmp_ref`` is the reference of
+the robot's time (pattern frame k - a), the one the measured ZMP must match. With a = 0 and servo_delay_frames =
+0 this is the plain scheme above.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections import deque
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -97,7 +107,8 @@ class WalkingController:
         plan: the footstep plan to walk (world frame, times relative to the start of the run).
         config: controller settings.
         balance: optional balance strategy with ``update(controller, frame, e, delta) -> Modification | None``.
-        t0: [s] time of the first tick.
+        t0: [s] time of the first tick (the robot's clock). The pattern runs ``config.servo_lead_frames`` ahead:
+            :attr:`t0` and :meth:`time` are the pattern's clock, ``t0 + servo_lead_frames * dt``.
         pattern: optional pattern generator replacing steps 4-5 (e.g. :class:`walker.balance.mpc_walker.
             MpcWalkerPattern`): ``control(controller, k) -> u(k)``, it may switch ``plan`` / ``feet``; its
             ``zmp_ref_now`` is logged as the reference ZMP.
@@ -119,7 +130,8 @@ class WalkingController:
         self.gains = preview_gains(self.lipm, cfg.preview_weights)
         self.L = observer_gain(self.lipm, cfg.observer_weights)
         self.dt = cfg.control_dt
-        self.t0 = float(t0)
+        self.lead = int(cfg.servo_lead_frames)
+        self.t0 = float(t0) + self.lead * self.dt  # the pattern's clock: ``lead`` frames ahead of the robot's
         self.N = cfg.horizon
         self.shape = _zmp_shape(plan, cfg)
         self.plan = plan
@@ -145,7 +157,8 @@ class WalkingController:
         self.preview = PreviewController(self.gains)
         self.integral = self.preview.rest_integral(x0, self.window(0)[0])
         self.A0 = self.gains.model.A0
-        self.delay = int(cfg.sensor_delay_frames)
+        # a measurement is sensor_delay_frames old and shows the CoM servo_delay_frames behind the targets
+        self.delay = int(cfg.sensor_delay_frames) + int(cfg.servo_delay_frames)
         self.observer = DelayedObserver(self.A0, self.dt, self.L, self.delay, x0)
         self.k = 0
         self.weight = kin.mass * cfg.gravity
@@ -161,6 +174,8 @@ class WalkingController:
             for a, b in robot.coupled_joints:
                 self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
         self._q_ik_prev: np.ndarray | None = None
+        # the reference ZMP of the last lead + 1 pattern frames: the oldest is the robot's present one (logged)
+        self._ref_history: deque[np.ndarray] = deque(maxlen=self.lead + 1)
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
@@ -282,7 +297,7 @@ class WalkingController:
         self.step_shift = self.step_shift + shift
         self.plan = mod.plan
         self.feet.replan(mod.plan, self.time(self.k))
-        self._foot_terms(mod.plan, self.k - int(self.config.sensor_delay_frames) - 2)
+        self._foot_terms(mod.plan, self.k - self.delay - 2)
 
     def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
         """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
@@ -305,7 +320,7 @@ class WalkingController:
         self.ref[frame:] = new_ref[frame : len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
         self.plan = plan
         self.feet.replan(plan, self.time(self.k))
-        self._foot_terms(plan, frame - int(self.config.sensor_delay_frames) - 2)
+        self._foot_terms(plan, frame - self.delay - 2)
         self._ensure_terms(self.k + self.N + 4)
 
     # --------------------------------------------------------------------------------------------- tick
@@ -377,6 +392,10 @@ class WalkingController:
             ref_now = self.ref[min(k, len(self.ref) - 1)]
         else:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
+        # the pattern is ``lead`` frames ahead: the robot's ZMP now should be at the reference of frame k - lead
+        # (the first ``lead`` ticks, still standing, log frame 0's)
+        self._ref_history.append(np.asarray(ref_now, dtype=float))
+        ref_now = self._ref_history[0]
         zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
         odo = est.com if est.com_odometry is None else est.com_odometry
         info = {

@@ -108,7 +108,8 @@ class WalkCommand:
     turn_rate: float = 0.0  # [rad/s] counter-clockwise (+)
     step_duration: float = 0.5  # [s] from one touch-down to the next
     double_support: float = 0.2  # [-] share of the step on both feet, in [0, 1)
-    step_width: float = 0.10  # [m] lateral distance between the two sole frames in stance
+    step_width: float = 0.10  # [m] lateral distance between the two sole frames in stance (walking sideways: the
+    # mean of the alternating stance, see walker.gait.planner.lateral_closed_width)
     limits: WalkLimits = field(default=NAO_LIMITS, repr=False)
 
     def __post_init__(self) -> None:

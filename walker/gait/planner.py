@@ -10,17 +10,21 @@ The plan has three parts, in the timing convention of :mod:`walker.gait.footstep
   integral of the commanded twist, starting to move one step before the first touch-down so that the first
   step is half a stride):
 
-      foot_k = B(t_k) * (0, dy_lead, dtheta_lead) * (0, s_k w / 2, 0),        s_k = +1 left, -1 right
+      foot_k = B(t_k) * (0, dy_lead, dtheta_lead) * (0, s_k w_c / 2, 0),        s_k = +1 left, -1 right
 
   where (dx, dy, dtheta) is the body's motion over the next step in the frame of B(t_k), and the lead terms
   keep dy (dtheta) only for the foot on the side the body moves (turns) towards, zero for the other foot. So
   lateral and turning steps are led by the foot in the direction of motion, which opens the stance by 2 v_y T
-  (2 omega T) and the other foot closes it back to the step width w: the feet never come closer than w and
-  never toe in. Forward motion is sampled at t_k for both feet, giving ordinary alternating steps of v_x T.
+  (2 omega T) and the other foot closes it back to w_c: the feet never toe in. w_c is the step width w, except
+  walking sideways: there the stance alternates between w_c and w_c + 2 |dy|, and w_c = max(w - |dy|, minimum
+  width) centres it on w (:func:`lateral_closed_width`: the widest stance, where the swing leg's ankle roll
+  reaches its range, is |dy| narrower). No touch-down comes closer than the minimum step width to the support
+  foot. Forward motion is sampled at t_k for both feet, giving ordinary alternating steps of v_x T.
 * **Stop.** After the last walking step the other foot steps beside it (same yaw, w apart): a half stride. The
   last footstep of the plan is the *final double support*, during which the ZMP moves to the midpoint of the
   last two footsteps, where the robot stands from ``t_final`` on. If the last walking step already left the
-  feet side by side (lateral or turning walks end on the trailing foot), no closing step is added.
+  feet side by side, w apart (turning walks ending on the trailing foot), no closing step is added; a lateral
+  walk ending on its trailing foot (w_c apart) gets a closing step of w - w_c outward.
 
 A command change (a schedule of ``(t, WalkCommand)``) takes effect at the first touch-down t_k at or after its
 time: that footstep's timing, width and lead follow the new command, and so does the body twist from t_k on,
@@ -81,8 +85,26 @@ def _place(body: np.ndarray, side: Side, command: WalkCommand) -> tuple[float, f
     c, sn = math.cos(th), math.sin(th)
     x, y = x - sn * dy_lead, y + c * dy_lead
     th += dth_lead
-    half = 0.5 * s * command.step_width
+    half = 0.5 * s * lateral_closed_width(command)
     return x - math.sin(th) * half, y + math.cos(th) * half, th
+
+
+def lateral_closed_width(command: WalkCommand) -> float:
+    """[m] Sole-frame distance a lateral walk's trailing foot closes the stance to (module docstring).
+
+    The stance alternates between this and this + 2 |v_y| T; centring it on the step width, ``w - |v_y| T``, but
+    never closer than ``limits.min_step_width``, keeps the widest stance (and the swing foot's distance from the
+    body) |v_y| T smaller than closing to w. Why: at 3 cm/s with 1 s steps, closing to w = 0.10 m opens the
+    stance to 0.16 m and the swing leg's ankle roll sits at its 22.8 deg inward limit for a quarter of the walk
+    (498 of 2000 frames), the sole tilts and the measured ZMP leaves the reference by up to 11 cm at the
+    touch-downs; closing to 0.08 m (stance 0.14 m) it touches the limit in 33 frames. Forward walks and turns
+    (v_y = 0) keep w.
+    """
+    _dx, dy, _dth = integrate_twist(
+        (0.0, 0.0, 0.0), command.speed_x, command.speed_y, command.turn_rate, command.step_duration
+    )
+    w = command.step_width
+    return min(w, max(w - abs(dy), command.limits.min_step_width))
 
 
 def _in_frame(of: Footstep, x: float, y: float) -> tuple[float, float]:
@@ -261,12 +283,14 @@ class FootstepPlanner:
             if (cmd.speed_x, cmd.speed_y, cmd.turn_rate) != (k.v_x, k.v_y, k.omega):
                 knots.append(Twist(t_land, cmd.speed_x, cmd.speed_y, cmd.turn_rate))
             x, y, th = _place(body, side, cmd)
-            # A command change can ask the new leading foot to cross under the old stance: keep it outside.
+            # A command change, or a turn opening the feet while the stance is closed to the minimum width, can
+            # bring the new foot closer than the minimum width to the support foot: move it out along the support
+            # foot's lateral axis (-sin, cos) by the shortfall -gap, on its own side.
             _xr, yr = _in_frame(prev, x, y)
             gap = _sign(side) * yr - cmd.limits.min_step_width
             if gap < 0.0:
                 c, s = math.cos(prev.yaw), math.sin(prev.yaw)
-                x, y = x - s * _sign(side) * gap, y + c * _sign(side) * gap
+                x, y = x + s * _sign(side) * gap, y - c * _sign(side) * gap
             t_end = t_land + cmd.step_duration
             step = Footstep(side, x, y, th, t_land, t_end, min(cmd.double_support_time, t_end - t_land))
             yield step
