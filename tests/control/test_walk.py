@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from walker.bench.walk_loop import plan_walk, run_walk, walk_metrics
-from walker.control import WalkingController
+from walker.control import WalkerConfig, WalkingController
+from walker.errors import ConfigError
 from walker.gait import WalkCommand
 from walker.sim.closed_loop import LoopConfig, run_closed_loop
 from walker.sim.mujoco_model import keyframe_data, load_mujoco
@@ -27,9 +28,7 @@ def test_paper_gait_tracks_the_reference_zmp_with_flat_still_feet(paper_walk):
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 0.12  # it walked (5 cm/s; the plan starts at 0.5 s and ends standing)
-    assert m.zmp_error_median <= 0.010
-    # issue 4 asks p99 <= 2.5 cm; this walker reaches ~3 cm (multibody ZMP at the weight transfers)
-    assert m.zmp_error_p99 <= 0.035
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.4 / 15.9 mm)
     assert m.tilt_max < 2.0
     assert m.slip_max < 0.002
     assert m.cop_margin_min > -0.001  # contact CoP inside the sole (1 mm: soft-contact penetration)
@@ -49,7 +48,8 @@ def test_turning_walk_keeps_its_feet_flat_and_still():
     m = walk_metrics(res.columns)
     yaw_steps = res.columns["step_index"][-1]
     assert yaw_steps >= 5
-    assert m.zmp_error_median <= 0.010 and m.tilt_max < 2.0 and m.slip_max < 0.002
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.6 / 16.7 mm)
+    assert m.tilt_max < 2.0 and m.slip_max < 0.002
 
 
 def test_standing_walking_standing():
@@ -67,14 +67,17 @@ def test_standing_walking_standing():
     assert np.ptp(c["com_true_x"][last]) < 0.002 and m.distance > 0.1
 
 
-def test_sideways_walk_keeps_its_feet_flat_and_still():
-    # 0.5 s steps: at 1 s the leading step opens the stance by 6 cm and the ankle roll reaches its limit
-    res, _ = run_walk(WalkCommand(speed_y=0.03, step_duration=0.5), 8.0)
+@pytest.mark.parametrize(("step_duration", "travel"), [(0.5, 0.15), (1.0, 0.1)])
+def test_sideways_walk_tracks_the_reference_zmp_with_flat_still_feet(step_duration, travel):
+    # 1 s steps open the stance by 6 cm: closing it to the step width w = 0.10 m instead of centring it on w
+    # (walker.gait.planner.lateral_closed_width) put the swing leg's ankle roll on its limit and failed this
+    res, _ = run_walk(WalkCommand(speed_y=0.03, step_duration=step_duration), 8.0)
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
-    assert res.columns["com_true_y"][-1] - res.columns["com_true_y"][0] > 0.15
+    assert res.columns["com_true_y"][-1] - res.columns["com_true_y"][0] > travel
     assert m.tilt_max < 2.0 and m.slip_max < 0.002 and m.cop_margin_min > -0.001
-    assert m.zmp_error_median <= 0.012  # issue 4: 10 mm; this walker: 11 mm sideways
+    # issue 4: 10 / 25 mm (these runs: 7.7 / 19.6 and 5.9 / 21.7 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025
 
 
 def test_fast_walk_tracks_the_reference_zmp():
@@ -82,7 +85,7 @@ def test_fast_walk_tracks_the_reference_zmp():
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 0.5
-    assert m.zmp_error_median <= 0.011 and m.zmp_error_p99 <= 0.035  # issue 4: 10 / 25 mm
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 7.4 / 18.2 mm)
     assert m.tilt_max < 2.0 and m.slip_max < 0.002 and m.cop_margin_min > -0.001
 
 
@@ -108,3 +111,29 @@ def test_same_seed_same_log_bit_for_bit():
         assert np.array_equal(runs[0][k], runs[1][k], equal_nan=True), k
     other = run_walk(PAPER, 5.5, seed=8)[0].columns
     assert not np.array_equal(runs[0]["zmp_x"], other["zmp_x"], equal_nan=True)  # the seed matters
+
+
+def test_the_logged_reference_is_the_plans_at_the_robots_time_while_the_pattern_runs_ahead(paper_walk):
+    # the pattern runs servo_lead_frames ahead (its reference frame j is robot time (j + lead) dt); what the log
+    # compares the measured ZMP with is the plan's reference at the robot's own time
+    lead = WalkerConfig().servo_lead_frames
+    assert lead > 0
+    setup, plan = plan_walk(PAPER, 8.0)
+    ahead = WalkingController(setup, plan)
+    on_time = WalkingController(setup, plan, WalkerConfig(servo_lead_frames=0))
+    assert ahead.t0 == pytest.approx(lead * 0.01) and on_time.t0 == 0.0
+    assert np.allclose(ahead.ref[: -lead - 1], on_time.ref[lead : len(ahead.ref) - 1])
+    c = paper_walk.columns
+    n = len(c["t"])
+    logged = np.column_stack([c["zmp_ref_x"], c["zmp_ref_y"]])
+    # (no early touch-down moved this walk's plan; the pattern's own reference, 3 frames ahead, is 9 mm off)
+    assert np.max(np.abs(logged - on_time.ref[:n])) < 1e-9
+    assert ahead.delay == WalkerConfig().sensor_delay_frames + WalkerConfig().servo_delay_frames
+
+
+@pytest.mark.parametrize("field", ["servo_lead_frames", "servo_delay_frames", "sensor_delay_frames"])
+def test_frame_counts_must_be_integers_in_range(field):
+    with pytest.raises(ConfigError, match=rf"walker.{field} = 1.5 must be an integer number of frames in \[0, 50\]"):
+        WalkerConfig(**{field: 1.5})
+    with pytest.raises(ConfigError, match=rf"walker.{field} = 51"):
+        WalkerConfig(**{field: 51})
