@@ -38,13 +38,12 @@ class WalkerConfig:
     # shakes the ZMP (walk at 5 cm/s: median ZMP error 20 mm with Ro = 1, 10 mm with Ro = 100)
     sensor_delay_frames: int = 3  # [frames] age of the sensor data; measurements are compared with the observer
     # state of that many frames ago (Nao Devils' delay compensation)
-    servo_delay_frames: int = 1  # [frames] how far the measured CoM lags the servo targets (servo response); the
-    # observer compares a measurement with its state sensor_delay_frames + servo_delay_frames ago. Measured on the
-    # nao_like walks: MuJoCo's CoM matches the IK's CoM target of one control frame before best (RMS over the
-    # walk). Tracking barely depends on it (20 s walks, p99 ZMP error at 0 -> 1 frame with servo_lead_frames = 3:
-    # 10 cm/s 18.5 -> 18.7 mm, sideways 3 cm/s 23.3 -> 22.8 mm); it keeps the observer from comparing the
-    # measured CoM with a state servo_lead_frames ahead of it, which would read the CoM velocity times ~20 ms as
-    # a CoM error
+    servo_delay_frames: int = 0  # [frames] how far the measured CoM is taken to lag the servo targets; the
+    # observer compares a measurement with its state sensor_delay_frames + servo_delay_frames ago. The nao_like
+    # walks' true CoM matches the IK's CoM target of one frame before best (RMS), but 1 hardly changes tracking
+    # (20 s walks, p99 ZMP error at 0 -> 1 with servo_lead_frames = 3: 10 cm/s 18.5 -> 18.7 mm, sideways 3 cm/s
+    # 23.3 -> 22.8 mm) and costs push recovery: the `largest-push` scenario (0.65 N s, 0.5 s steps) is recovered
+    # by the lunge in 2 steps at 0, and falls at 1
     servo_lead_frames: int = 3  # [frames] the pattern runs this many control frames ahead of the robot: the
     # servo targets sent at t are the plan's for t + servo_lead_frames * control_dt, and the measured ZMP is
     # compared with the plan's reference of t (walker.control.walking_controller, "Servo lead"). Why: the
@@ -52,9 +51,9 @@ class WalkerConfig:
     # than the CoM does: by 30-40 ms in the double supports, where the reference ZMP crosses from foot to foot at
     # 0.6-0.9 m/s with 0.5 s steps. There the measured ZMP trailed it by up to 30-45 mm and the p99 error came
     # from there (10 cm/s and sideways 3 cm/s with 0.5 s steps: 73 % and 100 % of the frames above the p99 in the
-    # second half of the double support). 20 s walks, median / p99 ZMP error at 0 -> 3 frames (servo_delay_frames
-    # = 1): 10 cm/s 0.5 s steps 7.5 / 26.1 -> 7.2 / 18.7 mm, sideways 3 cm/s 0.5 s steps 9.1 / 38.1 -> 8.2 / 22.8,
-    # paper gait 5.9 / 21.6 -> 5.5 / 16.9, turning 5.8 / 21.3 -> 5.5 / 15.8; 2 and 4 frames are 1-2 mm worse
+    # second half of the double support). 20 s walks, median / p99 ZMP error at 0 -> 3 frames: 10 cm/s 0.5 s
+    # steps 7.6 / 27.0 -> 6.9 / 18.5 mm, sideways 3 cm/s 0.5 s steps (stance closed to w) 8.9 / 42.8 -> 7.4 / 23.3,
+    # paper gait 5.6 / 22.9 -> 5.3 / 17.6, turning 5.8 / 21.3 -> 5.3 / 16.0; 2 and 4 frames are 1-2 mm worse
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)

@@ -27,11 +27,11 @@ The controller keeps the tick count itself (the robot's clock); it never reads M
 **Servo lead.** Position servos low-pass the motion they are sent, and the ZMP (the CoM acceleration) lags the
 servo targets by more than the CoM does. The pattern (plan, observer, preview, feet, IK) therefore runs
 ``servo_lead_frames`` = a frames ahead of the robot: tick k (robot time t0 + k dt) computes the targets of pattern
-time t0 + (k + 1 + a) dt, which the robot reaches about a frames late, on time. A measurement taken at robot time
-t describes the pattern's state of t - servo_delay_frames dt, so the observer's delay is sensor_delay_frames +
-servo_delay_frames frames on the pattern's time line (:attr:`delay`); the logged ``zmp_ref`` is the reference of
-the robot's time (pattern frame k - a), the one the measured ZMP must match. With a = 0 and servo_delay_frames =
-0 this is the plain scheme above.
+time t0 + (k + 1 + a) dt, which the robot's ZMP reaches about a frames late, on time. The observer compares a
+measurement with its state ``sensor_delay_frames + servo_delay_frames`` frames back on the pattern's time line
+(:attr:`delay`; ``servo_delay_frames`` is how far the measured CoM is taken to lag the commanded one, default 0,
+see :class:`WalkerConfig`). The logged ``zmp_ref`` is the reference of the robot's time (pattern frame k - a),
+the one the measured ZMP must match. With a = 0 and servo_delay_frames = 0 this is the plain scheme above.
 """
 
 from __future__ import annotations
@@ -157,7 +157,7 @@ class WalkingController:
         self.preview = PreviewController(self.gains)
         self.integral = self.preview.rest_integral(x0, self.window(0)[0])
         self.A0 = self.gains.model.A0
-        # a measurement is sensor_delay_frames old and shows the CoM servo_delay_frames behind the targets
+        # a measurement is sensor_delay_frames old (and taken to show the CoM servo_delay_frames behind the targets)
         self.delay = int(cfg.sensor_delay_frames) + int(cfg.servo_delay_frames)
         self.observer = DelayedObserver(self.A0, self.dt, self.L, self.delay, x0)
         self.k = 0
