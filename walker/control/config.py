@@ -38,6 +38,22 @@ class WalkerConfig:
     # shakes the ZMP (walk at 5 cm/s: median ZMP error 20 mm with Ro = 1, 10 mm with Ro = 100)
     sensor_delay_frames: int = 3  # [frames] age of the sensor data; measurements are compared with the observer
     # state of that many frames ago (Nao Devils' delay compensation)
+    servo_delay_frames: int = 0  # [frames] how far the measured CoM is taken to lag the servo targets; the
+    # observer compares a measurement with its state sensor_delay_frames + servo_delay_frames ago. The nao_like
+    # walks' true CoM matches the IK's CoM target of one frame before best (RMS), but 1 hardly changes tracking
+    # (20 s walks, p99 ZMP error at 0 -> 1 with servo_lead_frames = 3: 10 cm/s 18.5 -> 18.7 mm, sideways 3 cm/s
+    # 23.3 -> 22.8 mm) and costs push recovery: the `largest-push` scenario (0.65 N s, 0.5 s steps) is recovered
+    # by the lunge in 2 steps at 0, and falls at 1
+    servo_lead_frames: int = 3  # [frames] the pattern runs this many control frames ahead of the robot: the
+    # servo targets sent at t are the plan's for t + servo_lead_frames * control_dt, and the measured ZMP is
+    # compared with the plan's reference of t (walker.control.walking_controller, "Servo lead"). Why: the
+    # position servos low-pass the whole-body motion, and the ZMP (the CoM acceleration) lags the targets more
+    # than the CoM does: by 30-40 ms in the double supports, where the reference ZMP crosses from foot to foot at
+    # 0.6-0.9 m/s with 0.5 s steps. There the measured ZMP trailed it by up to 30-45 mm and the p99 error came
+    # from there (10 cm/s and sideways 3 cm/s with 0.5 s steps: 73 % and 100 % of the frames above the p99 in the
+    # second half of the double support). 20 s walks, median / p99 ZMP error at 0 -> 3 frames: 10 cm/s 0.5 s
+    # steps 7.6 / 27.0 -> 6.9 / 18.5 mm, sideways 3 cm/s 0.5 s steps (stance closed to w) 8.9 / 42.8 -> 7.4 / 23.3,
+    # paper gait 5.6 / 22.9 -> 5.3 / 17.6, turning 5.8 / 21.3 -> 5.3 / 16.0; 2 and 4 frames are 1-2 mm worse
     step_height: float = 0.02  # [m] swing apex above the ground
     zmp_heel: float = -0.01  # [m] ZMP path over a support foot: from this x in the sole frame ...
     zmp_toe: float = 0.02  # [m] ... to this x, at constant speed (paper objective 1)
@@ -78,7 +94,11 @@ class WalkerConfig:
         if isinstance(self.horizon, bool) or not isinstance(self.horizon, int):
             raise ConfigError(f"walker.horizon = {self.horizon!r} must be an integer number of frames in [4, 1000]")
         check_range("walker.horizon", self.horizon, 4, 1000, unit="frames")
-        check_range("walker.sensor_delay_frames", self.sensor_delay_frames, 0, 50, unit="frames")
+        for name in ("sensor_delay_frames", "servo_delay_frames", "servo_lead_frames"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"walker.{name} = {value!r} must be an integer number of frames in [0, 50]")
+            check_range(f"walker.{name}", value, 0, 50, unit="frames")
         check_range("walker.step_height", self.step_height, 0.0, 0.1, unit="m")
         check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
         check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")
