@@ -17,6 +17,7 @@ smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -71,7 +72,8 @@ class LungeStrategy:
         self._engaged = False
         self._armed = True  # a new lunge may start (after the last one's error has fallen below the release)
         self._window_end: float | None = None  # [s] the engaged lunge ends when its first footstep lands
-        self._bias: np.ndarray | None = None
+        self._bias = (0.0,) * 6  # low-pass of the corrections e_now (3, 2), row order
+        self._bias_gain = 0.0  # min(1, dt / bias_time_constant), set on the first tick
         self._planners: dict[tuple[int, ...], LungePlanner] = {}
         self._nominal: Any = None
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
@@ -165,32 +167,53 @@ class LungeStrategy:
         ]
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
-        from walker.control.walking_controller import Modification
+        """One tick: the trigger's state machine, then :meth:`_lunge` while engaged.
 
+        Almost every tick is not engaged; that path is a few float operations (no numpy temporaries, no calls).
+        """
         if self._nominal is None:
             self._nominal = controller.plan
-        magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
-        t_now = controller.time(controller.k)
-        p = self.params
-        if self._bias is None:
-            self._bias = np.zeros_like(e_now)
+            tau = self.params.bias_time_constant
+            self._bias_gain = min(1.0, controller.dt / tau) if tau > 0 else 0.0
+        c_x, c_y = delta.tolist()[0]  # the CoM row of the measurement error
+        magnitude = math.hypot(c_x, c_y)
+        trigger = self.params.trigger
         if not self._engaged:
-            if p.bias_time_constant > 0:
-                self._bias += min(1.0, controller.dt / p.bias_time_constant) * (e_now - self._bias)
+            if self._bias_gain:  # b <- b + g (e - b) per entry of e (3, 2), row order
+                g = self._bias_gain
+                b0, b1, b2, b3, b4, b5 = self._bias
+                (e0, e1), (e2, e3), (e4, e5) = e_now.tolist()
+                self._bias = (
+                    b0 + g * (e0 - b0),
+                    b1 + g * (e1 - b1),
+                    b2 + g * (e2 - b2),
+                    b3 + g * (e3 - b3),
+                    b4 + g * (e4 - b4),
+                    b5 + g * (e5 - b5),
+                )
             if not self._armed:
-                self._armed = magnitude < p.trigger.release
-            if not (self._armed and p.trigger.engaged(magnitude, False)):
+                self._armed = magnitude < trigger.release
+            if not (self._armed and trigger.engaged(magnitude, False)):
                 return None
             self._engaged, self._armed, self._window_end = True, False, None
-        elif not p.trigger.engaged(magnitude, True) or (
-            p.end_at_landing and self._window_end is not None and t_now >= self._window_end
+        elif not trigger.engaged(magnitude, True) or (
+            self.params.end_at_landing
+            and self._window_end is not None
+            and controller.time(controller.k) >= self._window_end
         ):
             self._engaged = False
             return None
-        e_now = p.fraction * (e_now - self._bias)
+        self._lunge(controller, T, self.params.fraction * (e_now - np.reshape(self._bias, e_now.shape)))
+        return None
+
+    def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> None:
+        """The engaged tick: split the correction ``e_now`` (3, 2) over the next footsteps and apply it."""
+        from walker.control.walking_controller import Modification
+
+        p = self.params
         indices = self._lunge_footsteps(controller, T)
         if not indices:
-            return None
+            return
         if self._window_end is None:
             self._window_end = controller.plan[indices[0]].t_begin
         if p.shape == "ramp":
@@ -218,4 +241,3 @@ class LungeStrategy:
             first["clipped"] = first["clipped"] + np.array(adj.steps[0].clipped if adj.steps else request)
             first["fallbacks"] += bool(note)
             self.unapplied = self.unapplied + np.array(adj.unapplied)
-        return None

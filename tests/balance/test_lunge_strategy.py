@@ -1,0 +1,94 @@
+"""The lunge hook's bookkeeping: the float fast path equals the numpy reference it replaced."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from walker.balance.limits import TriggerThreshold
+from walker.balance.lunge import LungeParams, LungeStrategy
+
+
+class _NumpyReference:
+    """The trigger state machine and bias low-pass as first written (numpy arrays, np.hypot)."""
+
+    def __init__(self, params: LungeParams) -> None:
+        self.p = params
+        self.engaged, self.armed, self.window_end = False, True, None
+        self.bias = None
+
+    def update(self, controller, e_now, delta):
+        """Returns the correction handed to the engaged path, or None."""
+        p = self.p
+        magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
+        if self.bias is None:
+            self.bias = np.zeros_like(e_now)
+        if not self.engaged:
+            if p.bias_time_constant > 0:
+                self.bias += min(1.0, controller.dt / p.bias_time_constant) * (e_now - self.bias)
+            if not self.armed:
+                self.armed = magnitude < p.trigger.release
+            if not (self.armed and p.trigger.engaged(magnitude, False)):
+                return None
+            self.engaged, self.armed, self.window_end = True, False, None
+        elif not p.trigger.engaged(magnitude, True) or (
+            p.end_at_landing and self.window_end is not None and controller.time(controller.k) >= self.window_end
+        ):
+            self.engaged = False
+            return None
+        return p.fraction * (e_now - self.bias)
+
+
+def _ticks(n: int, seed: int):
+    """Corrections e (3, 2) and measurement errors delta (2, 2): walking noise with a bias, and pushes."""
+    rng = np.random.default_rng(seed)
+    for k in range(n):
+        delta = rng.normal(0.0, 0.001, (2, 2)) + 0.0005
+        if k % 97 in range(40, 40 + k % 7 + 3):  # a push: the CoM error grows over a few ticks, then decays
+            delta[0] += rng.choice([-1.0, 1.0], 2) * rng.uniform(0.003, 0.02, 2)
+        e = rng.normal(0.0, 1e-4, (3, 2)) + np.array([[1e-5], [-2e-5], [3e-5]])
+        yield k, e, delta
+
+
+@pytest.mark.parametrize(
+    ("tau", "fraction", "end_at_landing"), [(1.0, 1.0, True), (0.05, 0.6, False), (0.0, 1.0, True)]
+)
+def test_fast_path_gives_the_same_state_as_the_numpy_reference(tau, fraction, end_at_landing):
+    params = LungeParams(
+        trigger=TriggerThreshold(on=0.004, off=0.002),
+        bias_time_constant=tau,
+        fraction=fraction,
+        end_at_landing=end_at_landing,
+    )
+    strategy, ref = LungeStrategy(params), _NumpyReference(params)
+    handed: list[np.ndarray] = []
+
+    def engaged_path(controller, T, e):
+        handed.append(e)
+        if strategy._window_end is None:
+            strategy._window_end = controller.time(controller.k) + 0.05
+
+    strategy._lunge = engaged_path  # the engaged path itself is checked bit for bit by the push runs
+    controller = SimpleNamespace(plan="plan", dt=0.01, k=0)
+    controller.time = lambda k: 0.01 * k
+    engaged_ticks, events, was = 0, 0, False
+    for k, e, delta in _ticks(3000, seed=7):
+        controller.k = k
+        n_before = len(handed)
+        strategy.update(controller, k - 1, e, delta)
+        expected = ref.update(controller, e, delta)
+        if expected is not None and ref.window_end is None:
+            ref.window_end = controller.time(k) + 0.05
+        assert (strategy._engaged, strategy._armed, strategy._window_end) == (ref.engaged, ref.armed, ref.window_end)
+        assert np.array_equal(np.reshape(strategy._bias, (3, 2)), ref.bias)  # bit for bit
+        if expected is None:
+            assert len(handed) == n_before
+        else:
+            assert len(handed) == n_before + 1 and np.array_equal(handed[-1], expected)
+            engaged_ticks += 1
+        events += ref.engaged and not was
+        was = ref.engaged
+    assert events > 20 and engaged_ticks > 2 * events  # lunges engaged, stayed engaged and were released
+    assert (np.any(ref.bias != 0.0)) == (tau > 0)
