@@ -35,6 +35,8 @@ def check_finite(field: str, value: Any) -> None:
     """Raise :class:`ConfigError` if ``value`` (scalar or array-like) holds NaN or inf."""
     if isinstance(value, int | float) and math.isfinite(value):
         return  # fast path: Footstep validates six scalars per footstep, and plans are rebuilt per tick
+    if isinstance(value, tuple) and all(type(v) is float and math.isfinite(v) for v in value):
+        return  # fast path: a step adjuster's (dx, dy) request, every engaged tick
     import numpy as np
 
     arr = np.asarray(value, dtype=float)

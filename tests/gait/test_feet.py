@@ -73,3 +73,17 @@ def test_early_touch_down_freezes_the_foot_and_the_next_swing_starts_there(plan)
     later = [s for s in swing_phases(plan) if s.side == sw.side][1]
     assert feet.poses(later.t_liftoff)[sw.side] == pose
     assert feet.poses(later.t_liftoff + 1e-3)[sw.side].x == pytest.approx(pose.x, abs=1e-6)
+
+
+def test_moved_footsteps_equal_a_validated_rebuild_and_reject_non_finite_shifts(plan):
+    from dataclasses import replace
+
+    for step in plan:
+        moved = step.moved(0.013, -0.027)
+        assert moved == replace(step, x=step.x + 0.013, y=step.y - 0.027) and type(moved) is type(step)
+        assert hash(moved) == hash(replace(step, x=step.x + 0.013, y=step.y - 0.027))
+        assert moved.t_single == step.t_single
+    with pytest.raises(ConfigError, match="Footstep.x must be finite"):
+        plan[2].moved(float("nan"), 0.0)
+    with pytest.raises(ConfigError, match="Footstep.y must be finite"):
+        plan.shifted(2, 0.0, float("inf"))

@@ -8,7 +8,7 @@ import pytest
 from walker.errors import ConfigError
 from walker.lipm import LipmParams, ObserverWeights, PreviewWeights, lunge_gain, observer_gain, preview_gains
 from walker.lipm.controller import ObservedPreviewController
-from walker.lipm.lunge import lunge_gain_profile
+from walker.lipm.lunge import GainProfile, lunge_gain_profile
 
 LIPM = LipmParams(dt=0.01, com_height=0.26)
 GAINS = preview_gains(LIPM, PreviewWeights())
@@ -55,3 +55,17 @@ def test_profile_input_errors():
         lunge_gain_profile(GAINS, np.array([2, 3]), np.array([0.5, 0.5]))
     with pytest.raises(ConfigError, match="must sum to 1"):
         lunge_gain_profile(GAINS, np.array([3, 4]), np.array([0.5, 0.4]))
+
+
+@pytest.mark.parametrize("variant", ["paper", "no_identity"])
+def test_gain_profile_and_its_ramp_table_equal_the_function_bit_for_bit(variant):
+    profile = GainProfile(GAINS, variant)
+    for n in (0, 1, 10, 20):
+        table = profile.ramp_table(n, 40)
+        assert np.isnan(table[:3]).all()
+        for t0 in range(3, 41):
+            t, w = (np.arange(t0 + 1, t0 + n + 1), np.full(n, 1.0 / n)) if n else (np.array([t0]), np.array([1.0]))
+            assert np.array_equal(table[t0], lunge_gain_profile(GAINS, t, w, variant))
+    assert not np.array_equal(GainProfile(GAINS, "paper").row, GainProfile(GAINS, "no_identity").row)
+    with pytest.raises(ConfigError, match="ramp_table.n"):
+        profile.ramp_table(-1, 40)

@@ -214,12 +214,12 @@ def distribute(
         idx = first_index + j
         share = ratios[j] if j < len(ratios) else 0.0
         q = (share * request[0] + carry[0], share * request[1] + carry[1])
-        a = clip_step(plan, idx, q, limits, nominal)
+        a = (0.0, 0.0) if q == (0.0, 0.0) else clip_step(plan, idx, q, limits, nominal)  # zero never moves a foot
         if abs(a[0]) < _TOL and abs(a[1]) < _TOL:
             a = (0.0, 0.0)
         carry = (q[0] - a[0], q[1] - a[1])
         steps.append(StepModification(idx, q, a, carry))
-        if a != (0.0, 0.0):
+        if a != (0.0, 0.0) and j + 1 < n_use:  # the next footstep's limits are those of the shifted plan
             plan = plan.shifted(idx, *a)
     # ratio shares that fall beyond the usable footsteps are unapplied as well
     rest = sum(ratios[n_use:])

@@ -26,7 +26,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, LungePlanner, Variant, lunge_gain_profile
+from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant
 
 
 @dataclass(frozen=True)
@@ -75,6 +75,10 @@ class LungeStrategy:
         self._bias = (0.0,) * 6  # low-pass of the corrections e_now (3, 2), row order
         self._bias_gain = 0.0  # min(1, dt / bias_time_constant), set on the first tick
         self._planners: dict[tuple[int, ...], LungePlanner] = {}
+        self._profile: GainProfile | None = None  # lunge_gain_profile's constant parts for _profile_of
+        self._profile_of: Any = None
+        self._ramp_tables: dict[int, np.ndarray] = {}  # ramp length n -> G_e per t_first (_ramp_gain)
+        self._ramps: dict[int, np.ndarray] = {}  # frames of a double support -> (n + 1, 1) ramp 0 .. 1
         self._nominal: Any = None
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
         self.unapplied = np.zeros(2)
@@ -128,8 +132,22 @@ class LungeStrategy:
         f0, f1 = self._ds_frames(controller, index)
         if self.params.shape == "step" or f1 <= f0:
             return f0, applied
-        ramp = (np.arange(f1 - f0 + 1) / (f1 - f0))[:, None] * applied[None, :]
-        return f0, ramp
+        fractions = self._ramps.get(f1 - f0)
+        if fractions is None:
+            fractions = self._ramps[f1 - f0] = (np.arange(f1 - f0 + 1) / (f1 - f0))[:, None]
+        return f0, fractions * applied[None, :]
+
+    def _ramp_gain(self, controller: Any, t_first: int, n: int) -> np.ndarray:
+        """G_e (3,) of a ramp of ``n`` equal increments from frame T + t_first + 1 on (one step at T + t_first if
+        ``n`` is 0), :func:`walker.lipm.lunge.lunge_gain_profile`. A lunge footstep lands T_MIN .. max_lookahead
+        frames ahead, so one table per ramp length, built on first use, holds every gain a tick can ask for."""
+        if self._profile is None or self._profile_of is not controller.gains:
+            self._profile_of, self._profile = controller.gains, GainProfile(controller.gains, self.params.variant)
+            self._ramp_tables = {}
+        table = self._ramp_tables.get(n)
+        if table is None:
+            table = self._ramp_tables[n] = self._profile.ramp_table(n, self.params.max_lookahead)
+        return table[t_first]
 
     def _ramp_requests(
         self, controller: Any, T: int, e: np.ndarray, indices: list[int]
@@ -141,12 +159,7 @@ class LungeStrategy:
             alpha = remaining if n == len(indices) - 1 else ratio
             remaining -= alpha
             f0, f1 = self._ds_frames(controller, index)
-            if f1 > f0:
-                t = np.arange(f0 + 1, f1 + 1) - T
-                w = np.full(len(t), 1.0 / len(t))
-            else:
-                t, w = np.array([f0 - T]), np.array([1.0])
-            gain = lunge_gain_profile(controller.gains, t, w, self.params.variant)
+            gain = self._ramp_gain(controller, f0 - T, max(f1 - f0, 0))
             m = alpha * (gain @ e)
             out.append((index, (float(m[0]), float(m[1])), ""))
         return out

@@ -11,6 +11,7 @@ Positions are those of the sole frame: the ankle projected onto the ground, worl
 from __future__ import annotations
 
 import bisect
+import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import Literal
@@ -56,7 +57,14 @@ class Footstep:
         return self.t_begin + self.double_support
 
     def moved(self, dx: float = 0.0, dy: float = 0.0) -> Footstep:
-        return replace(self, x=self.x + dx, y=self.y + dy)
+        x, y = self.x + dx, self.y + dy
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return replace(self, x=x, y=y)  # raises the validation error
+        # Only x and y change, and they are finite: the other checks of __post_init__ still hold, so skip them
+        # (a lunge shifts a plan's footsteps every engaged tick; replace() costs 5x more).
+        step = object.__new__(type(self))
+        object.__setattr__(step, "__dict__", {**self.__dict__, "x": x, "y": y})
+        return step
 
 
 @dataclass(frozen=True)

@@ -204,6 +204,48 @@ class LungePlanner:
         return shares
 
 
+class GainProfile:
+    """:func:`lunge_gain_profile` for one set of gains and variant: the parts that do not depend on the shape
+    (the row C (A0 + I - b G_I C - b G_x) and the tail sums of G_d) are computed once, so that a balance hook
+    evaluating a new shape every tick pays only the sum over the shape."""
+
+    def __init__(self, gains: PreviewGains, variant: Variant = "paper") -> None:
+        check_choice("lunge_gain_profile.variant", variant, VARIANTS)
+        m = gains.model
+        self.dt = float(m.C @ m.b)
+        identity = 1.0 if variant == "paper" else 0.0
+        self.row = m.C @ m.A0 + identity * m.C - self.dt * gains.GI * m.C - self.dt * gains.Gx
+        self.tail = np.concatenate([np.cumsum(gains.Gd[::-1])[::-1], [0.0]])  # tail[i] = sum_{j=i}^{N} G_d(j)
+        self.horizon = gains.horizon
+
+    def __call__(self, t: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """(3,) gain G for increments ``w`` at frames T + ``t`` (see :func:`lunge_gain_profile`)."""
+        t = np.asarray(t, dtype=int)
+        w = np.asarray(w, dtype=float)
+        if t.shape != w.shape or t.ndim != 1 or t.size == 0:
+            raise ConfigError(f"lunge_gain_profile: t {t.shape} and w {w.shape} must be equal non-empty 1-D arrays")
+        if t.min() < T_MIN:
+            raise ConfigError(f"lunge_gain_profile: t = {t.min()} < {T_MIN}; valid range is t >= {T_MIN}")
+        if abs(w.sum() - 1.0) > 1e-9:
+            raise ConfigError(f"lunge_gain_profile: increments w must sum to 1, got {w.sum():g}")
+        idx = np.minimum(np.maximum(t - 2, 0), self.horizon + 1)  # 0 past N
+        denom = self.dt * float(np.sum(w * self.tail[idx]))
+        return self.row / denom
+
+    def ramp_table(self, n: int, t_max: int) -> np.ndarray:
+        """(t_max + 1, 3) gains of ramps of ``n`` equal increments at frames T + t0 + 1 .. T + t0 + n, row t0 for
+        t0 in [T_MIN, t_max] (rows below T_MIN are NaN); ``n = 0`` is the step at T + t0. Each row is
+        computed exactly as a call would."""
+        check_range("ramp_table.n", n, 0)
+        table = np.full((t_max + 1, 3), np.nan)
+        for t0 in range(T_MIN, t_max + 1):
+            if n > 0:
+                table[t0] = self(np.arange(t0 + 1, t0 + n + 1), np.full(n, 1.0 / n))
+            else:
+                table[t0] = self(np.array([t0]), np.array([1.0]))
+        return table
+
+
 def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, variant: Variant = "paper") -> np.ndarray:
     """G_e for a modification of any shape: p^m = m w_j added from frame T + t_j on (w_j increments, sum 1).
 
@@ -211,7 +253,8 @@ def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, varian
     at t >= 3: with S(t) the tail sums of :func:`preview_tail_sums`, m = C (A0 + I - b G_I C - b G_x) e /
     (C b sum_j w_j S(t_j)). A ramp over a double support (the ZMP moving onto the shifted foot as the weight
     moves, which is how a walker's reference follows a moved footstep) is the case the MuJoCo walker uses; the
-    paper's step is w = (1,) at t_0. Increments past the preview (t_j > N + 2) have no weight.
+    paper's step is w = (1,) at t_0. Increments past the preview (t_j > N + 2) have no weight. For many shapes
+    with the same gains, build a :class:`GainProfile` once.
 
     Args:
         t: (n,) frames relative to T of the increments, each >= 3.
@@ -219,20 +262,4 @@ def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, varian
     Returns:
         (3,) gain; m = G @ e.
     """
-    check_choice("lunge_gain_profile.variant", variant, VARIANTS)
-    t = np.asarray(t, dtype=int)
-    w = np.asarray(w, dtype=float)
-    if t.shape != w.shape or t.ndim != 1 or t.size == 0:
-        raise ConfigError(f"lunge_gain_profile: t {t.shape} and w {w.shape} must be equal non-empty 1-D arrays")
-    if t.min() < T_MIN:
-        raise ConfigError(f"lunge_gain_profile: t = {t.min()} < {T_MIN}; valid range is t >= {T_MIN}")
-    if abs(w.sum() - 1.0) > 1e-9:
-        raise ConfigError(f"lunge_gain_profile: increments w must sum to 1, got {w.sum():g}")
-    m = gains.model
-    dt = float(m.C @ m.b)
-    identity = 1.0 if variant == "paper" else 0.0
-    row = m.C @ m.A0 + identity * m.C - dt * gains.GI * m.C - dt * gains.Gx
-    tail = np.concatenate([np.cumsum(gains.Gd[::-1])[::-1], [0.0]])  # tail[i] = sum_{j=i}^{N} G_d(j); 0 past N
-    idx = np.minimum(np.maximum(t - 2, 0), gains.horizon + 1)
-    denom = dt * float(np.sum(w * tail[idx]))
-    return row / denom
+    return GainProfile(gains, variant)(t, w)
