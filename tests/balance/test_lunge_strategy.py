@@ -92,3 +92,32 @@ def test_fast_path_gives_the_same_state_as_the_numpy_reference(tau, fraction, en
         was = ref.engaged
     assert events > 20 and engaged_ticks > 2 * events  # lunges engaged, stayed engaged and were released
     assert (np.any(ref.bias != 0.0)) == (tau > 0)
+
+
+def test_the_lunges_incremental_reference_equals_the_full_recompute_of_the_moved_plan():
+    """A moved footstep changes the plan's reference ZMP by a ramp over its double support and a constant after
+    it (the reference is piecewise linear in the footstep positions), which is what the lunge adds instead of
+    recomputing the whole reference. (Not for the plan's last footstep, where the reference ends halfway between
+    the last two: the lunge's lookahead never reaches it in a walk that keeps walking.)"""
+    from walker.control import WalkerConfig, WalkingController, nao_like_setup
+    from walker.control.walking_controller import Modification
+    from walker.experiments.scenario import Scenario
+
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    plan = Scenario(duration=9.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig())
+    strategy = LungeStrategy(LungeParams(shape="ramp"))
+    rng = np.random.default_rng(3)
+    assert len(plan) >= 8
+    moves = [(4, (0.0, -0.03)), (4, (0.01, 0.004)), (5, (-0.02, 0.02)), (2, (0.005, -0.05))]
+    moves += [(int(rng.integers(2, len(plan) - 1)), tuple(rng.normal(0, 0.03, 2))) for _ in range(6)]
+    for index, applied in moves:
+        before = ctrl.ref.copy()
+        moved = ctrl.plan.shifted(index, *applied)
+        frame, shift = strategy._reference_change(ctrl, moved, index, np.array(applied))
+        ctrl.apply(Modification(frame=frame, shift=shift, plan=moved, requested=np.array(applied)))
+        full = ctrl._reference(moved)
+        assert np.abs(ctrl.ref - full).max() < 1e-12
+        changed = np.flatnonzero(np.abs(ctrl.ref - before).max(axis=1) > 1e-12)
+        assert changed[0] == frame + 1 and np.allclose(ctrl.ref[-1] - before[-1], applied)  # ramp, then all of it

@@ -71,7 +71,7 @@ class CapturePointStrategy:
         self._engaged = False
         self._event_step: int | None = None  # footstep the current (or last) event adjusts
         self._nominal: Any = None
-        self._dcm: np.ndarray | None = None
+        self._dcm: list[list[float]] | None = None  # reference DCM per frame, of the plan _dcm_of
         self._dcm_of: int | None = None
         self.steps: dict[int, dict[str, Any]] = {}
 
@@ -80,33 +80,40 @@ class CapturePointStrategy:
         return footstep_events(self.steps)
 
     def dcm_error(self, controller: Any) -> np.ndarray:
+        """[m] (2,) the DCM error (x, y) this tick compares with the trigger (module docstring, ``signal``)."""
+        return np.array(self._dcm_error(controller))
+
+    def _dcm_error(self, controller: Any) -> tuple[float, float]:
+        # plain floats, every tick: the same operations as numpy's element-wise ones, without its temporaries
         omega = controller.lipm.omega
         if self._dcm is None or self._dcm_of != id(controller.plan):
-            self._dcm = reference_dcm(controller.ref, omega, controller.dt)
+            self._dcm = reference_dcm(controller.ref, omega, controller.dt).tolist()  # rows [x, y]
             self._dcm_of = id(controller.plan)
         est = getattr(controller, "estimate", None)
         if self.signal == "measured" and est is not None:
             d = int(controller.delay)
             k = min(max(controller.k - d, 0), len(self._dcm) - 1)
-            xi = est.com[:2] + est.com_velocity[:2] / omega
-            return (xi - self._dcm[k]) * math.exp(omega * d * controller.dt)
-        x = controller.x_hat
-        k = min(controller.k, len(self._dcm) - 1)
-        return x[0] + x[1] / omega - self._dcm[k]
+            (cx, cy), (vx, vy) = est.com.tolist()[:2], est.com_velocity.tolist()[:2]
+            rx, ry = self._dcm[k]
+            growth = math.exp(omega * d * controller.dt)
+            return (cx + vx / omega - rx) * growth, (cy + vy / omega - ry) * growth
+        (cx, cy), (vx, vy) = controller.x_hat[:2].tolist()
+        rx, ry = self._dcm[min(controller.k, len(self._dcm) - 1)]
+        return cx + vx / omega - rx, cy + vy / omega - ry
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
         from walker.control.walking_controller import Modification
 
         if self._nominal is None:
             self._nominal = controller.plan
-        err = self.dcm_error(controller)
+        err_x, err_y = self._dcm_error(controller)
         was = self._engaged
-        self._engaged = self.trigger.engaged(float(np.hypot(*err)), self._engaged)
+        self._engaged = self.trigger.engaged(math.hypot(err_x, err_y), was)
+        if not self._engaged:
+            return None
         plan = controller.plan
         t = controller.time(controller.k)
         nxt = plan.index_at(t) + 1
-        if not self._engaged:
-            return None
         if not was:
             if self._event_step is not None and nxt < self._event_step + 2:  # refractory: see below
                 self._engaged = False
@@ -130,6 +137,7 @@ class CapturePointStrategy:
         # per-axis dead band of the release size: the part of the error that ordinary walking produces is not
         # amplified by exp(omega T) (a lateral push otherwise moved the next step 5-9 cm forward on x noise)
         band = self.trigger.release
+        err = np.array([err_x, err_y])
         err = np.sign(err) * np.maximum(np.abs(err) - band, 0.0)
         request = self.gain * step_offset(err, t_remaining, plan[nxt].double_support, controller.lipm.omega)
         adj = distribute(
