@@ -20,12 +20,29 @@ class _Hook:
         return None
 
 
+class _Observer:
+    def __init__(self):
+        self.x_hat = 0.0
+
+    def correct(self, delta):
+        return delta
+
+    def advance(self, u):
+        time.sleep(0.001)
+        self.x_hat += u
+        return self.x_hat
+
+
 class _Controller:
     def __init__(self):
-        self.balance, self.pattern = _Hook(), None
+        self.balance, self.pattern, self.observer = _Hook(), None, _Observer()
 
     def step(self, record):
+        self.observer.correct(record)
         self.balance.update(self, record)
+        time.sleep(0.001)  # the preview controller
+        self.observer.x_hat = self.observer.x_hat  # attribute writes reach the observer
+        self.observer.advance(1.0)
         return record * 2
 
 
@@ -36,15 +53,19 @@ def test_tick_timer_delegates_and_times_the_tick_and_its_balance_part():
     stepper = timer(c)
     assert [stepper.step(i) for i in range(5)] == [0, 2, 4, 6, 8]
     assert hook.calls == 5 and c.balance.events == ["kept"]  # other attributes pass through
-    assert len(timer.tick_s) == len(timer.balance_s) == 5
+    assert len(timer.tick_s) == len(timer.balance_s) == len(timer.control_s) == 5
     assert all(b >= 0.002 for b in timer.balance_s)
-    assert all(t >= b for t, b in zip(timer.tick_s, timer.balance_s, strict=True))
+    # steps 3-5 (end of correct .. start of advance) hold the hook and the preview, not the observer's advance
+    spans = zip(timer.balance_s, timer.control_s, timer.tick_s, strict=True)
+    assert all(b + 0.001 <= span < t - 0.001 for b, span, t in spans)
+    assert c.observer.x_hat == 5.0 and isinstance(c.observer.x_hat, float)
     med, p99 = TickTimer.stats(timer.balance_s)
     assert 2000 <= med <= p99
     assert np.isnan(TickTimer.stats([])[0])
 
 
-def _result(name, lateral, balance_us, tick_us):
+def _result(name, lateral, balance_us, tick_us, control_us=None):
+    control_us = balance_us + 20.0 if control_us is None else control_us
     return StrategyResult(
         name,
         {"lat": lateral},
@@ -53,6 +74,7 @@ def _result(name, lateral, balance_us, tick_us):
         0.05,
         2.0,
         (balance_us, 2 * balance_us),
+        (control_us, 3 * control_us),
         (tick_us, 2 * tick_us),
         0.3,
     )
@@ -60,16 +82,18 @@ def _result(name, lateral, balance_us, tick_us):
 
 def test_goals_state_met_and_missed_with_the_numbers():
     rows = [
-        _result("none", 1.0, float("nan"), 500.0),
+        _result("none", 1.0, float("nan"), 500.0, control_us=20.0),
         _result("lunge", 0.95, 2.0, 510.0),
-        _result("mpc", 1.2, 300.0, 900.0),
+        _result("mpc", 1.2, 300.0, 900.0, control_us=300.0),
     ]
     lines = goals(rows, ["lat"])
     assert "missed: lunge 0.95 N s, best 1.20 N s (mpc)" in lines[0]  # 0.95 < 0.9 x 1.2
-    assert "150x" in lines[1] and ": met;" in lines[1]
-    rows[2] = _result("mpc", 1.0, 150.0, 900.0)
+    assert "own hook" in lines[1] and "met: 150x median (2.0 vs 300 us), 150.0x p99 (4 vs 600 us" in lines[1]
+    assert "tick steps 3-5" in lines[2] and "13.6x median (22 vs 300 us), 13.64x p99 (66 vs 900 us)" in lines[2]
+    assert "1.76x median (510 vs 900 us)" in lines[2]
+    rows[2] = _result("mpc", 1.0, 150.0, 900.0, control_us=150.0)
     lines = goals(rows, ["lat"])
-    assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and ": missed;" in lines[1]
+    assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75x median" in lines[1]
     md = markdown(
         rows,
         0.5,
@@ -83,4 +107,5 @@ def test_goals_state_met_and_missed_with_the_numbers():
             "ref_share": 0.9,
         },
     )
-    assert "| none | 1.00 (fails 1.10) | recovered | 50.0 | 2 | none (no hook) | 500 / 1000 | 0.30 |" in md
+    assert "| none | 1.00 (fails 1.10) | recovered | 50.0 | 2 | none (no hook) | 20 / 60 | 500 / 1000 | 0.30 |" in md
+    assert "| lunge | 0.95 (fails 1.05) | recovered | 50.0 | 2 | 2 / 4 | 22 / 66 | 510 / 1020 | 0.30 |" in md

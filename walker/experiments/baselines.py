@@ -9,9 +9,16 @@ For every strategy in :data:`walker.experiments.scenario.STRATEGIES`, on one gai
   strategy): its ZMP error integral after the push and its steps to stabilize (definitions in
   :mod:`walker.experiments.metrics`), the latter with :data:`WALKER_STABILITY`, the metric's default bounds
   on the RMS over a step (2.5 cm ZMP error, 5 cm/s CoM velocity error: the levels of normal walking);
-* the control-tick cost in that reference run: wall time of the balance part (the strategy's hook: ``update``
-  of a step adjuster, ``control`` of a pattern generator, which replaces the preview controller) and of the
-  whole controller tick, median and p99 in microseconds (:class:`TickTimer`).
+* the control-tick cost in that reference run, median and p99 in microseconds (:class:`TickTimer`), three ways:
+
+  - the strategy's own hook: ``update`` of a step adjuster (lunge, capture point), ``control`` of a pattern
+    generator (the MPC);
+  - steps 3-5 of the controller tick (:mod:`walker.control.walking_controller`): the balance hook, the plan
+    change it makes (reference shift, swing retarget, the feet point-mass terms of the new plan) and the
+    reference window with the preview controller, or the pattern generator that replaces all of these. This
+    is what a step adjuster needs per tick to do what the MPC's ``control`` does, so it is the like-for-like
+    comparison with the MPC; for ``none`` it is the preview controller alone;
+  - the whole controller tick (estimation, observer and IK included, which every strategy shares).
 
 Tick costs are wall-clock times on whatever machine runs the comparison (the markdown states it); they are
 noisy when other processes share the cores, the medians much less than the p99.
@@ -56,18 +63,51 @@ class _Timed:
         return timed
 
 
+class _Span:
+    """Delegates to an observer, timing from the end of ``correct`` to the start of ``advance`` into ``sink``.
+
+    In a controller tick that span is steps 3-5: balance hook, plan change, reference window and preview
+    controller (or the pattern generator replacing them), whatever the strategy.
+    """
+
+    def __init__(self, inner: Any, sink: list[float]) -> None:
+        object.__setattr__(self, "_inner", inner)
+        object.__setattr__(self, "_sink", sink)
+        object.__setattr__(self, "_t", None)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        setattr(self._inner, name, value)
+
+    def correct(self, *args: Any, **kw: Any) -> Any:
+        out = self._inner.correct(*args, **kw)
+        object.__setattr__(self, "_t", time.perf_counter())
+        return out
+
+    def advance(self, *args: Any, **kw: Any) -> Any:
+        if self._t is not None:
+            self._sink.append(time.perf_counter() - self._t)
+            object.__setattr__(self, "_t", None)
+        return self._inner.advance(*args, **kw)
+
+
 @dataclass
 class TickTimer:
-    """``run_scenario(..., instrument=timer)``: times every controller tick and its balance part."""
+    """``run_scenario(..., instrument=timer)``: times every controller tick, its balance hook and its steps 3-5."""
 
     tick_s: list[float] = field(default_factory=list)
-    balance_s: list[float] = field(default_factory=list)
+    balance_s: list[float] = field(default_factory=list)  # the strategy's hook: update, or control
+    control_s: list[float] = field(default_factory=list)  # steps 3-5 (_Span)
 
     def __call__(self, controller: Any) -> Any:
         if controller.pattern is not None:
             controller.pattern = _Timed(controller.pattern, "control", self.balance_s)
         if controller.balance is not None:
             controller.balance = _Timed(controller.balance, "update", self.balance_s)
+        if getattr(controller, "observer", None) is not None:
+            controller.observer = _Span(controller.observer, self.control_s)
         return _Timed(controller, "step", self.tick_s)
 
     @staticmethod
@@ -87,8 +127,9 @@ class StrategyResult:
     ref_status: str
     zmp_error_integral: float  # [m s] after the reference push
     steps_to_stabilize: float
-    balance_us: tuple[float, float]  # (median, p99) [us]
-    tick_us: tuple[float, float]  # (median, p99) [us]
+    balance_us: tuple[float, float]  # (median, p99) [us] the strategy's own hook
+    control_us: tuple[float, float]  # (median, p99) [us] tick steps 3-5: hook, plan change, reference, preview
+    tick_us: tuple[float, float]  # (median, p99) [us] the whole controller tick
     distance_m: float  # [m] walked in the reference run
 
 
@@ -161,6 +202,7 @@ def compare(
                 float(m.get("zmp_error_integral_after_push", math.nan)),
                 float(steps),
                 TickTimer.stats(timer.balance_s),
+                TickTimer.stats(timer.control_s),
                 TickTimer.stats(timer.tick_s),
                 float(m.get("distance_m", math.nan)),
             )
@@ -192,7 +234,8 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
             f"ref. push {ref_impulse:.2f} N s",
             "ZMP err. integral [mm s]",
             "steps to stabilize",
-            "balance part med / p99 [us]",
+            "hook med / p99 [us]",
+            "hook + plan change + preview (tick steps 3-5) med / p99 [us]",
             "whole tick med / p99 [us]",
             "walked [m]",
         ]
@@ -211,6 +254,7 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
                     _fmt(r.zmp_error_integral * 1e3, ".1f"),
                     _fmt(r.steps_to_stabilize, ".0f"),
                     bal,
+                    f"{r.control_us[0]:.0f} / {r.control_us[1]:.0f}",
                     f"{r.tick_us[0]:.0f} / {r.tick_us[1]:.0f}",
                     _fmt(r.distance_m),
                 ]
@@ -252,12 +296,21 @@ def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
                 f"{'met' if ok else 'missed'}: lunge {mine:.2f} N s, best {best:.2f} N s ({winner})."
             )
     if "lunge" in by and "mpc" in by:
-        lb, mb = by["lunge"].balance_us[0], by["mpc"].balance_us[0]
-        lt, mt = by["lunge"].tick_us[0], by["mpc"].tick_us[0]
+        lunge, mpc = by["lunge"], by["mpc"]
+        (lb, lb99), (mb, mb99) = lunge.balance_us, mpc.balance_us
+        (lc, lc99), (mc, mc99) = lunge.control_us, mpc.control_us
+        lt, mt = lunge.tick_us[0], mpc.tick_us[0]
         out.append(
-            f"- Goal, lunge tick cost >= 100x below the MPC's: balance part {mb / lb:.0f}x "
-            f"({lb:.1f} vs {mb:.0f} us median): {'met' if mb >= 100 * lb else 'missed'}; whole "
-            f"controller tick {mt / lt:.2f}x ({lt:.0f} vs {mt:.0f} us): the shared estimation, observer "
-            "and IK dominate a tick, so no strategy can make the whole tick 100x cheaper."
+            f"- Goal, lunge tick cost >= 100x below the MPC's, on the strategy's own hook (the lunge's `update` vs "
+            f"the MPC's `control`): {'met' if mb >= 100 * lb else 'missed'}: {mb / lb:.0f}x median "
+            f"({lb:.1f} vs {mb:.0f} us), {mb99 / lb99:.1f}x p99 ({lb99:.0f} vs {mb99:.0f} us; the lunge's p99 is a "
+            "tick that moves footsteps)."
+        )
+        out.append(
+            f"- Like for like (the MPC's `control` replaces the preview controller, so the lunge's counterpart is "
+            f"tick steps 3-5: hook, plan change, reference window and preview controller): {mc / lc:.1f}x median "
+            f"({lc:.0f} vs {mc:.0f} us), {mc99 / lc99:.2f}x p99 ({lc99:.0f} vs {mc99:.0f} us). Whole controller "
+            f"tick: {mt / lt:.2f}x median ({lt:.0f} vs {mt:.0f} us); the shared estimation, observer and IK "
+            "dominate it, so no strategy can make the whole tick 100x cheaper."
         )
     return out
