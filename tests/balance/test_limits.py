@@ -164,3 +164,36 @@ def test_trigger_threshold_hysteresis():
     plain = TriggerThreshold(on=0.02)
     assert [plain.engaged(m, True) for m in (0.019, 0.02, 0.021)] == [False, True, True]
     assert [plain.engaged(m, False) for m in (0.02, 0.021)] == [False, True]
+
+
+def _distribute_naive(plan, first, request, lim, ratios, horizon, nominal):
+    """distribute as first written: clip every footstep, shift the plan after every non-zero increment."""
+    steps, carry = [], (0.0, 0.0)
+    n_use = min(horizon, len(plan) - first)
+    for j in range(n_use):
+        idx = first + j
+        share = ratios[j] if j < len(ratios) else 0.0
+        q = (share * request[0] + carry[0], share * request[1] + carry[1])
+        a = clip_step(plan, idx, q, lim, nominal)
+        if abs(a[0]) < 1e-12 and abs(a[1]) < 1e-12:
+            a = (0.0, 0.0)
+        carry = (q[0] - a[0], q[1] - a[1])
+        steps.append((idx, q, a, carry))
+        if a != (0.0, 0.0):
+            plan = plan.shifted(idx, *a)
+    return steps, carry
+
+
+def test_distribute_equals_the_naive_loop_bit_for_bit():
+    rng = np.random.default_rng(11)
+    nominal = straight_plan(8, step_length=0.05, width=0.1)
+    for _ in range(200):
+        plan = nominal.shifted(int(rng.integers(2, len(nominal))), *rng.normal(0.0, 0.02, 2))
+        ratios = [(1.0,), (0.5, 0.5), (0.7, 0.0, 0.3)][int(rng.integers(3))]
+        request = tuple(rng.normal(0.0, 0.06, 2) * rng.integers(0, 2, 2))  # some axes exactly zero
+        first, horizon = int(rng.integers(2, len(plan))), int(rng.integers(1, 4))
+        adj = distribute(plan, first, request, LIM, ratios=ratios, horizon=horizon, nominal=nominal)
+        steps, carry = _distribute_naive(plan, first, request, LIM, ratios, horizon, nominal)
+        assert [(s.index, s.requested, s.applied, s.clipped) for s in adj.steps] == steps
+        if steps:
+            assert adj.steps[-1].clipped == carry

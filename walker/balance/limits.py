@@ -210,17 +210,24 @@ def distribute(
 
     steps = []
     carry = (0.0, 0.0)
+    moved: list[tuple[int, float, float]] = []  # shifts not yet applied to ``plan`` (only clip_step needs them)
     for j in range(n_use):
         idx = first_index + j
         share = ratios[j] if j < len(ratios) else 0.0
         q = (share * request[0] + carry[0], share * request[1] + carry[1])
-        a = (0.0, 0.0) if q == (0.0, 0.0) else clip_step(plan, idx, q, limits, nominal)  # zero never moves a foot
+        if q == (0.0, 0.0):
+            a = (0.0, 0.0)  # a zero request never moves a foot
+        else:
+            for shift in moved:  # the limits of footstep idx are those of the plan shifted so far
+                plan = plan.shifted(*shift)
+            moved = []
+            a = clip_step(plan, idx, q, limits, nominal)
         if abs(a[0]) < _TOL and abs(a[1]) < _TOL:
             a = (0.0, 0.0)
         carry = (q[0] - a[0], q[1] - a[1])
         steps.append(StepModification(idx, q, a, carry))
-        if a != (0.0, 0.0) and j + 1 < n_use:  # the next footstep's limits are those of the shifted plan
-            plan = plan.shifted(idx, *a)
+        if a != (0.0, 0.0):
+            moved.append((idx, *a))
     # ratio shares that fall beyond the usable footsteps are unapplied as well
     rest = sum(ratios[n_use:])
     unapplied = (carry[0] + rest * request[0], carry[1] + rest * request[1])
