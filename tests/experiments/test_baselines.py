@@ -89,8 +89,12 @@ def test_goals_state_met_and_missed_with_the_numbers():
     lines = goals(rows, ["lat"])
     assert "missed: lunge 0.95 N s, best 1.20 N s (mpc)" in lines[0]  # 0.95 < 0.9 x 1.2
     assert "own hook" in lines[1] and "met: 150x median (2.0 vs 300 us), 150.0x p99 (4 vs 600 us" in lines[1]
-    assert "tick steps 3-5" in lines[2] and "13.6x median (22 vs 300 us), 13.64x p99 (66 vs 900 us)" in lines[2]
-    assert "1.76x median (510 vs 900 us)" in lines[2]
+    assert "tick steps 3-5" in lines[2] and "lunge 22 vs MPC 300 us median (lunge 13.6x cheaper)" in lines[2]
+    assert (
+        "66 vs 900 us p99 (lunge 13.6x cheaper;" in lines[2] and "510 vs 900 us median (lunge 1.8x cheaper)" in lines[2]
+    )
+    rows[1] = _result("lunge", 0.95, 2.0, 510.0, control_us=400.0)
+    assert "lunge 400 vs MPC 300 us median (lunge 1.3x dearer)" in goals(rows, ["lat"])[2]
     rows[2] = _result("mpc", 1.0, 150.0, 900.0, control_us=150.0)
     lines = goals(rows, ["lat"])
     assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75x median" in lines[1]

@@ -281,6 +281,13 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
     return "\n".join(lines) + "\n"
 
 
+def _times(mpc: float, lunge: float) -> str:
+    """How the lunge's cost compares with the MPC's, as a factor that reads the right way round."""
+    if lunge <= mpc:
+        return f"lunge {mpc / lunge:.1f}x cheaper"
+    return f"lunge {lunge / mpc:.1f}x dearer"
+
+
 def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
     """The issue's two goals, each stated as met or missed with the numbers."""
     by = {r.strategy: r for r in results}
@@ -307,10 +314,11 @@ def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
             "tick that moves footsteps)."
         )
         out.append(
-            f"- Like for like (the MPC's `control` replaces the preview controller, so the lunge's counterpart is "
-            f"tick steps 3-5: hook, plan change, reference window and preview controller): {mc / lc:.1f}x median "
-            f"({lc:.0f} vs {mc:.0f} us), {mc99 / lc99:.2f}x p99 ({lc99:.0f} vs {mc99:.0f} us). Whole controller "
-            f"tick: {mt / lt:.2f}x median ({lt:.0f} vs {mt:.0f} us); the shared estimation, observer and IK "
-            "dominate it, so no strategy can make the whole tick 100x cheaper."
+            "- Like for like (the MPC's `control` replaces the preview controller, so the lunge's counterpart is "
+            "tick steps 3-5: hook, plan change, reference window and preview controller): lunge "
+            f"{lc:.0f} vs MPC {mc:.0f} us median ({_times(mc, lc)}), {lc99:.0f} vs {mc99:.0f} us p99 "
+            f"({_times(mc99, lc99)}; a tick that moves footsteps refills the feet point-mass terms over the preview "
+            f"window). Whole controller tick: {lt:.0f} vs {mt:.0f} us median ({_times(mt, lt)}); the shared "
+            "estimation, observer and IK dominate it, so no strategy can make the whole tick 100x cheaper."
         )
     return out
