@@ -93,8 +93,8 @@ def test_goals_state_met_and_missed_with_the_numbers():
     assert (
         "66 vs 900 us p99 (lunge 13.6x cheaper;" in lines[2] and "510 vs 900 us median (lunge 1.8x cheaper)" in lines[2]
     )
-    rows[1] = _result("lunge", 0.95, 2.0, 510.0, control_us=400.0)
-    assert "lunge 400 vs MPC 300 us median (lunge 1.3x dearer)" in goals(rows, ["lat"])[2]
+    dear = [rows[0], _result("lunge", 0.95, 2.0, 510.0, control_us=400.0), rows[2]]
+    assert "lunge 400 vs MPC 300 us median (lunge 1.3x dearer)" in goals(dear, ["lat"])[2]
     rows[2] = _result("mpc", 1.0, 150.0, 900.0, control_us=150.0)
     lines = goals(rows, ["lat"])
     assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75x median" in lines[1]
