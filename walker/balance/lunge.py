@@ -216,7 +216,7 @@ class LungeStrategy:
         ):
             self._engaged = False
             return None
-        self._lunge(controller, T, self.params.fraction * (e_now - np.reshape(self._bias, e_now.shape)))
+        self._lunge(controller, T, self.params.fraction * (e_now - np.array(self._bias).reshape(e_now.shape)))
         return None
 
     def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> None:
