@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
-from walker.control.foot_masses import feet_samples, foot_mass_terms
+from walker.control.foot_masses import FeetPositions, feet_samples, foot_mass_terms
 from walker.control.walking_controller import Modification
+from walker.errors import ConfigError
 from walker.experiments.scenario import Scenario
+from walker.gait import FeetTrajectory, Footstep, FootstepPlan
 
 
 def _full(ctrl, plan):
@@ -36,3 +39,20 @@ def test_lazy_terms_match_the_full_computation():
     assert np.array_equal(ctrl.samples[tail], samples2[tail])
     assert np.allclose(ctrl.D[tail], D2[tail], rtol=0, atol=1e-12) and np.allclose(ctrl.S[tail], S2[tail], atol=1e-12)
     assert not np.array_equal(samples2, samples)  # the change is real
+
+
+@pytest.mark.parametrize("step_duration", [1.0, 0.5])
+def test_feet_positions_equal_the_feet_trajectory_bit_for_bit(step_duration):
+    scenario = Scenario(duration=8.0).with_params({"gait.step_duration": step_duration, "gait.speed_y": 0.02})
+    plan = scenario.plan((0.0, 0.05), (0.0, -0.05))
+    for p in (plan, plan.shifted(3, 0.013, -0.021).shifted(5, -0.01, 0.03)):
+        slow, fast = FeetTrajectory(p, height=0.025), FeetPositions(p, 0.025)
+        for t in np.arange(-0.2, p.t_final + 0.3, 0.0025).tolist() + [s.t_single for s in p] + [s.t_end for s in p]:
+            poses = slow.poses(t)
+            assert fast.positions(t) == tuple(
+                (poses[side].x, poses[side].y, poses[side].z) for side in ("left", "right")
+            )
+    assert max(fast.positions(t)[0][2] for t in np.arange(0.0, p.t_final, 0.01)) > 0.02  # the swings are in it
+    lefts = FootstepPlan((Footstep("left", 0.0, 0.05, 0.0, 0.0, 1.0), Footstep("left", 0.1, 0.05, 0.0, 1.0, 2.0)))
+    with pytest.raises(ConfigError, match="no right footstep"):
+        FeetPositions(lefts).positions(0.5)

@@ -21,9 +21,64 @@ trajectory). With m_f = 0 this is the plain whole-body LIPM.
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 
-from walker.gait import FeetTrajectory, FootstepPlan
+from walker.gait import FeetTrajectory, FootstepPlan, SwingPhase, phase_at, swing_of
+from walker.gait.swing import bump, min_jerk
+
+
+class FeetPositions:
+    """Sole positions (x, y, z) [m] of both feet along ``plan``, exactly (bit for bit) those of
+    ``FeetTrajectory(plan, height).poses(t)``: the same operations in the same order, without its phase, pose and
+    swing-state objects (10x cheaper per sample).
+
+    For a trajectory as built from a plan (no retargets, no early touch-downs), flat ground at z = 0: the lazy
+    foot-mass terms of the walking controller sample each new plan like this, the whole preview window after
+    every plan change, and a lunge may change the plan every tick.
+    """
+
+    def __init__(self, plan: FootstepPlan, height: float = 0.02) -> None:
+        self.plan, self.height = plan, float(height)
+        self._ends = [s.t_end for s in plan]
+        self._swings: dict[int, SwingPhase | None] = {}  # support footstep -> its swing (swing_of), on first use
+        # footstep each foot stands on (or lifts off from) while footstep i supports, for i >= 1 (phase_at)
+        self._stance: list[tuple[int, int] | None] = []
+        last: dict[str, int] = {}
+        for i, step in enumerate(plan):
+            last[step.side] = i
+            self._stance.append((last["left"], last["right"]) if len(last) == 2 else None)
+
+    def positions(self, t: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(left, right) sole positions at time ``t``."""
+        plan = self.plan
+        i = min(bisect.bisect_right(self._ends, t), len(plan) - 1)
+        step = plan[i]
+        swing = None
+        if step.t_single <= t < step.t_end:
+            if i not in self._swings:
+                self._swings[i] = swing_of(plan, i)
+            swing = self._swings[i]
+        if t < plan.t_start:
+            i, swing = 0, None
+        stance = self._stance[max(i, 1)]
+        if stance is None:
+            phase_at(plan, t)  # raises: no footstep of one side yet
+            raise AssertionError("unreachable")  # pragma: no cover
+        out = []
+        for side, index in zip(("left", "right"), stance, strict=True):
+            if swing is not None and swing.side == side:
+                # SwingTrajectory._nominal: p0 + (p1 - p0) sigma(s), plus the bump on z
+                p0, p1 = swing.liftoff, swing.touchdown
+                s = (t - swing.t_liftoff) / (swing.t_touchdown - swing.t_liftoff)
+                sg, b = min_jerk(s)[0], bump(s)[0]
+                z = (0.0 + (0.0 - 0.0) * sg) + self.height * b
+                out.append((p0.x + (p1.x - p0.x) * sg, p0.y + (p1.y - p0.y) * sg, z))
+            else:
+                f = plan[index]
+                out.append((f.x, f.y, 0.0))
+        return out[0], out[1]
 
 
 def feet_samples(plan: FootstepPlan, t0: float, dt: float, n: int, step_height: float) -> np.ndarray:

@@ -36,7 +36,7 @@ import numpy as np
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import foot_mass_terms
+from walker.control.foot_masses import FeetPositions, foot_mass_terms
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
@@ -219,7 +219,7 @@ class WalkingController:
             self.D = np.zeros(n)
             self.S = np.zeros((n, 2))
             self._valid = 0
-        self._sampler = FeetTrajectory(plan, height=self.config.step_height)
+        self._sampler = FeetPositions(plan, self.config.step_height)  # = FeetTrajectory(plan).poses, 10x cheaper
         self._valid = min(self._valid, max(from_frame, 0))
 
     def _ensure_terms(self, upto: int) -> None:
@@ -231,10 +231,7 @@ class WalkingController:
         cfg = self.config
         stop = min(upto + 1, n)  # one frame more: the feet accelerations need both neighbours
         for j in range(self._valid, stop):
-            poses = self._sampler.poses(self.t0 + j * self.dt)
-            left, right = poses["left"], poses["right"]
-            self.samples[j, 0] = (left.x, left.y, left.z)
-            self.samples[j, 1] = (right.x, right.y, right.z)
+            self.samples[j] = self._sampler.positions(self.t0 + j * self.dt)
         if self.m_foot:
             lo = max(self._valid - 2, 0)
             D, S = foot_mass_terms(self.samples[lo:stop], self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
