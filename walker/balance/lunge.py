@@ -182,14 +182,14 @@ class LungeStrategy:
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
         """One tick: the trigger's state machine, then :meth:`_lunge` while engaged.
 
-        Almost every tick is not engaged; that path is a few float operations (no numpy temporaries, no calls).
+        Almost every tick is not engaged; that path is a few float operations on the two arrays read once each.
         """
         if self._nominal is None:
             self._nominal = controller.plan
             tau = self.params.bias_time_constant
             self._bias_gain = min(1.0, controller.dt / tau) if tau > 0 else 0.0
         c_x, c_y = delta.tolist()[0]  # the CoM row of the measurement error
-        magnitude = math.hypot(c_x, c_y)
+        magnitude = math.hypot(c_x, c_y)  # within 1 ulp of np.hypot; only compared with the thresholds
         trigger = self.params.trigger
         if not self._engaged:
             if self._bias_gain:  # b <- b + g (e - b) per entry of e (3, 2), row order
