@@ -17,6 +17,7 @@ smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,7 +26,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, LungePlanner, Variant, lunge_gain_profile
+from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant
 
 
 @dataclass(frozen=True)
@@ -71,8 +72,13 @@ class LungeStrategy:
         self._engaged = False
         self._armed = True  # a new lunge may start (after the last one's error has fallen below the release)
         self._window_end: float | None = None  # [s] the engaged lunge ends when its first footstep lands
-        self._bias: np.ndarray | None = None
+        self._bias = (0.0,) * 6  # low-pass of the corrections e_now (3, 2), row order
+        self._bias_gain = 0.0  # min(1, dt / bias_time_constant), set on the first tick
         self._planners: dict[tuple[int, ...], LungePlanner] = {}
+        self._profile: GainProfile | None = None  # lunge_gain_profile's constant parts for _profile_of
+        self._profile_of: Any = None
+        self._ramp_tables: dict[int, np.ndarray] = {}  # ramp length n -> G_e per t_first (_ramp_gain)
+        self._ramps: dict[int, np.ndarray] = {}  # frames of a double support -> (n + 1, 1) ramp 0 .. 1
         self._nominal: Any = None
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
         self.unapplied = np.zeros(2)
@@ -126,8 +132,22 @@ class LungeStrategy:
         f0, f1 = self._ds_frames(controller, index)
         if self.params.shape == "step" or f1 <= f0:
             return f0, applied
-        ramp = (np.arange(f1 - f0 + 1) / (f1 - f0))[:, None] * applied[None, :]
-        return f0, ramp
+        fractions = self._ramps.get(f1 - f0)
+        if fractions is None:
+            fractions = self._ramps[f1 - f0] = (np.arange(f1 - f0 + 1) / (f1 - f0))[:, None]
+        return f0, fractions * applied[None, :]
+
+    def _ramp_gain(self, controller: Any, t_first: int, n: int) -> np.ndarray:
+        """G_e (3,) of a ramp of ``n`` equal increments from frame T + t_first + 1 on (one step at T + t_first if
+        ``n`` is 0), :func:`walker.lipm.lunge.lunge_gain_profile`. A lunge footstep lands T_MIN .. max_lookahead
+        frames ahead, so one table per ramp length, built on first use, holds every gain a tick can ask for."""
+        if self._profile is None or self._profile_of is not controller.gains:
+            self._profile_of, self._profile = controller.gains, GainProfile(controller.gains, self.params.variant)
+            self._ramp_tables = {}
+        table = self._ramp_tables.get(n)
+        if table is None:
+            table = self._ramp_tables[n] = self._profile.ramp_table(n, self.params.max_lookahead)
+        return table[t_first]
 
     def _ramp_requests(
         self, controller: Any, T: int, e: np.ndarray, indices: list[int]
@@ -139,12 +159,7 @@ class LungeStrategy:
             alpha = remaining if n == len(indices) - 1 else ratio
             remaining -= alpha
             f0, f1 = self._ds_frames(controller, index)
-            if f1 > f0:
-                t = np.arange(f0 + 1, f1 + 1) - T
-                w = np.full(len(t), 1.0 / len(t))
-            else:
-                t, w = np.array([f0 - T]), np.array([1.0])
-            gain = lunge_gain_profile(controller.gains, t, w, self.params.variant)
+            gain = self._ramp_gain(controller, f0 - T, max(f1 - f0, 0))
             m = alpha * (gain @ e)
             out.append((index, (float(m[0]), float(m[1])), ""))
         return out
@@ -165,32 +180,53 @@ class LungeStrategy:
         ]
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
-        from walker.control.walking_controller import Modification
+        """One tick: the trigger's state machine, then :meth:`_lunge` while engaged.
 
+        Almost every tick is not engaged; that path is a few float operations on the two arrays read once each.
+        """
         if self._nominal is None:
             self._nominal = controller.plan
-        magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
-        t_now = controller.time(controller.k)
-        p = self.params
-        if self._bias is None:
-            self._bias = np.zeros_like(e_now)
+            tau = self.params.bias_time_constant
+            self._bias_gain = min(1.0, controller.dt / tau) if tau > 0 else 0.0
+        c_x, c_y = delta.tolist()[0]  # the CoM row of the measurement error
+        magnitude = math.hypot(c_x, c_y)  # within 1 ulp of np.hypot; only compared with the thresholds
+        trigger = self.params.trigger
         if not self._engaged:
-            if p.bias_time_constant > 0:
-                self._bias += min(1.0, controller.dt / p.bias_time_constant) * (e_now - self._bias)
+            if self._bias_gain:  # b <- b + g (e - b) per entry of e (3, 2), row order
+                g = self._bias_gain
+                b0, b1, b2, b3, b4, b5 = self._bias
+                (e0, e1), (e2, e3), (e4, e5) = e_now.tolist()
+                self._bias = (
+                    b0 + g * (e0 - b0),
+                    b1 + g * (e1 - b1),
+                    b2 + g * (e2 - b2),
+                    b3 + g * (e3 - b3),
+                    b4 + g * (e4 - b4),
+                    b5 + g * (e5 - b5),
+                )
             if not self._armed:
-                self._armed = magnitude < p.trigger.release
-            if not (self._armed and p.trigger.engaged(magnitude, False)):
+                self._armed = magnitude < trigger.release
+            if not (self._armed and trigger.engaged(magnitude, False)):
                 return None
             self._engaged, self._armed, self._window_end = True, False, None
-        elif not p.trigger.engaged(magnitude, True) or (
-            p.end_at_landing and self._window_end is not None and t_now >= self._window_end
+        elif not trigger.engaged(magnitude, True) or (
+            self.params.end_at_landing
+            and self._window_end is not None
+            and controller.time(controller.k) >= self._window_end
         ):
             self._engaged = False
             return None
-        e_now = p.fraction * (e_now - self._bias)
+        self._lunge(controller, T, self.params.fraction * (e_now - np.array(self._bias).reshape(e_now.shape)))
+        return None
+
+    def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> None:
+        """The engaged tick: split the correction ``e_now`` (3, 2) over the next footsteps and apply it."""
+        from walker.control.walking_controller import Modification
+
+        p = self.params
         indices = self._lunge_footsteps(controller, T)
         if not indices:
-            return None
+            return
         if self._window_end is None:
             self._window_end = controller.plan[indices[0]].t_begin
         if p.shape == "ramp":
@@ -218,4 +254,3 @@ class LungeStrategy:
             first["clipped"] = first["clipped"] + np.array(adj.steps[0].clipped if adj.steps else request)
             first["fallbacks"] += bool(note)
             self.unapplied = self.unapplied + np.array(adj.unapplied)
-        return None
