@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from walker.cli.main import main
+from walker.errors import ConfigError
 from walker.experiments.run import run_scenario
 from walker.experiments.scenario import load_scenario
 from walker.logs import read_log
@@ -140,3 +141,24 @@ def test_bad_push_input_fails_before_the_run_with_a_clear_message(tmp_path, caps
     err = capsys.readouterr().err
     assert code == 2 and message in err, err
     assert not (tmp_path / "x" / "summary.json").exists()
+
+
+def test_deviation_trigger_steps_the_accumulated_push_and_ignores_quiet_walking():
+    base = load_scenario("largest-push").with_params(
+        {"duration": 3.0, "balance.lunge_trigger": "deviation", "push.force": 45.0}
+    )
+    quiet = run_scenario(base.with_params({"push.force": 0.0}))
+    assert quiet.status == "recovered" and quiet.events == []  # walking noise stays below the 1 cm trigger
+    out = run_scenario(base)
+    assert out.status == "recovered" and out.events
+    first = out.events[0]
+    # a push to the right (-y): the whole accumulated deviation is stepped at once, to the right, and more than
+    # the literal per-tick lunge steps on its engaged ticks
+    assert first["requested"][1] < -0.02
+    literal = run_scenario(base.with_params({"balance.lunge_trigger": "correction"}))
+    assert abs(first["requested"][1]) > abs(literal.events[0]["requested"][1])
+
+
+def test_unknown_lunge_trigger_is_rejected_with_the_choices():
+    with pytest.raises(ConfigError, match="balance.lunge_trigger"):
+        load_scenario("largest-push").with_params({"balance.lunge_trigger": "dcm"})

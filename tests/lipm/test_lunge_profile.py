@@ -55,3 +55,64 @@ def test_profile_input_errors():
         lunge_gain_profile(GAINS, np.array([2, 3]), np.array([0.5, 0.5]))
     with pytest.raises(ConfigError, match="must sum to 1"):
         lunge_gain_profile(GAINS, np.array([3, 4]), np.array([0.5, 0.4]))
+
+
+def _deferred_run(ref, e, T0, T, t0=None, n=1, gain_of=None):
+    """Correction e enters x(T0 + 1); at frame T (>= T0) a ramp of n increments from T + t0 on is added.
+
+    Returns the ZMP per frame and, per frame k, the controller's (integral before frame k, state at k).
+    """
+    ctrl = ObservedPreviewController(GAINS, L)
+    N = GAINS.horizon
+    buf = np.concatenate([ref, np.repeat(ref[-1:], N + 2)])[:, None].copy()
+    x = np.array([[ref[0]], [0.0], [ref[0]]])
+    integral = np.zeros(1)
+    zmp, states = [], []
+    for k in range(len(ref)):
+        zmp.append(x[2, 0])
+        states.append(np.concatenate([integral, x[:, 0]]))
+        if gain_of is not None and k == T + 1:  # the lunge is decided with the state x(T + 1) the controller sees
+            D = gain_of(states[-1])
+            t = t0 + np.arange(n)
+            w = np.full(n, 1.0 / n)
+            m = lunge_gain_profile(GAINS, t, w, integral=True) @ D
+            for tj, wj in zip(t, w, strict=True):
+                buf[T + tj :] += m * wj
+        _, x, integral, _, _ = ctrl.step(x, integral, buf[k : k + N + 2], np.zeros((2, 1)), k)
+        if k == T0 and e is not None:
+            x[:, 0] += e
+    return np.array(zmp), np.array(states)
+
+
+def test_deviation_matrix_propagates_a_correction_exactly():
+    from walker.lipm.lunge import deviation_matrix
+
+    ref = 0.05 * np.sin(np.arange(300) * 0.03)
+    e = L @ np.array([0.004, 0.01])
+    _, base = _deferred_run(ref, None, T, T)
+    _, dist = _deferred_run(ref, e, T, T)
+    M = deviation_matrix(GAINS)
+    D = np.concatenate([[0.0], e])  # D(T0 + 1): the integral before T0 + 1 is not yet touched
+    for k in range(T + 1, T + 40):
+        assert np.allclose(dist[k] - base[k], D, atol=1e-12), k
+        D = M @ D
+    assert np.abs(dist[T + 20] - base[T + 20])[0] > 1e-5  # the integral deviation is not vacuous
+
+
+@pytest.mark.parametrize(("k", "t0", "n"), [(0, 3, 1), (5, 10, 10), (20, 15, 10), (30, 3, 1)])
+def test_eq15_holds_for_a_deferred_deviation(k, t0, n):
+    """A correction lunged k frames late: eq. 15 for the deviation (dI, dx) the controller then carries."""
+    ref = 0.05 * np.sin(np.arange(400) * 0.03)
+    e = L @ np.array([0.005, 0.0])
+    base, base_states = _deferred_run(ref, None, T, T)
+    Tl = T + k  # the lunge is decided at frame Tl, with the deviation of x(Tl + 1)
+    zmp, states = _deferred_run(ref, e, T, Tl, t0, n, gain_of=lambda s: s - base_states[Tl + 1])
+    dev = zmp - base
+    D = states[Tl + 1] - base_states[Tl + 1]
+    assert abs(D[3]) > 1e-6 and (k == 0 or abs(D[0]) > 1e-7)
+    assert dev[Tl + 1] == pytest.approx(D[3], abs=1e-12)
+    assert dev[Tl + 2] == pytest.approx(-D[3], abs=1e-9)  # eq. 15, with the integral's deviation accounted for
+    if k > 0:  # without the integral term the deferred lunge misses eq. 15
+        m3 = lunge_gain_profile(GAINS, t0 + np.arange(n), np.full(n, 1.0 / n))
+        m4 = lunge_gain_profile(GAINS, t0 + np.arange(n), np.full(n, 1.0 / n), integral=True)
+        assert np.allclose(m4[1:], m3) and abs(m4[0] * D[0]) > 1e-6

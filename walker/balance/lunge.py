@@ -25,7 +25,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, LungePlanner, Variant, lunge_gain_profile
+from walker.lipm.lunge import T_MIN, LungePlanner, Variant, deviation_matrix, lunge_gain_profile, preview_tail_sums
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,17 @@ class LungeParams:
     bias_time_constant: float = 1.0  # [s] the observer's corrections have a bias in normal walking (the robot
     # never follows the commanded CoM exactly); a low-pass of them with this time constant, frozen while a lunge
     # is engaged, is subtracted so that only the disturbance is turned into a lunge (0 disables)
+    trigger_on: str = "correction"  # "deviation": accumulate the (bias-free) corrections into the deviation the
+    # preview controller has not yet compensated (walker.lipm.lunge.deviation_matrix) and engage when its DCM
+    # exceeds ``deviation_trigger``; the first lunge steps the whole accumulated deviation. "correction": the
+    # literal reading, engage while the measured CoM error |delta| exceeds ``trigger``, lunging only the
+    # corrections of the engaged ticks
+    deviation_trigger: TriggerThreshold = field(default_factory=lambda: TriggerThreshold(on=0.01))  # [m] on
+    # |dc + dc'/omega| of the accumulated deviation (no release: an engaged lunge ends when its footstep lands)
+    once: bool = False  # trigger_on = "deviation": one lunge per footstep, decided when the trigger fires; later
+    # corrections accumulate and may trigger the next footstep's (else every engaged tick's correction is stepped)
+    deadband: bool = False  # trigger_on = "deviation": the first lunge steps only the part of the deviation
+    # beyond the trigger (scaled by 1 - on / |DCM|), leaving the rest to the preview controller
 
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
@@ -59,6 +70,7 @@ class LungeParams:
         check_choice("lunge shape", self.shape, ("step", "ramp"))
         check_range("lunge fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("lunge freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
+        check_choice("lunge trigger_on", self.trigger_on, ("deviation", "correction"))
 
 
 class LungeStrategy:
@@ -76,6 +88,9 @@ class LungeStrategy:
         self._nominal: Any = None
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
         self.unapplied = np.zeros(2)
+        self._dev: np.ndarray | None = None  # (4, 2) accumulated deviation (dI, c, dc/dt, p) per plane
+        self._dev_frame: int | None = None
+        self._M: np.ndarray | None = None
 
     @property
     def events(self) -> list[dict[str, Any]]:
@@ -132,7 +147,10 @@ class LungeStrategy:
     def _ramp_requests(
         self, controller: Any, T: int, e: np.ndarray, indices: list[int]
     ) -> list[tuple[int, tuple[float, float], str]]:
-        """Each footstep's share alpha_i of e as a ramp over its double support (lunge_gain_profile)."""
+        """Each footstep's share alpha_i of e as a ramp over its double support (lunge_gain_profile).
+
+        ``e`` is a fresh correction (3, 2) or an accumulated deviation (4, 2) whose first row is the integral's.
+        """
         ratios = self.params.ratios[: len(indices)]
         remaining, out = 1.0, []
         for n, (index, ratio) in enumerate(zip(indices, ratios, strict=False)):
@@ -144,7 +162,7 @@ class LungeStrategy:
                 w = np.full(len(t), 1.0 / len(t))
             else:
                 t, w = np.array([f0 - T]), np.array([1.0])
-            gain = lunge_gain_profile(controller.gains, t, w, self.params.variant)
+            gain = lunge_gain_profile(controller.gains, t, w, self.params.variant, integral=len(e) == 4)
             m = alpha * (gain @ e)
             out.append((index, (float(m[0]), float(m[1])), ""))
         return out
@@ -155,28 +173,58 @@ class LungeStrategy:
         """The paper's steps at the landing frames, split by :class:`walker.lipm.LungePlanner`."""
         frames = tuple(self._ds_frames(controller, i)[0] for i in indices)
         frame_to_index = dict(zip(frames, indices, strict=True))
-        return [
-            (
-                frame_to_index.get(share.requested_frame, indices[0]),
-                (float(share.m[0]), float(share.m[1])),
-                share.fallback,
+        shares = self._planner(controller, frames).plan(T, e[-3:])
+        out = []
+        for share in shares:
+            m = share.m
+            if len(e) == 4:  # the integral's deviation (lunge_gain_profile with integral=True, one increment)
+                m = m - share.alpha * controller.gains.GI / preview_tail_sums(controller.gains)[share.t] * e[0]
+            out.append(
+                (frame_to_index.get(share.requested_frame, indices[0]), (float(m[0]), float(m[1])), share.fallback)
             )
-            for share in self._planner(controller, frames).plan(T, e)
-        ]
+        return out
+
+    def _deviation(self, controller: Any, T: int, fresh: np.ndarray) -> np.ndarray:
+        """The accumulated deviation D(T) (4, 2): the last one propagated to frame T plus this tick's correction."""
+        if self._dev is None or self._dev_frame is None:
+            self._M = deviation_matrix(controller.gains)
+            self._dev = np.zeros((4, fresh.shape[1]))
+        else:
+            for _ in range(T - self._dev_frame):  # one frame per tick (more if a tick brought no correction)
+                self._dev = self._M @ self._dev
+        self._dev_frame = T
+        self._dev[1:] += fresh
+        return self._dev
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
-        from walker.control.walking_controller import Modification
-
         if self._nominal is None:
             self._nominal = controller.plan
-        magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
-        t_now = controller.time(controller.k)
         p = self.params
+        t_now = controller.time(controller.k)
         if self._bias is None:
             self._bias = np.zeros_like(e_now)
+        if not self._engaged and p.bias_time_constant > 0:
+            self._bias += min(1.0, controller.dt / p.bias_time_constant) * (e_now - self._bias)
+        if p.trigger_on == "deviation":
+            dev = self._deviation(controller, T, e_now - self._bias)
+            if self._engaged and self._window_end is not None and t_now >= self._window_end:
+                self._engaged = False  # the lunge's footstep has landed
+            scale = p.fraction
+            if not self._engaged:
+                omega = controller.gains.lipm.omega
+                magnitude = float(np.hypot(dev[1, 0] + dev[2, 0] / omega, dev[1, 1] + dev[2, 1] / omega))
+                if not p.deviation_trigger.engaged(magnitude, False):
+                    return None
+                self._engaged, self._window_end = True, None
+                if p.deadband:  # the ankle (the preview controller's ZMP) keeps what is below the trigger
+                    scale *= 1.0 - p.deviation_trigger.on / magnitude
+            elif p.once and self._window_end is not None:
+                return None  # decided: later corrections accumulate for the next footstep
+            if self._lunge(controller, T, scale * dev):
+                dev[:] = 0.0  # stepped (or, for 1 - scale of it, left to the preview controller)
+            return None
+        magnitude = float(np.hypot(delta[0, 0], delta[0, 1]))
         if not self._engaged:
-            if p.bias_time_constant > 0:
-                self._bias += min(1.0, controller.dt / p.bias_time_constant) * (e_now - self._bias)
             if not self._armed:
                 self._armed = magnitude < p.trigger.release
             if not (self._armed and p.trigger.engaged(magnitude, False)):
@@ -187,16 +235,23 @@ class LungeStrategy:
         ):
             self._engaged = False
             return None
-        e_now = p.fraction * (e_now - self._bias)
+        self._lunge(controller, T, p.fraction * (e_now - self._bias))
+        return None
+
+    def _lunge(self, controller: Any, T: int, e: np.ndarray) -> bool:
+        """Step ``e`` (a correction (3, 2) or a deviation (4, 2)) onto the next footsteps; False if none is free."""
+        from walker.control.walking_controller import Modification
+
+        p = self.params
         indices = self._lunge_footsteps(controller, T)
         if not indices:
-            return None
+            return False
         if self._window_end is None:
             self._window_end = controller.plan[indices[0]].t_begin
         if p.shape == "ramp":
-            requests = self._ramp_requests(controller, T, e_now, indices)
+            requests = self._ramp_requests(controller, T, e, indices)
         else:
-            requests = self._step_requests(controller, T, e_now, indices)
+            requests = self._step_requests(controller, T, e, indices)
         for index, request, note in requests:
             adj = distribute(
                 controller.plan, index, request, p.limits, nominal=self._nominal, horizon=1 + p.carry_steps
@@ -218,4 +273,4 @@ class LungeStrategy:
             first["clipped"] = first["clipped"] + np.array(adj.steps[0].clipped if adj.steps else request)
             first["fallbacks"] += bool(note)
             self.unapplied = self.unapplied + np.array(adj.unapplied)
-        return None
+        return True

@@ -80,6 +80,10 @@ def make_strategy(scenario: Any) -> Any:
             end_at_landing=b.end_at_landing,
             shape=b.shape,
             fraction=b.fraction,
+            trigger_on=b.lunge_trigger,
+            deviation_trigger=TriggerThreshold(on=b.deviation_threshold),
+            deadband=b.deviation_deadband,
+            once=b.deviation_once,
         )
     )
 

@@ -112,7 +112,13 @@ class BalanceConfig:
 
     strategy: str = "lunge"  # one of STRATEGIES
     ratios: tuple[float, ...] = (1.0,)  # lunge: split over the next len(ratios) steps (sum 1)
-    threshold: float = 0.004  # [m] trigger: react only when the measured CoM error exceeds this
+    lunge_trigger: str = "correction"  # lunge: "deviation" (the accumulated deviation's DCM exceeds
+    # deviation_threshold; its first lunge steps all of it) or "correction" (the literal reading: each tick's
+    # correction is stepped while the measured CoM error exceeds threshold)
+    deviation_threshold: float = 0.01  # [m] lunge_trigger = "deviation": engage above this DCM deviation
+    deviation_once: bool = False  # lunge_trigger = "deviation": one lunge per footstep, decided at the trigger
+    deviation_deadband: bool = False  # lunge_trigger = "deviation": step only the deviation beyond the threshold
+    threshold: float = 0.004  # [m] lunge_trigger = "correction": react only when the measured CoM error exceeds
     release: float = 0.002  # [m] ... and stop when it falls below this (hysteresis)
     variant: str = "paper"  # lunge gain: "paper" (eq. 31) or "no_identity"
     max_dx: float = 0.05  # [m] largest change of a step, forward component (stance-foot frame)
@@ -150,6 +156,8 @@ class BalanceConfig:
             raise ConfigError(f"balance.ratios = {list(self.ratios)}: each ratio must lie in [0, 1]")
         if abs(sum(self.ratios) - 1.0) > 1e-9:
             raise ConfigError(f"balance.ratios = {list(self.ratios)} must sum to 1 (sum {sum(self.ratios):g})")
+        check_choice("balance.lunge_trigger", self.lunge_trigger, ("deviation", "correction"))
+        check_range("balance.deviation_threshold", self.deviation_threshold, 0.0, 0.5, unit="m")
         check_range("balance.threshold", self.threshold, 0.0, 0.5, unit="m")
         check_range("balance.release", self.release, 0.0, self.threshold, unit="m")
         for name in ("max_dx", "max_dy", "min_width", "max_length"):

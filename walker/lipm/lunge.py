@@ -204,7 +204,9 @@ class LungePlanner:
         return shares
 
 
-def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, variant: Variant = "paper") -> np.ndarray:
+def lunge_gain_profile(
+    gains: PreviewGains, t: np.ndarray, w: np.ndarray, variant: Variant = "paper", *, integral: bool = False
+) -> np.ndarray:
     """G_e for a modification of any shape: p^m = m w_j added from frame T + t_j on (w_j increments, sum 1).
 
     Eqs. 24-25 only need the sum of G_d over the modifier, so eq. 15 holds for any shape whose increments start
@@ -213,11 +215,16 @@ def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, varian
     moves, which is how a walker's reference follows a moved footstep) is the case the MuJoCo walker uses; the
     paper's step is w = (1,) at t_0. Increments past the preview (t_j > N + 2) have no weight.
 
+    A deviation that is not fresh (see :func:`deviation_matrix`) also carries a deviation dI of the controller's
+    integral sum_{i<=T} [C x(i) - p_ref(i)]; u(T + 1) sees it through -G_I dI, and eq. 15 for the deviation
+    (dI, e) gives m = [C (A0 + I - b G_I C - b G_x) e - C b G_I dI] / (C b sum_j w_j S(t_j)).
+
     Args:
         t: (n,) frames relative to T of the increments, each >= 3.
         w: (n,) increments, summing to 1.
+        integral: also return the gain on dI, as the first of four entries.
     Returns:
-        (3,) gain; m = G @ e.
+        (3,) gain on e, m = G @ e; with ``integral`` (4,) on (dI, e).
     """
     check_choice("lunge_gain_profile.variant", variant, VARIANTS)
     t = np.asarray(t, dtype=int)
@@ -235,4 +242,26 @@ def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, varian
     tail = np.concatenate([np.cumsum(gains.Gd[::-1])[::-1], [0.0]])  # tail[i] = sum_{j=i}^{N} G_d(j); 0 past N
     idx = np.minimum(np.maximum(t - 2, 0), gains.horizon + 1)
     denom = dt * float(np.sum(w * tail[idx]))
+    if integral:
+        return np.concatenate([[-dt * gains.GI], row]) / denom
     return row / denom
+
+
+def deviation_matrix(gains: PreviewGains) -> np.ndarray:
+    """(4, 4) propagation of a state deviation under the preview controller, one frame, reference unchanged.
+
+    The deviation is D(T) = (dI(T - 1), dx(T)) of a run from the undisturbed one on the same reference: dx the
+    state (c, dc/dt, p) as the controller sees it at frame T (after the observer's correction of the tick) and
+    dI the integral sum_{i<T} [C x(i) - p_ref(i)] before frame T adds to it. By eq. 6 the deviation obeys
+    dI(T) = dI(T - 1) + C dx(T), du(T) = -G_I dI(T) - G_x dx(T), dx(T + 1) = A0 dx(T) + b du(T): D(T + 1) = M D(T)
+    with M = [[1, C], [-b G_I, A0 - b G_I C - b G_x]]. A correction the observer adds at T + 1 adds to dx(T + 1).
+    """
+    m = gains.model
+    A0, b, C = m.A0, m.b, m.C
+    M = np.zeros((4, 4))
+    M[0, 0] = 1.0
+    M[0, 1:] = C
+    M[1:, 0] = -b * gains.GI
+    M[1:, 1:] = A0 - np.outer(b, gains.GI * C + gains.Gx)
+    M.setflags(write=False)
+    return M
