@@ -26,7 +26,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant
+from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant, deviation_matrix, preview_tail_sums
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,18 @@ class LungeParams:
     # never follows the commanded CoM exactly); a low-pass of them with this time constant, frozen while a lunge
     # is engaged, is subtracted so that only the disturbance is turned into a lunge (0 disables)
 
+    trigger_on: str = "correction"  # "deviation": accumulate the (bias-free) corrections into the deviation the
+    # preview controller has not yet compensated (walker.lipm.lunge.deviation_matrix) and engage when its DCM
+    # exceeds ``deviation_trigger``; the first lunge steps the whole accumulated deviation. "correction": the
+    # literal reading, engage while the measured CoM error |delta| exceeds ``trigger``, lunging only the
+    # corrections of the engaged ticks
+    deviation_trigger: TriggerThreshold = field(default_factory=lambda: TriggerThreshold(on=0.01))  # [m] on
+    # |dc + dc'/omega| of the accumulated deviation (no release: an engaged lunge ends when its footstep lands)
+    once: bool = False  # trigger_on = "deviation": one lunge per footstep, decided when the trigger fires; later
+    # corrections accumulate and may trigger the next footstep's (else every engaged tick's correction is stepped)
+    deadband: bool = False  # trigger_on = "deviation": the first lunge steps only the part of the deviation
+    # beyond the trigger (scaled by 1 - on / |DCM|), leaving the rest to the preview controller
+
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
         check_range("lunge carry_steps", self.carry_steps, 0, 10)
@@ -60,6 +72,7 @@ class LungeParams:
         check_choice("lunge shape", self.shape, ("step", "ramp"))
         check_range("lunge fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("lunge freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
+        check_choice("lunge trigger_on", self.trigger_on, ("deviation", "correction"))
 
 
 class LungeStrategy:
@@ -82,6 +95,9 @@ class LungeStrategy:
         self._nominal: Any = None
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
         self.unapplied = np.zeros(2)
+        self._dev: np.ndarray | None = None  # (4, 2) accumulated deviation (dI, c, dc/dt, p) per plane
+        self._dev_frame: int | None = None
+        self._M: np.ndarray | None = None
 
     @property
     def events(self) -> list[dict[str, Any]]:
@@ -159,7 +175,14 @@ class LungeStrategy:
             alpha = remaining if n == len(indices) - 1 else ratio
             remaining -= alpha
             f0, f1 = self._ds_frames(controller, index)
-            gain = self._ramp_gain(controller, f0 - T, max(f1 - f0, 0))
+            if len(e) == 4:  # an accumulated deviation: the integral's gain too (rare, computed directly)
+                n_ds = max(f1 - f0, 0)
+                t, w = (np.arange(f0 + 1, f1 + 1) - T, np.full(n_ds, 1.0 / n_ds)) if n_ds else ([f0 - T], [1.0])
+                self._ramp_gain(controller, f0 - T, n_ds)  # builds the profile
+                assert self._profile is not None
+                gain = self._profile(np.asarray(t), np.asarray(w), integral=True)
+            else:
+                gain = self._ramp_gain(controller, f0 - T, max(f1 - f0, 0))
             m = alpha * (gain @ e)
             out.append((index, (float(m[0]), float(m[1])), ""))
         return out
@@ -170,14 +193,48 @@ class LungeStrategy:
         """The paper's steps at the landing frames, split by :class:`walker.lipm.LungePlanner`."""
         frames = tuple(self._ds_frames(controller, i)[0] for i in indices)
         frame_to_index = dict(zip(frames, indices, strict=True))
-        return [
-            (
-                frame_to_index.get(share.requested_frame, indices[0]),
-                (float(share.m[0]), float(share.m[1])),
-                share.fallback,
+        out = []
+        for share in self._planner(controller, frames).plan(T, e[-3:]):
+            m = share.m
+            if len(e) == 4:  # the integral's deviation (lunge_gain_profile with integral=True, one increment)
+                m = m - share.alpha * controller.gains.GI / preview_tail_sums(controller.gains)[share.t] * e[0]
+            out.append(
+                (frame_to_index.get(share.requested_frame, indices[0]), (float(m[0]), float(m[1])), share.fallback)
             )
-            for share in self._planner(controller, frames).plan(T, e)
-        ]
+        return out
+
+    def _deviation(self, controller: Any, T: int, fresh: np.ndarray) -> np.ndarray:
+        """The accumulated deviation D(T) (4, 2): the last one propagated to frame T plus this tick's correction."""
+        if self._dev is None or self._dev_frame is None or self._M is None:
+            self._M = deviation_matrix(controller.gains)
+            self._dev = np.zeros((4, fresh.shape[1]))
+        else:
+            for _ in range(T - self._dev_frame):  # one frame per tick (more if a tick brought no correction)
+                self._dev = self._M @ self._dev
+        self._dev_frame = T
+        self._dev[1:] += fresh
+        return self._dev
+
+    def _update_deviation(self, controller: Any, T: int, e_now: np.ndarray) -> None:
+        """``trigger_on = "deviation"``: accumulate, engage on the deviation's DCM, step it (module docstring)."""
+        p = self.params
+        dev = self._deviation(controller, T, e_now - np.array(self._bias).reshape(e_now.shape))
+        if self._engaged and self._window_end is not None and controller.time(controller.k) >= self._window_end:
+            self._engaged = False  # the lunge's footstep has landed
+        scale = p.fraction
+        if not self._engaged:
+            omega = controller.gains.lipm.omega
+            magnitude = math.hypot(dev[1, 0] + dev[2, 0] / omega, dev[1, 1] + dev[2, 1] / omega)
+            if not p.deviation_trigger.engaged(magnitude, False):
+                return None
+            self._engaged, self._window_end = True, None
+            if p.deadband:  # the ankle (the preview controller's ZMP) keeps what is below the trigger
+                scale *= 1.0 - p.deviation_trigger.on / magnitude
+        elif p.once and self._window_end is not None:
+            return None  # decided: later corrections accumulate for the next footstep
+        if self._lunge(controller, T, scale * dev):
+            dev[:] = 0.0  # stepped (or, for 1 - scale of it, left to the preview controller)
+        return None
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
         """One tick: the trigger's state machine, then :meth:`_lunge` while engaged.
@@ -188,22 +245,15 @@ class LungeStrategy:
             self._nominal = controller.plan
             tau = self.params.bias_time_constant
             self._bias_gain = min(1.0, controller.dt / tau) if tau > 0 else 0.0
+        if self.params.trigger_on == "deviation":
+            if not self._engaged:
+                self._low_pass_bias(e_now)
+            return self._update_deviation(controller, T, e_now)
         c_x, c_y = delta.tolist()[0]  # the CoM row of the measurement error
         magnitude = math.hypot(c_x, c_y)  # within 1 ulp of np.hypot; only compared with the thresholds
         trigger = self.params.trigger
         if not self._engaged:
-            if self._bias_gain:  # b <- b + g (e - b) per entry of e (3, 2), row order
-                g = self._bias_gain
-                b0, b1, b2, b3, b4, b5 = self._bias
-                (e0, e1), (e2, e3), (e4, e5) = e_now.tolist()
-                self._bias = (
-                    b0 + g * (e0 - b0),
-                    b1 + g * (e1 - b1),
-                    b2 + g * (e2 - b2),
-                    b3 + g * (e3 - b3),
-                    b4 + g * (e4 - b4),
-                    b5 + g * (e5 - b5),
-                )
+            self._low_pass_bias(e_now)
             if not self._armed:
                 self._armed = magnitude < trigger.release
             if not (self._armed and trigger.engaged(magnitude, False)):
@@ -219,14 +269,30 @@ class LungeStrategy:
         self._lunge(controller, T, self.params.fraction * (e_now - np.array(self._bias).reshape(e_now.shape)))
         return None
 
-    def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> None:
-        """The engaged tick: split the correction ``e_now`` (3, 2) over the next footsteps and apply it."""
+    def _low_pass_bias(self, e_now: np.ndarray) -> None:
+        """b <- b + g (e - b) per entry of e (3, 2), row order, in floats."""
+        if self._bias_gain:
+            g = self._bias_gain
+            b0, b1, b2, b3, b4, b5 = self._bias
+            (e0, e1), (e2, e3), (e4, e5) = e_now.tolist()
+            self._bias = (
+                b0 + g * (e0 - b0),
+                b1 + g * (e1 - b1),
+                b2 + g * (e2 - b2),
+                b3 + g * (e3 - b3),
+                b4 + g * (e4 - b4),
+                b5 + g * (e5 - b5),
+            )
+
+    def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> bool:
+        """The engaged tick: split ``e_now`` (a correction (3, 2), or an accumulated deviation (4, 2)) over the
+        next footsteps and apply it; False if no footstep can take it."""
         from walker.control.walking_controller import Modification
 
         p = self.params
         indices = self._lunge_footsteps(controller, T)
         if not indices:
-            return
+            return False
         if self._window_end is None:
             self._window_end = controller.plan[indices[0]].t_begin
         if p.shape == "ramp":
@@ -254,3 +320,4 @@ class LungeStrategy:
             first["clipped"] = first["clipped"] + np.array(adj.steps[0].clipped if adj.steps else request)
             first["fallbacks"] += bool(note)
             self.unapplied = self.unapplied + np.array(adj.unapplied)
+        return True

@@ -217,9 +217,11 @@ class GainProfile:
         self.row = m.C @ m.A0 + identity * m.C - self.dt * gains.GI * m.C - self.dt * gains.Gx
         self.tail = np.concatenate([np.cumsum(gains.Gd[::-1])[::-1], [0.0]])  # tail[i] = sum_{j=i}^{N} G_d(j)
         self.horizon = gains.horizon
+        self.GI = gains.GI
 
-    def __call__(self, t: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """(3,) gain G for increments ``w`` at frames T + ``t`` (see :func:`lunge_gain_profile`)."""
+    def __call__(self, t: np.ndarray, w: np.ndarray, integral: bool = False) -> np.ndarray:
+        """(3,) gain G for increments ``w`` at frames T + ``t``; (4,) with the integral's gain first
+        (see :func:`lunge_gain_profile`)."""
         t = np.asarray(t, dtype=int)
         w = np.asarray(w, dtype=float)
         if t.shape != w.shape or t.ndim != 1 or t.size == 0:
@@ -230,6 +232,8 @@ class GainProfile:
             raise ConfigError(f"lunge_gain_profile: increments w must sum to 1, got {w.sum():g}")
         idx = np.minimum(np.maximum(t - 2, 0), self.horizon + 1)  # 0 past N
         denom = self.dt * float(np.sum(w * self.tail[idx]))
+        if integral:
+            return np.concatenate([[-self.dt * self.GI], self.row]) / denom
         return self.row / denom
 
     def ramp_table(self, n: int, t_max: int) -> np.ndarray:
@@ -246,7 +250,9 @@ class GainProfile:
         return table
 
 
-def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, variant: Variant = "paper") -> np.ndarray:
+def lunge_gain_profile(
+    gains: PreviewGains, t: np.ndarray, w: np.ndarray, variant: Variant = "paper", *, integral: bool = False
+) -> np.ndarray:
     """G_e for a modification of any shape: p^m = m w_j added from frame T + t_j on (w_j increments, sum 1).
 
     Eqs. 24-25 only need the sum of G_d over the modifier, so eq. 15 holds for any shape whose increments start
@@ -256,10 +262,35 @@ def lunge_gain_profile(gains: PreviewGains, t: np.ndarray, w: np.ndarray, varian
     paper's step is w = (1,) at t_0. Increments past the preview (t_j > N + 2) have no weight. For many shapes
     with the same gains, build a :class:`GainProfile` once.
 
+    A deviation that is not fresh (see :func:`deviation_matrix`) also carries a deviation dI of the controller's
+    integral sum_{i<=T} [C x(i) - p_ref(i)]; u(T + 1) sees it through -G_I dI, and eq. 15 for the deviation
+    (dI, e) gives m = [C (A0 + I - b G_I C - b G_x) e - C b G_I dI] / (C b sum_j w_j S(t_j)).
+
     Args:
         t: (n,) frames relative to T of the increments, each >= 3.
         w: (n,) increments, summing to 1.
+        integral: also return the gain on dI, as the first of four entries.
     Returns:
-        (3,) gain; m = G @ e.
+        (3,) gain on e, m = G @ e; with ``integral`` (4,) on (dI, e).
     """
-    return GainProfile(gains, variant)(t, w)
+    return GainProfile(gains, variant)(t, w, integral)
+
+
+def deviation_matrix(gains: PreviewGains) -> np.ndarray:
+    """(4, 4) propagation of a state deviation under the preview controller, one frame, reference unchanged.
+
+    The deviation is D(T) = (dI(T - 1), dx(T)) of a run from the undisturbed one on the same reference: dx the
+    state (c, dc/dt, p) as the controller sees it at frame T (after the observer's correction of the tick) and
+    dI the integral sum_{i<T} [C x(i) - p_ref(i)] before frame T adds to it. By eq. 6 the deviation obeys
+    dI(T) = dI(T - 1) + C dx(T), du(T) = -G_I dI(T) - G_x dx(T), dx(T + 1) = A0 dx(T) + b du(T): D(T + 1) = M D(T)
+    with M = [[1, C], [-b G_I, A0 - b G_I C - b G_x]]. A correction the observer adds at T + 1 adds to dx(T + 1).
+    """
+    m = gains.model
+    A0, b, C = m.A0, m.b, m.C
+    M = np.zeros((4, 4))
+    M[0, 0] = 1.0
+    M[0, 1:] = C
+    M[1:, 0] = -b * gains.GI
+    M[1:, 1:] = A0 - np.outer(b, gains.GI * C + gains.Gx)
+    M.setflags(write=False)
+    return M
