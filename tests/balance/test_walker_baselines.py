@@ -34,10 +34,10 @@ def test_mpc_path_logs_finite_values_and_its_footsteps_respect_the_limits():
     assert out.status == "recovered", out.reason
     for key in ("zmp_ref_x", "zmp_ref_y", "com_ref_x", "com_ref_y", "obs_zmp_x", "obs_zmp_y"):
         assert np.all(np.isfinite(out.columns[key])), key
-    # the logged reference is the MPC's ZMP of the robot's time: committed 1 + servo_lead_frames ticks earlier
-    # (the pattern runs ahead), it equals the model ZMP of that tick up to the observer's correction, which is
-    # small (Ro = 100)
-    n = 1 + sc.walker.servo_lead_frames
+    # the logged reference is the MPC's ZMP of the robot's time, committed one tick earlier (both columns are
+    # logged at the robot's time, servo_lead_frames behind the pattern): it equals the model ZMP of that tick up to
+    # the observer's correction, which is small (Ro = 100)
+    n = 1
     assert np.max(np.abs(out.columns["zmp_ref_y"][n:] - out.columns["obs_zmp_y"][:-n])) < 0.01
     lim = step_limits(sc.balance)
     nominal = sc.plan(*[tuple(p) for p in _standing_soles()])

@@ -130,6 +130,12 @@ def test_the_logged_reference_is_the_plans_at_the_robots_time_while_the_pattern_
     # (no early touch-down moved this walk's plan; the pattern's own reference, 3 frames ahead, is 9 mm off)
     assert np.max(np.abs(logged - on_time.ref[:n])) < 1e-9
     assert ahead.delay == WalkerConfig().sensor_delay_frames + WalkerConfig().servo_delay_frames
+    # the other pattern columns are logged at the robot's time too: row k's support footstep is the one of
+    # t(k + 1) (the targets computed at tick k), as without the lead
+    t, steps = c["t"], c["step_index"]
+    for i in range(2, 6):
+        first = t[np.flatnonzero(steps == i)[0]]
+        assert first == pytest.approx(plan[i].t_begin - 0.01, abs=1e-9), i
 
 
 @pytest.mark.parametrize("field", ["servo_lead_frames", "servo_delay_frames", "sensor_delay_frames"])

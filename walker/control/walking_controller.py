@@ -31,7 +31,9 @@ time t0 + (k + 1 + a) dt, which the robot's ZMP reaches about a frames late, on 
 measurement with its state ``sensor_delay_frames + servo_delay_frames`` frames back on the pattern's time line
 (:attr:`delay`; ``servo_delay_frames`` is how far the measured CoM is taken to lag the commanded one, default 0,
 see :class:`WalkerConfig`). The logged ``zmp_ref`` is the reference of the robot's time (pattern frame k - a),
-the one the measured ZMP must match. With a = 0 and servo_delay_frames = 0 this is the plain scheme above.
+the one the measured ZMP must match, and so are the other pattern columns (:data:`PATTERN_COLUMNS`: CoM
+target, observer state, support phase, step modification), so that row k of a log is the robot at t0 + k dt.
+With a = 0 and servo_delay_frames = 0 this is the plain scheme above.
 """
 
 from __future__ import annotations
@@ -57,6 +59,24 @@ from walker.lipm.preview import PreviewController
 from walker.lipm.reference import ZmpShape, reference_zmp
 
 SUPPORT_CODES = {"double": 0, "left": 1, "right": 2}
+
+
+PATTERN_COLUMNS = (
+    "zmp_ref_x",
+    "zmp_ref_y",
+    "com_ref_x",
+    "com_ref_y",
+    "obs_zmp_x",
+    "obs_zmp_y",
+    "obs_com_vel_x",
+    "obs_com_vel_y",
+    "step_index",
+    "support",
+    "step_mod_x",
+    "step_mod_y",
+)
+"""Log columns of the pattern (plan, observer, preview, feet): logged ``servo_lead_frames`` late, at the robot's
+time (see the module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -174,8 +194,8 @@ class WalkingController:
             for a, b in robot.coupled_joints:
                 self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
         self._q_ik_prev: np.ndarray | None = None
-        # the reference ZMP of the last lead + 1 pattern frames: the oldest is the robot's present one (logged)
-        self._ref_history: deque[np.ndarray] = deque(maxlen=self.lead + 1)
+        # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
+        self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
@@ -389,10 +409,6 @@ class WalkingController:
             ref_now = self.ref[min(k, len(self.ref) - 1)]
         else:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
-        # the pattern is ``lead`` frames ahead: the robot's ZMP now should be at the reference of frame k - lead
-        # (the first ``lead`` ticks, still standing, log frame 0's)
-        self._ref_history.append(np.asarray(ref_now, dtype=float))
-        ref_now = self._ref_history[0]
         zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
         odo = est.com if est.com_odometry is None else est.com_odometry
         info = {
@@ -424,5 +440,10 @@ class WalkingController:
             "ik_iterations": float(result.report.iterations),
             "ik_com_error": float(result.report.com_error),
         }
+        # the pattern is ``lead`` frames ahead: log its columns at the robot's time, those of tick k - lead (the
+        # robot's ZMP now should be at the reference of pattern frame k - lead; the first ``lead`` ticks, still
+        # standing, log tick 0's)
+        self._pattern_history.append(tuple(info[key] for key in PATTERN_COLUMNS))
+        info.update(zip(PATTERN_COLUMNS, self._pattern_history[0], strict=True))
         self.k += 1
         return JointCommand(self.joint_names, q_target, info)
