@@ -23,7 +23,6 @@ demo: $(STAMP)
 	$(PY) -m walker lipm fig3 --out results/paper
 	$(PY) -m walker push --scenario paper-push --compare --out results/push/paper-push
 	$(PY) -m walker push --scenario largest-push --compare --out results/push/largest-push
-	$(PY) -m walker push --scenario margin-push --compare --out results/push/margin-push
 	$(PY) -m walker.experiments.push_report results/push
 
 bench: $(STAMP)

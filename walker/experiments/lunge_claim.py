@@ -52,6 +52,10 @@ def variant_labels(df: Any) -> Any:
     """One label per row from the ``balance.*`` columns that vary in the sweep (``none`` rows: ``none``)."""
     cols = [c for c in df.columns if c.startswith("balance.") and c != "balance.strategy" and df[c].nunique() > 1]
     lunge_like = df["balance.strategy"] != BASELINE
+    for c in sorted(cols):  # drop a column the others determine (e.g. zipped together): shorter labels
+        others = [o for o in cols if o != c]
+        if others and (df[lunge_like].groupby(others)[c].nunique() <= 1).all():
+            cols.remove(c)
 
     def label(row: Any) -> str:
         if not lunge_like[row.name]:
