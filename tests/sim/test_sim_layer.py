@@ -14,7 +14,7 @@ from walker.sim.closed_loop import LoopConfig, run_closed_loop
 from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
 from walker.sim.mujoco_sensors import MujocoSensors
 from walker.sim.push import Push, PushInjector
-from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
+from walker.sim.sensor_model import DelayedNoisySensors, SensorModel, quat_mul
 
 G = 9.81
 TINY_FALL = FallCriteria(min_torso_height=0.02)  # the tiny biped torso stands 0.05 m high
@@ -272,3 +272,75 @@ def test_targets_are_ramped_over_the_control_period(tiny_model):
     # ramped: 0.2 / 5 more per 2 ms substep, reaching 0.2 at the end of the 10 ms period
     assert ramped[first : first + 5] == pytest.approx([0.04, 0.08, 0.12, 0.16, 0.2])
     assert speed[True] < speed[False]
+
+
+def _noisy_reference(model: SensorModel, seed: int, records: list[SensorRecord]) -> list[SensorRecord]:
+    """The sensor noise drawn field by field with one ``normal()`` call each (the plain form of the fast path)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for r in records:
+        q = r.q + rng.normal(0.0, model.joint_noise, r.q.shape) if model.joint_noise else r.q.copy()
+        if model.joint_resolution:
+            q = np.round(q / model.joint_resolution) * model.joint_resolution
+        quat = r.imu_quat
+        if model.orientation_noise:
+            v = rng.normal(0.0, model.orientation_noise, 3)
+            angle = float(np.linalg.norm(v))
+            dq = np.concatenate(([np.cos(angle / 2)], np.sin(angle / 2) * (v / angle)))
+            quat = quat_mul(quat, dq)
+        out.append(
+            dataclasses.replace(
+                r,
+                q=q,
+                imu_quat=quat,
+                imu_gyro=r.imu_gyro + rng.normal(0.0, model.gyro_noise, 3),
+                imu_acc=r.imu_acc + rng.normal(0.0, model.acc_noise, 3),
+                fsr_left=np.maximum(r.fsr_left + rng.normal(0.0, model.fsr_noise, 4), 0.0),
+                fsr_right=np.maximum(r.fsr_right + rng.normal(0.0, model.fsr_noise, 4), 0.0),
+            )
+        )
+    return out
+
+
+@pytest.mark.parametrize(
+    "model",
+    [SensorModel(delay_frames=0), SensorModel(delay_frames=0, joint_noise=0.01, orientation_noise=0.0)],
+    ids=["default", "joint-noise-no-orientation"],
+)
+def test_one_draw_per_record_equals_field_by_field_draws(model):
+    records = [dataclasses.replace(_record(0.01 * k), q=np.array([0.1 + 0.01 * k])) for k in range(5)]
+    fast = DelayedNoisySensors(model, seed=11)
+    seen = [fast.push(r) for r in records]
+    for a, b in zip(seen, _noisy_reference(model, 11, records), strict=True):
+        for name in ("q", "imu_quat", "imu_gyro", "imu_acc", "fsr_left", "fsr_right"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_one_mj_step_equals_the_split_step_with_ctrl_between(tiny_model):
+    # run_closed_loop sets ctrl and xfrc_applied before one mj_step between control ticks, and between
+    # mj_step1 and mj_step2 on a tick: bit for bit the same physics
+    a, b = mujoco.MjData(tiny_model), mujoco.MjData(tiny_model)
+    for i in range(200):
+        u = np.full(tiny_model.nu, 0.05 * np.sin(0.1 * i))
+        mujoco.mj_step1(tiny_model, a)
+        a.ctrl[:] = u
+        a.xfrc_applied[1, 0] = 0.3 * np.cos(0.1 * i)
+        mujoco.mj_step2(tiny_model, a)
+        b.ctrl[:] = u
+        b.xfrc_applied[1, 0] = 0.3 * np.cos(0.1 * i)
+        mujoco.mj_step(tiny_model, b)
+    assert np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel)
+    assert np.array_equal(a.sensordata, b.sensordata)
+
+
+def test_divergence_monitor_reports_nan_and_passes_huge_finite_states(tiny_model):
+    data = mujoco.MjData(tiny_model)
+    mon = DivergenceMonitor(data)
+    mujoco.mj_step(tiny_model, data)
+    data.qvel[:2] = 1.5e308  # finite, but their sum overflows: the check must look entry by entry
+    with np.errstate(over="ignore"):
+        assert mon.check(data) is None
+    data.time += 0.002
+    data.qvel[:2] = 0.0
+    data.qpos[2] = np.nan
+    assert mon.check(data) == f"NaN or inf in the state at t = {data.time:.4f} s"

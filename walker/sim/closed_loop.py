@@ -135,53 +135,69 @@ def run_closed_loop(
     l_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "l_sole")
     r_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "r_sole")
     act_map: tuple[np.ndarray, np.ndarray] | None = None
-    previous = start = target = np.zeros(0)
+    act_ids: np.ndarray | slice = slice(0)
+    previous = target = np.zeros(0)
+    ramp = np.zeros((0, 0))
+    substeps = config.substeps
+    # ctrl fraction of each substep: (sub + 1) / substeps of the way from the last target to this one
+    fractions = (np.arange(1, substeps + 1) / substeps)[:, None]
     status, reason = "ok", ""
-    push_f = np.zeros(2)
     t_good = float(data.time)
     for tick in range(config.ticks):
-        for sub in range(config.substeps):
-            mujoco.mj_step1(model, data)
-            if sub == 0:
-                exact = sensors.read(data)
-                command = controller.step(delayed.push(exact))
-                if not np.all(np.isfinite(command.q_target)):
-                    bad = [n for n, v in zip(command.joint_names, command.q_target, strict=True) if not np.isfinite(v)]
-                    status = "diverged"
-                    reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
-                    break
-                if act_map is None:
-                    act_map = _actuator_map(model, command.joint_names)
-                    previous = command.q_target[act_map[1]].copy()
-                target = command.q_target[act_map[1]]
-                start = previous
-                previous = target.copy()
-                truth = sensors.truth(data)
-                row = {
-                    "t": float(data.time),
-                    "com_true_x": truth.com[0],
-                    "com_true_y": truth.com[1],
-                    "com_true_z": truth.com[2],
-                    "zmp_true_x": truth.zmp[0],
-                    "zmp_true_y": truth.zmp[1],
-                    "force_left": truth.foot_force[0],
-                    "force_right": truth.foot_force[1],
-                }
-                if l_sole >= 0 and r_sole >= 0:
-                    for key, sid in (("left", l_sole), ("right", r_sole)):
-                        p = data.site_xpos[sid]
-                        row[f"foot_{key}_x"], row[f"foot_{key}_y"], row[f"foot_{key}_z"] = p[0], p[1], p[2]
-            assert act_map is not None  # set on the first tick, before any substep
-            if config.interpolate_targets:
-                data.ctrl[act_map[0]] = start + (sub + 1) / config.substeps * (target - start)
-            elif sub == 0:
-                data.ctrl[act_map[0]] = target
-            push_f = injector.apply(data)
-            if sub == 0:
-                row["push_fx"], row["push_fy"] = push_f[0], push_f[1]
-                row.update(command.info)
-                rec.add(row)
-            mujoco.mj_step2(model, data)
+        for sub in range(substeps):
+            if sub and not injector.active(data.time):
+                # Between control ticks with no push to place: ctrl and xfrc_applied only enter the second
+                # half of a step, so one mj_step equals mj_step1, setting them, mj_step2 (bit for bit) and
+                # saves a call.
+                if config.interpolate_targets:
+                    data.ctrl[act_ids] = ramp[sub]
+                injector.apply(data)
+                mujoco.mj_step(model, data)
+            else:
+                mujoco.mj_step1(model, data)
+                if sub == 0:
+                    exact = sensors.read(data)
+                    command = controller.step(delayed.push(exact))
+                    q_target = command.q_target
+                    if not np.isfinite(q_target).all():
+                        bad = [n for n, v in zip(command.joint_names, q_target, strict=True) if not np.isfinite(v)]
+                        status = "diverged"
+                        reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
+                        break
+                    if act_map is None:
+                        act_map = _actuator_map(model, command.joint_names)
+                        ids = act_map[0]
+                        act_ids = slice(None) if np.array_equal(ids, np.arange(model.nu)) else ids
+                        previous = q_target[act_map[1]].copy()
+                    target = q_target[act_map[1]]
+                    ramp = previous + fractions * (target - previous)
+                    previous = target.copy()
+                    truth = sensors.truth(data)
+                    row = {
+                        "t": float(data.time),
+                        "com_true_x": truth.com[0],
+                        "com_true_y": truth.com[1],
+                        "com_true_z": truth.com[2],
+                        "zmp_true_x": truth.zmp[0],
+                        "zmp_true_y": truth.zmp[1],
+                        "force_left": truth.foot_force[0],
+                        "force_right": truth.foot_force[1],
+                    }
+                    if l_sole >= 0 and r_sole >= 0:
+                        for key, sid in (("left", l_sole), ("right", r_sole)):
+                            p = data.site_xpos[sid]
+                            row[f"foot_{key}_x"], row[f"foot_{key}_y"], row[f"foot_{key}_z"] = p[0], p[1], p[2]
+                assert act_map is not None  # set on the first tick, before any substep
+                if config.interpolate_targets:
+                    data.ctrl[act_ids] = ramp[sub]
+                elif sub == 0:
+                    data.ctrl[act_ids] = target
+                push_f = injector.apply(data)
+                if sub == 0:
+                    row["push_fx"], row["push_fy"] = push_f[0], push_f[1]
+                    row.update(command.info)
+                    rec.add(row)
+                mujoco.mj_step2(model, data)
             problem = divergence.check(data)
             if problem:
                 status, reason = "diverged", problem

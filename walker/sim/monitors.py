@@ -7,6 +7,7 @@ BADQPOS/BADQVEL/BADQACC counters and that time keeps increasing.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -25,18 +26,27 @@ class DivergenceMonitor:
     """Reports the first sign that the simulation diverged, as a short reason string."""
 
     def __init__(self, data: mujoco.MjData) -> None:
-        self._counts = {k: int(data.warning[w].number) for k, w in _BAD_WARNINGS.items()}
+        self._data = data
+        # views into data (fixed for its life): the warning counters and the state
+        self._number, self._qpos, self._qvel = data.warning.number, data.qpos, data.qvel
+        self._warnings = tuple((name, int(w), int(self._number[int(w)])) for name, w in _BAD_WARNINGS.items())
         self._last_time = float(data.time)
 
     def check(self, data: mujoco.MjData) -> str | None:
-        for name, w in _BAD_WARNINGS.items():
-            if int(data.warning[w].number) > self._counts[name]:
+        if data is self._data:
+            number, qpos, qvel = self._number, self._qpos, self._qvel
+        else:
+            number, qpos, qvel = data.warning.number, data.qpos, data.qvel
+        for name, w, count in self._warnings:
+            if number[w] > count:
                 return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
-        if data.time <= self._last_time:
-            return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {data.time:.4f} s)"
-        self._last_time = float(data.time)
-        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-            return f"NaN or inf in the state at t = {data.time:.4f} s"
+        t = data.time
+        if t <= self._last_time:
+            return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {t:.4f} s)"
+        self._last_time = float(t)
+        # a sum is finite when every entry is (NaN and inf propagate), unless it overflows: then look entry by entry
+        if not math.isfinite(qpos.sum() + qvel.sum()) and not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+            return f"NaN or inf in the state at t = {t:.4f} s"
         return None
 
 
@@ -81,25 +91,27 @@ class FallDetector:
                     allowed[g] = True
                     break
                 b = int(model.body_parentid[b])
-        self._allowed = allowed
+        self._allowed = allowed.tolist()
         self._model = model
+        self._cos_tilt = math.cos(criteria.max_tilt)
 
     def check(self, data: mujoco.MjData) -> str | None:
         c = self.criteria
         height = float(data.xpos[self._torso, 2])
         if height < c.min_torso_height:
             return f"torso height {height:.3f} m below {c.min_torso_height:.3f} m"
-        zz = float(np.clip(data.xmat[self._torso, 8], -1.0, 1.0))
-        tilt = float(np.arccos(zz))
-        if tilt > c.max_tilt:
-            return f"torso tilt {np.rad2deg(tilt):.1f} deg above {np.rad2deg(c.max_tilt):.1f} deg"
-        if c.non_foot_contact:
-            for i in range(data.ncon):
-                con = data.contact[i]
-                g1, g2 = int(con.geom1), int(con.geom2)
-                if self._floor in (g1, g2):
-                    other = g2 if g1 == self._floor else g1
-                    if not self._allowed[other]:
+        zz = float(data.xmat[self._torso, 8])
+        # the arccos only near or past the limit: cos is monotone, and 1e-9 is far above its rounding
+        if not zz >= self._cos_tilt + 1e-9:
+            tilt = float(np.arccos(np.clip(zz, -1.0, 1.0)))
+            if tilt > c.max_tilt:
+                return f"torso tilt {np.rad2deg(tilt):.1f} deg above {np.rad2deg(c.max_tilt):.1f} deg"
+        if c.non_foot_contact and data.ncon:
+            floor, allowed = self._floor, self._allowed
+            for g1, g2 in data.contact.geom.tolist():
+                if floor in (g1, g2):
+                    other = g2 if g1 == floor else g1
+                    if not allowed[other]:
                         body = mujoco.mj_id2name(
                             self._model, mujoco.mjtObj.mjOBJ_BODY, int(self._model.geom_bodyid[other])
                         )

@@ -8,6 +8,7 @@ Index arrays are built once; each read is a handful of numpy gathers.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import mujoco
@@ -73,20 +74,25 @@ class MujocoSensors:
         if rid < 0:
             raise ModelError(f"the model has no body named {root_body!r}")
         self._root = rid
+        # read(): one index array over every field, and each field's slice of the gathered vector
+        parts = [
+            self._q,
+            self._dq,
+            np.arange(self._quat.start, self._quat.stop),
+            np.arange(self._gyro.start, self._gyro.stop),
+            np.arange(self._acc.start, self._acc.stop),
+            self._fsr["L"],
+            self._fsr["R"],
+        ]
+        self._take = np.concatenate(parts).astype(int)
+        bounds = np.cumsum([0] + [len(p) for p in parts])
+        self._fields = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(bounds))
 
     def read(self, data: mujoco.MjData) -> SensorRecord:
-        s = data.sensordata
-        return SensorRecord(
-            t=float(data.time),
-            joint_names=self.joint_names,
-            q=s[self._q].copy(),
-            dq=s[self._dq].copy(),
-            imu_quat=s[self._quat].copy(),
-            imu_gyro=s[self._gyro].copy(),
-            imu_acc=s[self._acc].copy(),
-            fsr_left=s[self._fsr["L"]].copy(),
-            fsr_right=s[self._fsr["R"]].copy(),
-        )
+        # one gather of every reading, then views of the gathered copy
+        v = data.sensordata[self._take]
+        q, dq, quat, gyro, acc, fsr_l, fsr_r = (v[sl] for sl in self._fields)
+        return SensorRecord(float(data.time), self.joint_names, q, dq, quat, gyro, acc, fsr_l, fsr_r)
 
     def truth(self, data: mujoco.MjData) -> GroundTruth:
         s = data.sensordata
@@ -98,10 +104,16 @@ class MujocoSensors:
                 # the sensor reports the force on the first element (the foot): the floor pushes up, so -z
                 forces[i] = -block[_CONTACT_LAYOUT["force"]][2]
                 cops[i] = block[_CONTACT_LAYOUT["pos"]]
-        total = forces.sum()
+        f_l, f_r = float(forces[0]), float(forces[1])
+        total = f_l + f_r
         if total > 1e-6:
-            w = forces / total
-            zmp = np.nansum(cops[:, :2] * w[:, None], axis=0)
+            # the force-weighted mean of the two feet's CoPs, a foot without contact counting zero (nansum)
+            w_l, w_r = f_l / total, f_r / total
+            zmp = np.array([_nan0(w_l * float(cops[0, j])) + _nan0(w_r * float(cops[1, j])) for j in (0, 1)])
         else:
             zmp = np.full(2, np.nan)
         return GroundTruth(com=data.subtree_com[self._root].copy(), zmp=zmp, foot_force=forces, foot_cop=cops)
+
+
+def _nan0(x: float) -> float:
+    return 0.0 if x != x else x

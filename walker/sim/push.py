@@ -72,6 +72,10 @@ class PushInjector:
             self._bodies.append(bid)
         self._touched: set[int] = set()
 
+    def active(self, t: float) -> bool:
+        """Whether a push acts at time ``t`` (then :meth:`apply` needs the positions of this step)."""
+        return any(p.active(t) for p in self.pushes)
+
     def apply(self, data: mujoco.MjData) -> np.ndarray:
         """Set the wrenches for ``data.time``; returns the total applied horizontal force (fx, fy) [N]."""
         for b in self._touched:

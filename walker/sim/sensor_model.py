@@ -9,7 +9,7 @@ for a seed.
 from __future__ import annotations
 
 import collections
-import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,19 +51,22 @@ class SensorModel:
         )
 
 
-def _small_rotation_quat(rng: np.random.Generator, std: float) -> np.ndarray:
-    v = rng.normal(0.0, std, 3)
-    angle = float(np.linalg.norm(v))
+def _rotation_quat(v: np.ndarray) -> np.ndarray:
+    """The unit quaternion of the rotation vector ``v``."""
+    angle = math.sqrt(float(v.dot(v)))  # what np.linalg.norm computes for a vector
     if angle == 0.0:
         return np.array([1.0, 0.0, 0.0, 0.0])
-    axis = v / angle
-    return np.concatenate(([np.cos(angle / 2)], np.sin(angle / 2) * axis))
+    half = angle / 2
+    out = np.empty(4)
+    out[0] = np.cos(half)
+    out[1:] = np.sin(half) * (v / angle)
+    return out
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (w, x, y, z) quaternions."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
+    aw, ax, ay, az = a.tolist() if isinstance(a, np.ndarray) else a
+    bw, bx, by, bz = b.tolist() if isinstance(b, np.ndarray) else b
     return np.array(
         [
             aw * bw - ax * bx - ay * by - az * bz,
@@ -86,25 +89,55 @@ class DelayedNoisySensors:
         self.model = model
         self._rng = np.random.default_rng(seed)
         self._buffer: collections.deque[SensorRecord] = collections.deque(maxlen=int(model.delay_frames) + 1)
+        self._scales: np.ndarray | None = None  # per-draw standard deviations, built on the first record
 
     def push(self, exact: SensorRecord) -> SensorRecord:
         self._buffer.append(self._corrupt(exact))
         return self._buffer[0]
 
+    def _draw_scales(self, n_joints: int) -> np.ndarray:
+        """The standard deviation of every number :meth:`_corrupt` draws, in the order it uses them:
+        encoders (if noisy), orientation (if noisy), gyro, accelerometer, left and right FSRs."""
+        m = self.model
+        parts = []
+        if m.joint_noise:
+            parts.append(np.full(n_joints, m.joint_noise))
+        if m.orientation_noise:
+            parts.append(np.full(3, m.orientation_noise))
+        parts += [np.full(3, m.gyro_noise), np.full(3, m.acc_noise), np.full(8, m.fsr_noise)]
+        return np.concatenate(parts)
+
     def _corrupt(self, r: SensorRecord) -> SensorRecord:
-        m, rng = self.model, self._rng
-        q = r.q + rng.normal(0.0, m.joint_noise, r.q.shape) if m.joint_noise else r.q.copy()
+        m = self.model
+        n = len(r.q)
+        if self._scales is None or len(self._scales) != n * bool(m.joint_noise) + 3 * bool(m.orientation_noise) + 14:
+            self._scales = self._draw_scales(n)
+        # One draw for the whole record: Generator.normal(0, s) is 0 + s z with z its standard normal variates,
+        # so scaling one call's variates gives the very numbers of one normal() call per field.
+        noise = self._rng.standard_normal(len(self._scales))
+        noise *= self._scales
+        noise += 0.0
+        i = 0
+        if m.joint_noise:
+            q = r.q + noise[:n]
+            i = n
+        else:
+            q = r.q.copy()
         if m.joint_resolution:
-            q = np.round(q / m.joint_resolution) * m.joint_resolution
+            q = np.rint(q / m.joint_resolution)  # np.round with no decimals
+            q *= m.joint_resolution
         quat = r.imu_quat
         if m.orientation_noise:
-            quat = quat_mul(quat, _small_rotation_quat(rng, m.orientation_noise))
-        return dataclasses.replace(
-            r,
-            q=q,
-            imu_quat=quat,
-            imu_gyro=r.imu_gyro + rng.normal(0.0, m.gyro_noise, 3),
-            imu_acc=r.imu_acc + rng.normal(0.0, m.acc_noise, 3),
-            fsr_left=np.maximum(r.fsr_left + rng.normal(0.0, m.fsr_noise, 4), 0.0),
-            fsr_right=np.maximum(r.fsr_right + rng.normal(0.0, m.fsr_noise, 4), 0.0),
+            quat = quat_mul(quat, _rotation_quat(noise[i : i + 3]))
+            i += 3
+        return SensorRecord(
+            r.t,
+            r.joint_names,
+            q,
+            r.dq,
+            quat,
+            r.imu_gyro + noise[i : i + 3],
+            r.imu_acc + noise[i + 3 : i + 6],
+            np.maximum(r.fsr_left + noise[i + 6 : i + 10], 0.0),
+            np.maximum(r.fsr_right + noise[i + 10 : i + 14], 0.0),
         )
