@@ -71,25 +71,33 @@ class ComplianceFeedforward:
         self.inv_kp = np.divide(1.0, kp, out=np.zeros_like(kp), where=kp > 0.0)
         self.mass = robot.mass
         self._zero = np.zeros(robot.model.nv)
-        self._fext = [pin.Force.Zero() for _ in range(robot.model.njoints)]
+        self._fext = pin.StdVec_Force()  # per joint, in the joint's frame; zero but where a foot is loaded
+        for _ in range(robot.model.njoints):
+            self._fext.append(pin.Force.Zero())
+        self._loaded: list[int] = []  # joints whose entry of _fext is set
+        # each sole frame's parent joint and placement in it (Model.frames copies a frame on every access)
+        frames = robot.model.frames
+        self._sole_frames = {
+            side: (int(frames[fid].parentJoint), frames[fid].placement) for side, fid in self.sole.items()
+        }
 
     def wrenches(
         self, q_sole: dict[str, np.ndarray], support: str | None, zmp: np.ndarray, force: np.ndarray
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Ground force and centre of pressure per loaded foot: side -> (f (3,), r (3,))."""
-        p = np.array([zmp[0], zmp[1], 0.0])
         if support is not None:
-            p[2] = q_sole[support][2]
-            return {support: (force, p)}
+            return {support: (force, np.array([zmp[0], zmp[1], q_sole[support][2]]))}
+        p = np.array([zmp[0], zmp[1], 0.0])
         o_l, o_r = q_sole["left"], q_sole["right"]
         seg = o_l[:2] - o_r[:2]
         n2 = float(seg @ seg)
         alpha = 0.5 if n2 < 1e-12 else float(np.clip((p[:2] - o_r[:2]) @ seg / n2, 0.0, 1.0))
         off = p[:2] - (alpha * o_l[:2] + (1.0 - alpha) * o_r[:2])
+        off_x, off_y = float(off[0]), float(off[1])
         out = {}
         for side, share, o in (("left", alpha, o_l), ("right", 1.0 - alpha, o_r)):
             if share > 0.0:
-                out[side] = (share * force, np.array([o[0] + off[0], o[1] + off[1], o[2]]))
+                out[side] = (share * force, np.array([o[0] + off_x, o[1] + off_y, o[2]]))
         return out
 
     def torques(
@@ -118,20 +126,24 @@ class ComplianceFeedforward:
         # J^T f_ext): the same torques as g(q) - sum J_i^T w_i without building any Jacobian.
         pin.forwardKinematics(m, d, q)
         w2 = gravity / com_height
-        force = self.mass * np.array([w2 * (com[0] - zmp[0]), w2 * (com[1] - zmp[1]), gravity])
-        origins = {}
-        for side, fid in self.sole.items():
-            frame = m.frames[fid]
-            origins[side] = d.oMi[frame.parentJoint].act(frame.placement).translation
+        mass = self.mass
+        force = np.array([mass * (w2 * (com[0] - zmp[0])), mass * (w2 * (com[1] - zmp[1])), mass * gravity])
+        origins = {
+            side: d.oMi[joint].act(placement).translation for side, (joint, placement) in self._sole_frames.items()
+        }
         fext = self._fext
-        for f in fext:
-            f.setZero()
+        for joint in self._loaded:
+            fext[joint].setZero()
+        self._loaded = []
         for side, (f, r) in self.wrenches(origins, support, zmp, force).items():
-            joint = m.frames[self.sole[side]].parentJoint
+            joint = self._sole_frames[side][0]
             # the wrench in the world frame about the world origin, then in the joint's local frame
-            fext[joint] = d.oMi[joint].actInv(pin.Force(f, np.cross(r, f)))
-        tau = pin.rnea(m, d, q, self._zero, self._zero, fext).copy()
-        return tau
+            fx, fy, fz = f.tolist()
+            rx, ry, rz = r.tolist()
+            moment = np.array([ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx])  # r x f
+            fext[joint] = d.oMi[joint].actInv(pin.Force(f, moment))
+            self._loaded.append(joint)
+        return pin.rnea(m, d, q, self._zero, self._zero, fext).copy()
 
     def offsets(self, tau: np.ndarray) -> np.ndarray:
         """Target offsets tau / kp [rad]; a coupled pair's torques both go to the driver's target."""
