@@ -73,3 +73,15 @@ def test_early_touch_down_freezes_the_foot_and_the_next_swing_starts_there(plan)
     later = [s for s in swing_phases(plan) if s.side == sw.side][1]
     assert feet.poses(later.t_liftoff)[sw.side] == pose
     assert feet.poses(later.t_liftoff + 1e-3)[sw.side].x == pytest.approx(pose.x, abs=1e-6)
+
+
+def test_poses_are_the_poses_of_states_after_lunges_and_touch_downs(plan):
+    # poses() is the pose-only fast path of states(); phase_at memoises per plan: same answers on every call
+    feet = FeetTrajectory(plan, height=0.03)
+    swings = swing_phases(plan)
+    feet.replan(plan.shifted(swings[1].index, 0.02, -0.01), swings[1].t_liftoff + 0.2)
+    feet.touch_down(swings[2].side, swings[2].t_liftoff + 0.7 * swings[2].duration)
+    for t in np.arange(-0.2, plan.t_final + 0.2, 0.01):
+        for _ in range(2):
+            states = feet.states(float(t))
+            assert feet.poses(float(t)) == {s: st.pose for s, st in states.items()}

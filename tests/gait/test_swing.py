@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -124,3 +125,40 @@ def test_bad_arguments_are_rejected_with_their_ranges():
         SwingTrajectory(START, TARGET, 1.0, 1.0)
     with pytest.raises(ConfigError, match="FootPose must be finite"):
         FootPose(float("nan"), 0.0)
+
+
+def _numpy_state(tr: SwingTrajectory, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """p(t) and its derivatives with numpy on 4-vectors (the plain form of the float fast path)."""
+    if tr.t_contact is not None and t >= tr.t_contact:
+        pos, _, _ = _numpy_state(dataclasses.replace(tr, t_contact=None), tr.t_contact)
+        return pos, np.zeros(4), np.zeros(4)
+    T = tr.duration
+    s = (t - tr.t_liftoff) / T
+    p0 = tr.start.array()
+    d = tr._target0.array() - p0
+    d[3] = (d[3] + math.pi) % (2.0 * math.pi) - math.pi
+    sg, dsg, ddsg = min_jerk(s)
+    b, db, ddb = bump(s)
+    pos, vel, acc = p0 + d * sg, d * dsg / T, d * ddsg / (T * T)
+    pos[2] += tr.height * b
+    vel[2] += tr.height * db / T
+    acc[2] += tr.height * ddb / (T * T)
+    for c in tr.corrections:
+        Tc = tr.t_touchdown - c.t_from
+        sg, dsg, ddsg = min_jerk((t - c.t_from) / Tc)
+        pos += c.delta * sg
+        vel += c.delta * dsg / Tc
+        acc += c.delta * ddsg / (Tc * Tc)
+    return pos, vel, acc
+
+
+def test_float_evaluation_equals_numpy_bit_for_bit():
+    wrapping = SwingTrajectory(FootPose(0.0, 0.05, 0.0, 3.0), FootPose(0.1, 0.06, 0.0, -3.0), 1.0, 1.8)
+    retargeted = traj().retargeted(1.2, FootPose(0.13, 0.02, 0.0, 0.25)).retargeted(1.5, TARGET)
+    landed = retargeted.touched_down(1.6)
+    for tr in (traj(), wrapping, retargeted, landed):
+        for t in np.linspace(0.9, 1.9, 101):
+            pos, vel, acc = _numpy_state(tr, float(t))
+            st = tr.state(float(t))
+            assert np.array_equal(st.pose.array(), pos) and np.array_equal(tr.pose(float(t)).array(), pos)
+            assert np.array_equal(st.velocity, vel) and np.array_equal(st.acceleration, acc)

@@ -88,7 +88,18 @@ class FeetTrajectory:
         return ph.swing.side, self._swing(ph.swing)
 
     def poses(self, t: float) -> dict[Side, FootPose]:
-        return {side: st.pose for side, st in self.states(t).items()}
+        """The poses of :meth:`states` (without their derivatives)."""
+        ph = phase_at(self._plan, t)
+        out: dict[Side, FootPose] = {}
+        sides: tuple[tuple[Side, int], ...] = (("left", ph.left_index), ("right", ph.right_index))
+        for side, index in sides:
+            if ph.swing is not None and ph.swing.side == side:
+                out[side] = self._swing(ph.swing).pose(t)
+            elif index in self._swings:
+                out[side] = self._swings[index].landing_pose
+            else:
+                out[side] = self._stance_pose(index)
+        return out
 
     def replan(self, plan: FootstepPlan, t: float) -> None:
         """Switch to ``plan`` at time ``t``; the swing in progress is retargeted to its new footstep.

@@ -13,6 +13,7 @@ from __future__ import annotations
 import bisect
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Literal
 
 from walker.errors import ConfigError, check_finite
@@ -96,10 +97,18 @@ class FootstepPlan:
     def t_final(self) -> float:
         return self.steps[-1].t_end
 
+    @cached_property
+    def _ends(self) -> list[float]:
+        return [s.t_end for s in self.steps]
+
+    @cached_property
+    def _phases(self) -> dict:
+        """Memo of :func:`walker.gait.phases.phase_at` (a plan is immutable)."""
+        return {}
+
     def index_at(self, t: float) -> int:
         """Index of the support footstep at time ``t`` (clamped to the plan)."""
-        ends = [s.t_end for s in self.steps]
-        return min(bisect.bisect_right(ends, t), len(self.steps) - 1)
+        return min(bisect.bisect_right(self._ends, t), len(self.steps) - 1)
 
     def shifted(self, from_index: int, dx: float, dy: float) -> FootstepPlan:
         """The plan with every footstep from ``from_index`` on moved by (dx, dy) (a lunge, paper eqs. 17-19)."""

@@ -86,11 +86,17 @@ def phase_at(plan: FootstepPlan, t: float) -> GaitPhase:
     """The gait phase at time ``t`` (see the module docstring)."""
     i = plan.index_at(t)
     step = plan[i]
-    swing = swing_of(plan, i) if step.t_single <= t < step.t_end else None
+    swinging = step.t_single <= t < step.t_end
     if t < plan.t_start:
-        i, swing = 0, None
-    support = step.side if swing is not None else None
-    # While a foot swings, it is still reported at its lift-off footstep (i - 1), never at its target.
-    upto = max(i, 1)  # footsteps 0 and 1 are both standing feet
-    il, ir = _standing_on(plan, "left", upto), _standing_on(plan, "right", upto)
-    return GaitPhase(t, i, support, swing, plan[il], plan[ir], il, ir)
+        i, swinging = 0, False
+    # everything but t depends on (i, swinging) only: computed once per plan and phase
+    parts = plan._phases.get((i, swinging))
+    if parts is None:
+        swing = swing_of(plan, i) if swinging else None
+        support = step.side if swing is not None else None
+        # While a foot swings, it is still reported at its lift-off footstep (i - 1), never at its target.
+        upto = max(i, 1)  # footsteps 0 and 1 are both standing feet
+        il, ir = _standing_on(plan, "left", upto), _standing_on(plan, "right", upto)
+        parts = plan._phases[(i, swinging)] = (i, support, swing, plan[il], plan[ir], il, ir)
+    i, support, swing, left, right, il, ir = parts
+    return GaitPhase(t, i, support, swing, left, right, il, ir)

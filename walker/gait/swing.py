@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
@@ -43,7 +44,12 @@ class FootPose:
     yaw: float = 0.0  # [rad]
 
     def __post_init__(self) -> None:
-        check_finite("FootPose", (self.x, self.y, self.z, self.yaw))
+        try:  # plain floats first: feet trajectories build several poses per control tick
+            ok = math.isfinite(self.x) and math.isfinite(self.y) and math.isfinite(self.z) and math.isfinite(self.yaw)
+        except TypeError:
+            ok = False
+        if not ok:
+            check_finite("FootPose", (self.x, self.y, self.z, self.yaw))
 
     @classmethod
     def of(cls, footstep: Footstep, z: float = 0.0) -> FootPose:
@@ -91,10 +97,15 @@ def bump(s: float) -> tuple[float, float, float]:
     )
 
 
+def _wrap(angle: float) -> float:
+    """``angle`` wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def _delta(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """b - a with the yaw difference wrapped to [-pi, pi)."""
     d = b - a
-    d[3] = (d[3] + math.pi) % (2.0 * math.pi) - math.pi
+    d[3] = _wrap(float(d[3]))
     return d
 
 
@@ -137,36 +148,57 @@ class SwingTrajectory:
         return self.t_contact is not None
 
     def _nominal(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        pos, vel, acc = self._evaluate(t, derivatives=True)
+        return np.array(pos), np.array(vel), np.array(acc)
+
+    def _evaluate(self, t: float, derivatives: bool) -> tuple[list[float], list[float], list[float]]:
+        """Position (and, if asked, velocity and acceleration) of the module docstring's p(t), as float lists.
+
+        Plain floats: the same IEEE operations, in the same order, as elementwise numpy on 4-vectors, at a
+        fraction of the cost for four numbers.
+        """
         T = self.duration
         s = (t - self.t_liftoff) / T
-        p0 = self.start.array()
-        d = _delta(p0, (self._target0 or self.target).array())
+        p0 = self.start
+        p1 = self._target0 or self.target
+        d = [p1.x - p0.x, p1.y - p0.y, p1.z - p0.z, _wrap(p1.yaw - p0.yaw)]
         sg, dsg, ddsg = min_jerk(s)
         b, db, ddb = bump(s)
-        pos = p0 + d * sg
-        vel = d * dsg / T
-        acc = d * ddsg / (T * T)
+        pos = [p0.x + d[0] * sg, p0.y + d[1] * sg, p0.z + d[2] * sg, p0.yaw + d[3] * sg]
         pos[2] += self.height * b
-        vel[2] += self.height * db / T
-        acc[2] += self.height * ddb / (T * T)
+        vel: list[float] = []
+        acc: list[float] = []
+        if derivatives:
+            T2 = T * T
+            vel = [di * dsg / T for di in d]
+            acc = [di * ddsg / T2 for di in d]
+            vel[2] += self.height * db / T
+            acc[2] += self.height * ddb / T2
         for c in self.corrections:
             Tc = self.t_touchdown - c.t_from
             sg, dsg, ddsg = min_jerk((t - c.t_from) / Tc)
-            pos += c.delta * sg
-            vel += c.delta * dsg / Tc
-            acc += c.delta * ddsg / (Tc * Tc)
+            delta = c.delta.tolist()
+            pos = [p + di * sg for p, di in zip(pos, delta, strict=True)]
+            if derivatives:
+                Tc2 = Tc * Tc
+                vel = [v + di * dsg / Tc for v, di in zip(vel, delta, strict=True)]
+                acc = [a + di * ddsg / Tc2 for a, di in zip(acc, delta, strict=True)]
         return pos, vel, acc
 
     def state(self, t: float) -> SwingState:
         """Pose, velocity and acceleration at ``t`` (start before lift-off, target after touch-down)."""
         if self.t_contact is not None and t >= self.t_contact:
-            pos, _, _ = self._nominal(self.t_contact)
-            return SwingState(FootPose.from_array(pos), np.zeros(4), np.zeros(4))
-        pos, vel, acc = self._nominal(t)
-        return SwingState(FootPose.from_array(pos), vel, acc)
+            pos, _, _ = self._evaluate(self.t_contact, derivatives=False)
+            return SwingState(FootPose(*pos), np.zeros(4), np.zeros(4))
+        pos, vel, acc = self._evaluate(t, derivatives=True)
+        return SwingState(FootPose(*pos), np.array(vel), np.array(acc))
 
     def pose(self, t: float) -> FootPose:
-        return self.state(t).pose
+        """The pose of :meth:`state` (without its derivatives)."""
+        if self.t_contact is not None and t >= self.t_contact:
+            t = self.t_contact
+        pos, _, _ = self._evaluate(t, derivatives=False)
+        return FootPose(*pos)
 
     def is_descending(self, t: float) -> bool:
         """True in the second half of the swing, where a ground contact is an early touch-down."""
@@ -197,7 +229,7 @@ class SwingTrajectory:
         check_finite("touch-down time", t)
         return replace(self, t_contact=min(max(float(t), self.t_liftoff), self.t_touchdown))
 
-    @property
+    @cached_property
     def landing_pose(self) -> FootPose:
         """Where the foot ends up: the contact pose after an early touch-down, else the target."""
         if self.t_contact is not None:
