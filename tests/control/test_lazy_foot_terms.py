@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
-from walker.control.foot_masses import feet_samples, foot_mass_terms
+from walker.control.foot_masses import feet_samples, foot_mass_terms, foot_mass_terms_at
 from walker.control.walking_controller import Modification
 from walker.experiments.scenario import Scenario
 
@@ -36,3 +36,27 @@ def test_lazy_terms_match_the_full_computation():
     assert np.array_equal(ctrl.samples[tail], samples2[tail])
     assert np.allclose(ctrl.D[tail], D2[tail], rtol=0, atol=1e-12) and np.allclose(ctrl.S[tail], S2[tail], atol=1e-12)
     assert not np.array_equal(samples2, samples)  # the change is real
+
+
+def test_one_frame_terms_equal_the_vectorised_ones_bit_for_bit():
+    rng = np.random.default_rng(4)
+    samples = rng.normal(0.0, 0.05, (12, 2, 3))
+    samples[3:6] = -0.0  # signed zeros: numpy's two-term sums give +0.0
+    samples[7, :, 2] = 0.0
+    D, S = foot_mass_terms(samples, 0.01, 0.3, 0.04, 9.81)
+    for j in range(len(samples)):
+        d, sx, sy = foot_mass_terms_at(samples, j, 0.01, 0.3, 0.04, 9.81)
+        assert np.array_equal([d, sx, sy], [D[j], S[j, 0], S[j, 1]]) and np.array_equal(
+            np.signbit([d, sx, sy]), np.signbit([D[j], S[j, 0], S[j, 1]])
+        ), j
+
+
+def test_terms_filled_tick_by_tick_equal_the_full_computation():
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    plan = Scenario(duration=4.5).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig())
+    for k in range(ctrl.N + 4, len(ctrl.ref) + 2):  # what step() asks for, one frame more per tick
+        ctrl._ensure_terms(k)
+    samples, D, S = _full(ctrl, plan)
+    assert np.array_equal(ctrl.samples, samples) and np.array_equal(ctrl.D, D) and np.array_equal(ctrl.S, S)

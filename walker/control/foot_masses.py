@@ -54,3 +54,30 @@ def foot_mass_terms(
     D = foot_mass * zdd.sum(axis=1)  # plus M g, added by the caller (it knows M)
     S = foot_mass * np.stack([(p[:, :, k] * (gravity + zdd) - z * acc[:, :, k]).sum(axis=1) for k in (0, 1)], axis=1)
     return D, S
+
+
+def foot_mass_terms_at(
+    samples: np.ndarray, j: int, dt: float, foot_mass: float, mass_height: float, gravity: float
+) -> tuple[float, float, float]:
+    """D and S (x, y) of frame ``j`` alone, equal bit for bit to row ``j`` of :func:`foot_mass_terms` on all of
+    ``samples``: the same operations in floats (a control tick adds one frame; numpy costs more than the sums).
+
+    The end frames have zero acceleration, as in :func:`foot_mass_terms`.
+    """
+    b = samples[j].tolist()
+    if 0 < j < len(samples) - 1:
+        a, c = samples[j - 1].tolist(), samples[j + 1].tolist()
+        dt2 = dt * dt
+        acc = [[(c[i][k] - 2.0 * b[i][k] + a[i][k]) / dt2 for k in range(3)] for i in range(2)]
+    else:
+        acc = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    zdd = (acc[0][2], acc[1][2])
+    z = (b[0][2] + mass_height, b[1][2] + mass_height)
+    # numpy's sum over the two feet starts from +0.0 (so -0.0 + -0.0 is +0.0): the leading 0.0 does the same
+    D = foot_mass * (0.0 + zdd[0] + zdd[1])
+    S = [
+        foot_mass
+        * (0.0 + (b[0][k] * (gravity + zdd[0]) - z[0] * acc[0][k]) + (b[1][k] * (gravity + zdd[1]) - z[1] * acc[1][k]))
+        for k in (0, 1)
+    ]
+    return D, S[0], S[1]

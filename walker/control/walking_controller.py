@@ -36,7 +36,7 @@ import numpy as np
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import foot_mass_terms
+from walker.control.foot_masses import foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootstepPlan, phase_at
@@ -237,12 +237,21 @@ class WalkingController:
             self.samples[j, 1] = (right.x, right.y, right.z)
         if self.m_foot:
             lo = max(self._valid - 2, 0)
-            D, S = foot_mass_terms(self.samples[lo:stop], self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
             # accelerations are exact inside the slice; its end frames use a neighbour outside it
             first = lo if lo == 0 else lo + 1
             last = stop if stop == n else stop - 1
-            self.D[first:last] = self.mass * cfg.gravity + D[first - lo : last - lo]
-            self.S[first:last] = S[first - lo : last - lo]
+            if last - first <= 4:  # a control tick's new frames: cheaper one by one (same numbers)
+                mg = self.mass * cfg.gravity
+                for j in range(first, last):
+                    D_j, S_x, S_y = foot_mass_terms_at(
+                        self.samples, j, self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity
+                    )
+                    self.D[j] = mg + D_j
+                    self.S[j] = (S_x, S_y)
+            else:
+                D, S = foot_mass_terms(self.samples[lo:stop], self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
+                self.D[first:last] = self.mass * cfg.gravity + D[first - lo : last - lo]
+                self.S[first:last] = S[first - lo : last - lo]
         self._valid = upto
 
     def _frame(self, t: float) -> int:
@@ -405,8 +414,8 @@ class WalkingController:
             "support": float(SUPPORT_CODES[support]),
             "step_mod_x": float(self.step_shift[0]),
             "step_mod_y": float(self.step_shift[1]),
-            "ik_iterations": float(result.report.iterations),
-            "ik_com_error": float(result.report.com_error),
+            "ik_iterations": float(result.iterations),
+            "ik_com_error": result.com_error,
         }
         self.k += 1
         return JointCommand(self.joint_names, q_target, info)

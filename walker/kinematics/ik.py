@@ -160,6 +160,11 @@ class IKResult:
     lower_limits: np.ndarray = field(repr=False)
     upper_limits: np.ndarray = field(repr=False)
 
+    @property
+    def com_error(self) -> float:
+        """[m] |c* - c| (the report's, without building the report)."""
+        return _block_norms(self.task_errors[:3])[0]
+
     @cached_property
     def report(self) -> IKReport:
         """The errors in detail (computed on first access: the control loop rarely needs it every tick)."""
@@ -225,6 +230,9 @@ class WholeBodyIK:
         self._dependents = np.array([i for i in range(n) if rep[i] != i and rep[i] in red_of_rep], dtype=int)
         self._dep_rep = np.array([rep[i] for i in self._dependents], dtype=int)
         self._dep_red = self._red_of_joint[self._dependents]
+        self._dep_cols = 6 + self._dependents
+        # each coupled group summed into its column: one fancy += when no two dependents share a column
+        self._dep_unique = len(set(self._dep_red.tolist())) == len(self._dep_red)
         self._held = np.array([i for i in range(n) if rep[i] in held_value], dtype=int)
         self._held_value = np.array([held_value[rep[i]] for i in self._held], dtype=float)
         self.n_reduced = 6 + len(free)
@@ -287,7 +295,10 @@ class WholeBodyIK:
         """J M: columns of a (., nv) Jacobian mapped to the reduced variables (coupled columns summed)."""
         Jr = J[:, self._cols]
         if len(self._dependents):
-            np.add.at(Jr.T, self._dep_red, J[:, 6 + self._dependents].T)
+            if self._dep_unique:
+                Jr[:, self._dep_red] += J[:, self._dep_cols]
+            else:
+                np.add.at(Jr.T, self._dep_red, J[:, self._dep_cols].T)
         return Jr
 
     def expand(self, u: np.ndarray) -> np.ndarray:
@@ -380,7 +391,7 @@ class WholeBodyIK:
         H[self._diag] += cfg.damping + cfg.lm_damping * cost
         lb, ub = self.step_bounds()
         _, u, info = _dposv(H, g)  # Cholesky solve; H is symmetric positive definite (damped)
-        if info == 0 and np.all(u >= lb) and np.all(u <= ub):
+        if info == 0 and (u >= lb).all() and (u <= ub).all():
             return u, False
         return self.bounded_step(H, g, lb, ub), True
 
