@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
@@ -39,7 +40,7 @@ from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
-from walker.gait import FeetTrajectory, FootstepPlan, phase_at
+from walker.gait import FeetTrajectory, FootPose, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
 from walker.kinematics import IKResult, IKTarget, WholeBodyIK, sole_placement
 from walker.lipm import LipmParams, observer_gain, preview_gains
@@ -161,6 +162,7 @@ class WalkingController:
             for a, b in robot.coupled_joints:
                 self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
         self._q_ik_prev: np.ndarray | None = None
+        self._sole_targets: list[tuple[tuple[float, ...], pin.SE3] | None] = [None, None]
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
@@ -317,6 +319,14 @@ class WalkingController:
         self._foot_terms(plan, frame - int(self.config.sensor_delay_frames) - 2)
         self._ensure_terms(self.k + self.N + 4)
 
+    def _sole_target(self, i: int, pose: FootPose) -> pin.SE3:
+        """The IK's sole placement for a foot pose; a stance foot keeps its pose for many ticks: reuse it."""
+        key = (pose.x, pose.y, pose.z, pose.yaw)
+        last = self._sole_targets[i]
+        if last is None or last[0] != key:
+            last = self._sole_targets[i] = (key, sole_placement(*key))
+        return last[1]
+
     # --------------------------------------------------------------------------------------------- tick
 
     def step(self, record: SensorRecord) -> JointCommand:
@@ -365,11 +375,7 @@ class WalkingController:
         com_target = np.array([com_xy[0], com_xy[1], self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
-        target = IKTarget(
-            com=com_target,
-            left_sole=sole_placement(left.x, left.y, left.z, left.yaw),
-            right_sole=sole_placement(right.x, right.y, right.z, right.yaw),
-        )
+        target = IKTarget(com=com_target, left_sole=self._sole_target(0, left), right_sole=self._sole_target(1, right))
         result = self.ik.solve(target)
         self.last_ik = result
         q_target = result.joint_targets
@@ -388,6 +394,8 @@ class WalkingController:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
         zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
         odo = est.com if est.com_odometry is None else est.com_odometry
+        com_x, com_y, com_z = est.com.tolist()
+        (_, _), (vel_x, vel_y), (_, _) = x_next.tolist()
         info = {
             "frame": float(k),
             "sensor_t": record.t,
@@ -395,9 +403,9 @@ class WalkingController:
             "zmp_ref_y": ref_now[1],
             "zmp_x": float(zmp_meas[0]),
             "zmp_y": float(zmp_meas[1]),
-            "com_x": float(est.com[0]),
-            "com_y": float(est.com[1]),
-            "com_z": float(est.com[2]),
+            "com_x": com_x,
+            "com_y": com_y,
+            "com_z": com_z,
             # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
             # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
             "com_odo_x": float(odo[0]),
@@ -406,8 +414,8 @@ class WalkingController:
             "com_ref_y": float(com_xy[1]),
             "obs_zmp_x": float(zmp_next[0]),
             "obs_zmp_y": float(zmp_next[1]),
-            "obs_com_vel_x": float(x_next[1, 0]),
-            "obs_com_vel_y": float(x_next[1, 1]),
+            "obs_com_vel_x": vel_x,
+            "obs_com_vel_y": vel_y,
             "e_com_x": float(e[0, 0]),
             "e_com_y": float(e[0, 1]),
             "step_index": float(ph.index),

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -31,10 +32,19 @@ def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
     """Rotation matrix of a (w, x, y, z) quaternion (:class:`walker.interfaces.SensorRecord` convention)."""
     if len(quat_wxyz) != 4:
         raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got {len(quat_wxyz)}")
-    w, x, y, z = (float(v) for v in quat_wxyz)
+    q = quat_wxyz if isinstance(quat_wxyz, np.ndarray) and quat_wxyz.dtype == np.float64 else None
+    w, x, y, z = q.tolist() if q is not None and q.ndim == 1 else (float(v) for v in quat_wxyz)
     if not w * w + x * x + y * y + z * z > 1e-18:  # also false for NaN
         raise ConfigError(f"quaternion {[w, x, y, z]} cannot be normalised")
-    return model_quat_wxyz_to_matrix(np.array([w, x, y, z]))
+    return model_quat_wxyz_to_matrix(q if q is not None and q.ndim == 1 else np.array([w, x, y, z]))
+
+
+def _as_slice(rows: slice | np.ndarray) -> slice | np.ndarray:
+    """Contiguous ascending rows as a slice (cheaper to index with), others unchanged."""
+    if isinstance(rows, slice) or len(rows) == 0:
+        return rows
+    r = np.asarray(rows)
+    return slice(int(r[0]), int(r[0]) + len(r)) if np.array_equal(r, np.arange(r[0], r[0] + len(r))) else rows
 
 
 class JointMap:
@@ -60,10 +70,16 @@ class JointMap:
 class BaseEstimate:
     """The reconstructed floating base and what follows from it, world frame."""
 
-    q: np.ndarray  # full configuration (Pinocchio order: base position, quaternion (x, y, z, w), joints)
     R_world_base: np.ndarray  # (3, 3)
     p_world_base: np.ndarray  # [m] (3,)
     com: np.ndarray  # [m] (3,) measured CoM
+    joints: np.ndarray  # [rad] joint angles in the robot's joint order
+
+    @cached_property
+    def q(self) -> np.ndarray:
+        """Full configuration (Pinocchio order: base position, quaternion (x, y, z, w), joints); built on first
+        access (a control tick does not need it)."""
+        return np.concatenate((self.p_world_base, pin.Quaternion(self.R_world_base).coeffs(), self.joints))
 
     def to_world(self, p_base: np.ndarray) -> np.ndarray:
         """World position(s) of point(s) given in the base frame, shape (3,) or (n, 3)."""
@@ -128,7 +144,7 @@ class FloatingBaseEstimator:
             if mask.any():
                 rigid.append((s, r[mask], o[mask]))
         rigid.append((side, rows, offsets))
-        self._rigid = rigid
+        self._rigid = [(s, _as_slice(r), o) for s, r, o in rigid]
         loose = [(i, f) for i, f in zip(self._loose_rows, self._loose_ids, strict=True) if int(i) not in keep]
         self._loose_rows = np.array([i for i, _ in loose], dtype=int)
         self._loose_ids = [f for _, f in loose]
@@ -160,20 +176,18 @@ class FloatingBaseEstimator:
         rb, d = self.robot, self.robot.data
         rb.update(q, jacobians=False)
         R_world_imu = quat_wxyz_to_matrix(imu_quat_wxyz)
-        R = R_world_imu @ d.oMf[self._imu].rotation.T
-        p_base = p_sole - R @ d.oMf[self._sole[support]].translation
+        oMf = d.oMf
+        R = R_world_imu @ oMf[self._imu].rotation.T
+        p_base = p_sole - R @ oMf[self._sole[support]].translation
         com = p_base + R @ d.com[0]
         M_world_base = pin.SE3(R, p_base)
-        placements = {side: M_world_base * d.oMf[fid] for side, fid in self._sole.items()}
+        placements = {side: M_world_base * oMf[fid] for side, fid in self._sole.items()}
         soles = {side: M.homogeneous for side, M in placements.items()}
         pts = np.empty((len(self.point_names), 3))
         for side, rows, offsets in self._rigid:
             M = placements[side]
             pts[rows] = M.translation + offsets @ M.rotation.T
         if self._loose_ids:
-            local = np.array([d.oMf[f].translation for f in self._loose_ids])
+            local = np.array([oMf[f].translation for f in self._loose_ids])
             pts[self._loose_rows] = p_base + local @ R.T
-        q_full = q.copy()
-        q_full[:3] = p_base
-        q_full[3:7] = pin.Quaternion(R).coeffs()
-        return BaseEstimate(q_full, R, p_base, com), soles, pts
+        return BaseEstimate(R, p_base, com, q[7:].copy()), soles, pts

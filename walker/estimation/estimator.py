@@ -21,6 +21,7 @@ no load on the feet there is no ZMP and the measurement is ``None``: the observe
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -174,7 +175,9 @@ class StateEstimator:
         p = np.asarray(p_world_sole, dtype=float)
         if p.shape != (3,):
             raise ConfigError(f"sole position must be (x, y, z), got shape {p.shape}")
-        check_finite(f"{side} sole position", p)
+        x, y, z = p.tolist()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            check_finite(f"{side} sole position", p)
         self.anchors[side] = p.copy()
 
     def _joints(self, record: SensorRecord) -> np.ndarray:
@@ -207,7 +210,7 @@ class StateEstimator:
         hold = changed
         if p_world_support is not None:
             p = np.asarray(p_world_support, dtype=float)
-            hold = hold or not np.array_equal(p, self.anchors[support])
+            hold = hold or p.tolist() != self.anchors[support].tolist()  # np.array_equal for (3,) vectors
             self.set_anchor(support, p)
         base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
         if changed and previous is not None:

@@ -324,13 +324,14 @@ class WholeBodyIK:
         rb.update(self._q, jacobians=with_jacobians)
         c, pl, Rl, pr, Rr, Rt = goal
         e = self._e
-        e[0:3] = c - d.com[0]
-        Ml, Mr = d.oMf[self._fid_l], d.oMf[self._fid_r]
-        e[3:6] = pl - Ml.translation
+        oMf = d.oMf
+        np.subtract(c, d.com[0], out=e[0:3])
+        Ml, Mr = oMf[self._fid_l], oMf[self._fid_r]
+        np.subtract(pl, Ml.translation, out=e[3:6])
         e[6:9] = pin.log3(Rl @ Ml.rotation.T)
-        e[9:12] = pr - Mr.translation
+        np.subtract(pr, Mr.translation, out=e[9:12])
         e[12:15] = pin.log3(Rr @ Mr.rotation.T)
-        R_torso = d.oMf[self._fid_t].rotation
+        R_torso = oMf[self._fid_t].rotation
         if Rt is None:
             # Upright, yaw free: the rotation (about a horizontal world axis) that takes the torso's z axis to
             # the world's, angle * (z x e_z) / |z x e_z|; its world-z component is zero (and weighted zero).

@@ -14,6 +14,7 @@ attributes (``njnt``, ``jnt_type``, ``jnt_qposadr``, ``jnt_dofadr``, ``joint(i).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -35,7 +36,9 @@ def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
 
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) (normalised first)."""
-    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    a = np.asarray(q, dtype=float)
+    # np.linalg.norm of a vector is sqrt(a.dot(a)); the entries as floats make the nine products cheap
+    w, x, y, z = (a / math.sqrt(float(a.dot(a)))).tolist()
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
