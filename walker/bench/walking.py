@@ -3,8 +3,7 @@ time against a bare ``mj_step`` loop of the same model over the same physics ste
 
 from __future__ import annotations
 
-import cProfile
-import pstats
+import importlib
 import time
 
 import mujoco
@@ -31,16 +30,91 @@ keyframe over the same number of physics steps, replaying the closed loop's serv
 contacts are those of the walk). Both run in this process, one after the other; the IK time is the time inside
 `WholeBodyIK.solve` per tick."""
 
-_STAGES = (
-    ("mj_step1 + mj_step2 (physics)", ("mj_step1", "mj_step2")),
-    ("WalkingController.step (all)", ("walking_controller.py:step",)),
-    ("  StateEstimator.update", ("estimator.py:update",)),
-    ("  WholeBodyIK.solve", ("ik.py:solve",)),
-    ("  ComplianceFeedforward.torques", ("compliance.py:torques",)),
-    ("  PreviewController.step", ("preview.py:step",)),
-    ("MujocoSensors.read + truth", ("mujoco_sensors.py:read", "mujoco_sensors.py:truth")),
-    ("DelayedNoisySensors.push", ("sensor_model.py:push",)),
+# Where a closed-loop tick goes: (label, owner, attribute) of the functions timed in the breakdown run, in
+# table order; indented labels are parts of the row above them (their time is inside it).
+_STAGES: tuple[tuple[str, str, str], ...] = (
+    ("physics (`mj_step`, `mj_step1` + `mj_step2`)", "mujoco", "mj_step mj_step1 mj_step2"),
+    ("`WalkingController.step` (all)", "walker.control.walking_controller:WalkingController", "step"),
+    ("  `StateEstimator.update`", "walker.estimation.estimator:StateEstimator", "update"),
+    ("  `WholeBodyIK.solve`", "walker.kinematics.ik:WholeBodyIK", "solve"),
+    ("  `ComplianceFeedforward.torques`", "walker.control.compliance:ComplianceFeedforward", "torques"),
+    ("  `PreviewController.step`", "walker.lipm.preview:PreviewController", "step"),
+    ("  `DelayedObserver.correct` + `advance`", "walker.control.delayed_observer:DelayedObserver", "correct advance"),
+    (
+        "  foot-mass terms (`_ensure_terms`, one new frame)",
+        "walker.control.walking_controller:WalkingController",
+        "_ensure_terms",
+    ),
+    ("`MujocoSensors.read` + `truth`", "walker.sim.mujoco_sensors:MujocoSensors", "read truth"),
+    ("`DelayedNoisySensors.push`", "walker.sim.sensor_model:DelayedNoisySensors", "push"),
+    (
+        "`DivergenceMonitor.check` (every physics step) + `FallDetector.check`",
+        "walker.sim.monitors:DivergenceMonitor",
+        "check",
+    ),
+    ("", "walker.sim.monitors:FallDetector", "check"),
+    ("log row (`_Recorder.add`)", "walker.sim.closed_loop:_Recorder", "add"),
 )
+
+
+class _StageTimer:
+    """Wraps the functions of ``_STAGES`` with wall-clock timers for one run (about 0.3 us per call added)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[tuple[str, str], float] = {}
+        self._saved: list[tuple[object, str, object]] = []
+
+    def __enter__(self) -> _StageTimer:
+        for _label, owner, attrs in _STAGES:
+            module, _, cls = owner.partition(":")
+            target = importlib.import_module(module)
+            if cls:
+                target = getattr(target, cls)
+            for attr in attrs.split():
+                self._wrap(target, owner, attr)
+        return self
+
+    def _wrap(self, target: object, owner: str, attr: str) -> None:
+        fn = getattr(target, attr)
+        key = (owner, attr)
+        seconds = self.seconds
+        seconds[key] = 0.0
+        clock = time.perf_counter
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                seconds[key] += clock() - t0
+
+        self._saved.append((target, attr, fn))
+        setattr(target, attr, timed)
+
+    def __exit__(self, *exc: object) -> None:
+        for target, attr, fn in reversed(self._saved):
+            setattr(target, attr, fn)
+
+    def rows(self, ticks: int, wall: float) -> list[str]:
+        rows, merged = [], 0.0
+        totals: list[tuple[str, float]] = []
+        for label, owner, attrs in _STAGES:
+            total = sum(self.seconds[(owner, a)] for a in attrs.split())
+            if not label and totals:  # continues the row above
+                totals[-1] = (totals[-1][0], totals[-1][1] + total)
+            else:
+                totals.append((label, total))
+        top = 0.0
+        for label, total in totals:
+            rows.append(f"| {label} | {1e6 * total / ticks:.0f} |")
+            if not label.startswith(" "):
+                top += total
+        merged = wall - top
+        rows.append(
+            f"| rest of the loop (substeps, ctrl ramp, log row building, pushes) | {1e6 * merged / ticks:.0f} |"
+        )
+        rows.append(f"| **closed loop (this run)** | {1e6 * wall / ticks:.0f} |")
+        return rows
 
 
 class _Recording:
@@ -66,18 +140,14 @@ class _Recording:
         return cmd
 
 
-def _closed_loop(profile: cProfile.Profile | None = None):
+def _closed_loop():
     setup, plan = plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), DURATION)
     model = load_mujoco("nao_like")
     data = keyframe_data(model)
     rec = _Recording(WalkingController(setup, plan))
     cfg = LoopConfig(physics_dt=PHYSICS_DT, duration=DURATION)
     t0 = time.perf_counter()
-    if profile is not None:
-        profile.enable()
     res = run_closed_loop(model, data, rec, config=cfg, sensor_model=SensorModel(), seed=0)
-    if profile is not None:
-        profile.disable()
     wall = time.perf_counter() - t0
     return res, rec, wall, cfg
 
@@ -97,27 +167,14 @@ def _bare(targets: list[np.ndarray], substeps: int, joint_names: tuple[str, ...]
     return time.perf_counter() - t0, n
 
 
-def _profile_rows(prof: cProfile.Profile, ticks: int) -> list[str]:
-    st = pstats.Stats(prof)
-    cum: dict[str, float] = {}
-    for (file, _line, func), (_cc, _nc, _tt, ct, _callers) in st.stats.items():  # type: ignore[attr-defined]
-        key = f"{file.rsplit('/', 1)[-1]}:{func}" if file != "~" else func.split(".")[-1].rstrip(">}")
-        cum[key] = cum.get(key, 0.0) + ct
-    rows = []
-    for label, keys in _STAGES:
-        total = sum(v for k, v in cum.items() if k in keys)
-        rows.append(f"| {label} | {1e6 * total / ticks:.0f} |")
-    return rows
-
-
 def run() -> str:
     res, rec, wall, cfg = _closed_loop()
     ticks = len(rec.targets)
     bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
     ratio = wall / bare_wall
     ik_us = 1e6 * np.array(rec.ik_seconds)
-    prof = cProfile.Profile()
-    _closed_loop(prof)
+    with _StageTimer() as stages:
+        _, _, staged_wall, _ = _closed_loop()
     goal = "met" if ratio <= GOAL_RATIO else "NOT met"
     return "\n".join(
         [
@@ -134,11 +191,12 @@ def run() -> str:
             f"| IK per tick | median {np.median(ik_us):.0f} us, p99 {np.percentile(ik_us, 99):.0f} us |",
             f"| controller tick (closed loop minus bare, per tick) | {1e6 * (wall - bare_wall) / ticks:.0f} us |",
             "",
-            "Where the closed loop's time goes (a second run under `cProfile`, which inflates Python-heavy stages; "
-            "cumulative time per control tick):",
+            "Where the closed loop's time goes: a second run with wall-clock timers around the functions below "
+            "(each timer adds about 0.3 us per call, so this run is a little slower); time per control tick, "
+            "indented rows are inside the row above:",
             "",
             "| stage | us per tick |",
             "|---|---|",
-            *_profile_rows(prof, ticks),
+            *stages.rows(ticks, staged_wall),
         ]
     )

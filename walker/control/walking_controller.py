@@ -82,6 +82,11 @@ def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
     return ZmpShape(((mid - half, cfg.zmp_inward), (mid + half, cfg.zmp_inward)))
 
 
+def _rows(feet_xy: np.ndarray | list[list[float]]) -> list[list[float]]:
+    """The feet (x, y) rows as float lists."""
+    return feet_xy.tolist() if isinstance(feet_xy, np.ndarray) else [[float(v) for v in row] for row in feet_xy]
+
+
 class BalanceStrategy(Protocol):
     """The balance hook: called once per tick with a non-zero observer correction (see WalkingController)."""
 
@@ -259,26 +264,41 @@ class WalkingController:
     def _frame(self, t: float) -> int:
         return min(max(round((t - self.t0) / self.dt), 0), len(self.ref) - 1)
 
-    def _body_com(self, com: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+    # The four conversions between the LIPM body and the whole robot work on two numbers: plain floats, the same
+    # operations in the same order as numpy's (a sum over the two feet is 0.0 + a + b, as numpy's sum).
+
+    def _body_com(self, com: np.ndarray, feet_xy: np.ndarray | list[list[float]]) -> np.ndarray:
         """LIPM body CoM from the whole-body CoM and the feet (x, y) rows."""
         if not self.m_foot:
             return np.asarray(com, dtype=float)
-        return (self.mass * np.asarray(com) - self.m_foot * feet_xy.sum(axis=0)) / self.m_body
+        (lx, ly), (rx, ry) = _rows(feet_xy)
+        cx, cy = float(com[0]), float(com[1])
+        m, m_f, m_b = self.mass, self.m_foot, self.m_body
+        return np.array([(m * cx - m_f * (0.0 + lx + rx)) / m_b, (m * cy - m_f * (0.0 + ly + ry)) / m_b])
 
-    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray | list[list[float]]) -> np.ndarray:
         if not self.m_foot:
             return c_body
-        return (self.m_body * c_body + self.m_foot * feet_xy.sum(axis=0)) / self.mass
+        (lx, ly), (rx, ry) = _rows(feet_xy)
+        cx, cy = float(c_body[0]), float(c_body[1])
+        m, m_f, m_b = self.mass, self.m_foot, self.m_body
+        return np.array([(m_b * cx + m_f * (0.0 + lx + rx)) / m, (m_b * cy + m_f * (0.0 + ly + ry)) / m])
 
     def _whole_zmp(self, p_body: np.ndarray, j: int) -> np.ndarray:
         if not self.m_foot:
             return p_body
-        return (self.m_body * self.config.gravity * p_body + self.S[j]) / self.D[j]
+        w = self.m_body * self.config.gravity
+        s_x, s_y = self.S[j].tolist()
+        d = float(self.D[j])
+        return np.array([(w * float(p_body[0]) + s_x) / d, (w * float(p_body[1]) + s_y) / d])
 
     def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
         if not self.m_foot:
             return p
-        return (self.D[j] * p - self.S[j]) / (self.m_body * self.config.gravity)
+        w = self.m_body * self.config.gravity
+        s_x, s_y = self.S[j].tolist()
+        d = float(self.D[j])
+        return np.array([(d * float(p[0]) - s_x) / w, (d * float(p[1]) - s_y) / w])
 
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
@@ -369,8 +389,7 @@ class WalkingController:
                     self._follow_landing(ph.swing.index, landed, k + 1)
         poses = self.feet.poses(t_next)
         left, right = poses["left"], poses["right"]
-        feet_xy = np.array([[left.x, left.y], [right.x, right.y]])
-        com_xy = self._whole_com(x_next[0], feet_xy)
+        com_xy = self._whole_com(x_next[0], [[left.x, left.y], [right.x, right.y]])
         zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
         com_target = np.array([com_xy[0], com_xy[1], self.com_z])
         if cfg.com_feedforward:

@@ -335,7 +335,7 @@ class WholeBodyIK:
         if Rt is None:
             # Upright, yaw free: the rotation (about a horizontal world axis) that takes the torso's z axis to
             # the world's, angle * (z x e_z) / |z x e_z|; its world-z component is zero (and weighted zero).
-            zx, zy, zz = float(R_torso[0, 2]), float(R_torso[1, 2]), float(R_torso[2, 2])
+            zx, zy, zz = R_torso[:, 2].tolist()
             sin_tilt = math.hypot(zx, zy)
             k = math.atan2(sin_tilt, zz) / sin_tilt if sin_tilt > 1e-15 else 1.0
             e[15], e[16], e[17] = k * zy, -k * zx, 0.0
