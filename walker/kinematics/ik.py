@@ -370,9 +370,18 @@ class WholeBodyIK:
 
     def _converged(self, e: np.ndarray) -> bool:
         """CoM, sole and torso errors within the tolerances (e: the 18 task errors, in blocks of 3)."""
-        n = _block_norms(e)
+        v = e.tolist()
         tp, tr = self.config.tolerance_position, self.config.tolerance_orientation
-        return n[0] < tp and n[1] < tp and n[3] < tp and n[2] < tr and n[4] < tr and n[5] < tr
+        sqrt = math.sqrt
+        # the norms of _block_norms, each taken only if the ones before it are within tolerance
+        return (
+            sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < tp
+            and sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]) < tp
+            and sqrt(v[9] * v[9] + v[10] * v[10] + v[11] * v[11]) < tp
+            and sqrt(v[6] * v[6] + v[7] * v[7] + v[8] * v[8]) < tr
+            and sqrt(v[12] * v[12] + v[13] * v[13] + v[14] * v[14]) < tr
+            and sqrt(v[15] * v[15] + v[16] * v[16] + v[17] * v[17]) < tr
+        )
 
     def step_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the reduced step u at the current iterate (base unbounded)."""

@@ -134,6 +134,11 @@ def run_closed_loop(
     rec = _Recorder(config.ticks)
     l_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "l_sole")
     r_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "r_sole")
+    foot_keys = (
+        tuple(((f"foot_{k}_x", f"foot_{k}_y", f"foot_{k}_z"), sid) for k, sid in (("left", l_sole), ("right", r_sole)))
+        if l_sole >= 0 and r_sole >= 0
+        else ()
+    )
     act_map: tuple[np.ndarray, np.ndarray] | None = None
     act_ids: np.ndarray | slice = slice(0)
     previous = target = np.zeros(0)
@@ -143,16 +148,20 @@ def run_closed_loop(
     fractions = (np.arange(1, substeps + 1) / substeps)[:, None]
     status, reason = "ok", ""
     t_good = float(data.time)
+    # per-substep work in locals: views into data are fixed for its life, bound methods looked up once
+    ctrl, interpolate, no_pushes = data.ctrl, config.interpolate_targets, not pushes
+    push_active, apply_pushes, check_divergence = injector.active, injector.apply, divergence.check
+    mj_step = mujoco.mj_step
     for tick in range(config.ticks):
         for sub in range(substeps):
-            if sub and not injector.active(data.time):
+            if sub and (no_pushes or not push_active(data.time)):
                 # Between control ticks with no push to place: ctrl and xfrc_applied only enter the second
                 # half of a step, so one mj_step equals mj_step1, setting them, mj_step2 (bit for bit) and
                 # saves a call.
-                if config.interpolate_targets:
-                    data.ctrl[act_ids] = ramp[sub]
-                injector.apply(data)
-                mujoco.mj_step(model, data)
+                if interpolate:
+                    ctrl[act_ids] = ramp[sub]
+                apply_pushes(data)
+                mj_step(model, data)
             else:
                 mujoco.mj_step1(model, data)
                 if sub == 0:
@@ -183,22 +192,21 @@ def run_closed_loop(
                         "force_left": truth.foot_force[0],
                         "force_right": truth.foot_force[1],
                     }
-                    if l_sole >= 0 and r_sole >= 0:
-                        for key, sid in (("left", l_sole), ("right", r_sole)):
-                            p = data.site_xpos[sid]
-                            row[f"foot_{key}_x"], row[f"foot_{key}_y"], row[f"foot_{key}_z"] = p[0], p[1], p[2]
+                    for (kx, ky, kz), sid in foot_keys:
+                        p = data.site_xpos[sid]
+                        row[kx], row[ky], row[kz] = p[0], p[1], p[2]
                 assert act_map is not None  # set on the first tick, before any substep
-                if config.interpolate_targets:
-                    data.ctrl[act_ids] = ramp[sub]
+                if interpolate:
+                    ctrl[act_ids] = ramp[sub]
                 elif sub == 0:
-                    data.ctrl[act_ids] = target
-                push_f = injector.apply(data)
+                    ctrl[act_ids] = target
+                push_f = apply_pushes(data)
                 if sub == 0:
                     row["push_fx"], row["push_fy"] = push_f[0], push_f[1]
                     row.update(command.info)
                     rec.add(row)
                 mujoco.mj_step2(model, data)
-            problem = divergence.check(data)
+            problem = check_divergence(data)
             if problem:
                 status, reason = "diverged", problem
                 break

@@ -90,6 +90,7 @@ class DelayedNoisySensors:
         self._rng = np.random.default_rng(seed)
         self._buffer: collections.deque[SensorRecord] = collections.deque(maxlen=int(model.delay_frames) + 1)
         self._scales: np.ndarray | None = None  # per-draw standard deviations, built on the first record
+        self._n_joints = -1
 
     def push(self, exact: SensorRecord) -> SensorRecord:
         self._buffer.append(self._corrupt(exact))
@@ -110,8 +111,8 @@ class DelayedNoisySensors:
     def _corrupt(self, r: SensorRecord) -> SensorRecord:
         m = self.model
         n = len(r.q)
-        if self._scales is None or len(self._scales) != n * bool(m.joint_noise) + 3 * bool(m.orientation_noise) + 14:
-            self._scales = self._draw_scales(n)
+        if self._scales is None or n != self._n_joints:
+            self._scales, self._n_joints = self._draw_scales(n), n
         # One draw for the whole record: Generator.normal(0, s) is 0 + s z with z its standard normal variates,
         # so scaling one call's variates gives the very numbers of one normal() call per field.
         noise = self._rng.standard_normal(len(self._scales))
@@ -122,7 +123,7 @@ class DelayedNoisySensors:
             q = r.q + noise[:n]
             i = n
         else:
-            q = r.q.copy()
+            q = r.q if m.joint_resolution else r.q.copy()  # quantising makes a new array anyway
         if m.joint_resolution:
             q = np.rint(q / m.joint_resolution)  # np.round with no decimals
             q *= m.joint_resolution
@@ -138,6 +139,13 @@ class DelayedNoisySensors:
             quat,
             r.imu_gyro + noise[i : i + 3],
             r.imu_acc + noise[i + 3 : i + 6],
-            np.maximum(r.fsr_left + noise[i + 6 : i + 10], 0.0),
-            np.maximum(r.fsr_right + noise[i + 10 : i + 14], 0.0),
+            _clipped_sum(r.fsr_left, noise[i + 6 : i + 10]),
+            _clipped_sum(r.fsr_right, noise[i + 10 : i + 14]),
         )
+
+
+def _clipped_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """max(a + b, 0) elementwise, in one new array."""
+    out = a + b
+    np.maximum(out, 0.0, out=out)
+    return out
