@@ -358,13 +358,14 @@ class WalkingController:
         self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         obs = self.observer
-        delta = np.zeros((2, 2))
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
             j = self._frame(record.t)
             delta = obs.error(
                 self._body_com(est.com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp_measured[:2]), j)
             )
+        else:
+            delta = np.zeros((2, 2))
         e, e_now, dT = obs.correct(delta)
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)

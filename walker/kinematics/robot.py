@@ -24,6 +24,8 @@ import pinocchio as pin
 
 from walker.errors import ConfigError, ModelError
 
+_POSITION = pin.KinematicLevel.POSITION
+
 
 def _list(names: Sequence[str], limit: int = 60) -> str:
     shown = ", ".join(names[:limit])
@@ -60,6 +62,7 @@ class RobotKinematics:
         self.lower_limits = np.array(model.lowerPositionLimit[7:], dtype=float)
         self.upper_limits = np.array(model.upperPositionLimit[7:], dtype=float)
         self._q: np.ndarray | None = None
+        self._q_shape = (model.nq,)
         self._jacobians = False
 
     @classmethod
@@ -130,7 +133,7 @@ class RobotKinematics:
 
     def update(self, q: np.ndarray, jacobians: bool = True) -> None:
         """One forward pass at ``q``: placements of every frame, the CoM and, if asked, the Jacobians."""
-        if not isinstance(q, np.ndarray) or q.shape != (self.model.nq,):
+        if not isinstance(q, np.ndarray) or q.shape != self._q_shape:
             q = self.check_configuration(q)
         m, d = self.model, self.data
         if jacobians:
@@ -138,7 +141,7 @@ class RobotKinematics:
             pin.jacobianCenterOfMass(m, d, False)  # uses the joint Jacobians just computed; also sets d.com[0]
         else:
             pin.forwardKinematics(m, d, q)
-            pin.centerOfMass(m, d, pin.KinematicLevel.POSITION, False)  # from the kinematics just computed
+            pin.centerOfMass(m, d, _POSITION, False)  # from the kinematics just computed
         pin.updateFramePlacements(m, d)
         self._q = q
         self._jacobians = jacobians

@@ -31,12 +31,14 @@ class DivergenceMonitor:
         self._number, self._qpos, self._qvel = data.warning.number, data.qpos, data.qvel
         self._warnings = tuple((name, int(w), int(self._number[int(w)])) for name, w in _BAD_WARNINGS.items())
         self._last_time = float(data.time)
+        self._ones_q, self._ones_v = np.ones(len(data.qpos)), np.ones(len(data.qvel))
 
     def check(self, data: mujoco.MjData) -> str | None:
         if data is self._data:
-            number, qpos, qvel = self._number, self._qpos, self._qvel
+            number, qpos, qvel, ones_q, ones_v = self._number, self._qpos, self._qvel, self._ones_q, self._ones_v
         else:
             number, qpos, qvel = data.warning.number, data.qpos, data.qvel
+            ones_q, ones_v = np.ones(len(qpos)), np.ones(len(qvel))
         for name, w, count in self._warnings:
             if number[w] > count:
                 return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
@@ -45,7 +47,10 @@ class DivergenceMonitor:
             return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {t:.4f} s)"
         self._last_time = float(t)
         # a sum is finite when every entry is (NaN and inf propagate), unless it overflows: then look entry by entry
-        if not math.isfinite(qpos.sum() + qvel.sum()) and not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
+        # (the sums as dot products with ones: no Python-level reduction machinery)
+        if not math.isfinite(qpos.dot(ones_q) + qvel.dot(ones_v)) and not (
+            np.isfinite(qpos).all() and np.isfinite(qvel).all()
+        ):
             return f"NaN or inf in the state at t = {t:.4f} s"
         return None
 

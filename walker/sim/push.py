@@ -78,6 +78,8 @@ class PushInjector:
 
     def apply(self, data: mujoco.MjData) -> np.ndarray:
         """Set the wrenches for ``data.time``; returns the total applied horizontal force (fx, fy) [N]."""
+        if not self.pushes:
+            return np.zeros(2)
         for b in self._touched:
             data.xfrc_applied[b] = 0.0
         self._touched.clear()
