@@ -230,9 +230,8 @@ class WholeBodyIK:
         self._dependents = np.array([i for i in range(n) if rep[i] != i and rep[i] in red_of_rep], dtype=int)
         self._dep_rep = np.array([rep[i] for i in self._dependents], dtype=int)
         self._dep_red = self._red_of_joint[self._dependents]
-        self._dep_cols = 6 + self._dependents
-        # each coupled group summed into its column: one fancy += when no two dependents share a column
-        self._dep_unique = len(set(self._dep_red.tolist())) == len(self._dep_red)
+        # (reduced column, full column) of each dependent joint: its Jacobian column is added to its group's
+        self._dep_pairs = tuple(zip(self._dep_red.tolist(), (6 + self._dependents).tolist(), strict=True))
         self._held = np.array([i for i in range(n) if rep[i] in held_value], dtype=int)
         self._held_value = np.array([held_value[rep[i]] for i in self._held], dtype=float)
         self.n_reduced = 6 + len(free)
@@ -293,12 +292,10 @@ class WholeBodyIK:
 
     def reduce(self, J: np.ndarray) -> np.ndarray:
         """J M: columns of a (., nv) Jacobian mapped to the reduced variables (coupled columns summed)."""
-        Jr = J[:, self._cols]
-        if len(self._dependents):
-            if self._dep_unique:
-                Jr[:, self._dep_red] += J[:, self._dep_cols]
-            else:
-                np.add.at(Jr.T, self._dep_red, J[:, self._dep_cols].T)
+        # Column-major, as J[:, cols] makes it: the products of the normal equations depend on the layout
+        Jr = J.T.take(self._cols, axis=0).T
+        for red, col in self._dep_pairs:  # in order, as np.add.at(Jr.T, dep_red, J[:, dep_cols].T)
+            Jr[:, red] += J[:, col]
         return Jr
 
     def expand(self, u: np.ndarray) -> np.ndarray:
@@ -398,7 +395,12 @@ class WholeBodyIK:
         ``cost`` is the weighted squared error sum_i w_i |e_i|^2; it scales the Levenberg-Marquardt damping.
         """
         cfg = self.config
-        H[self._diag] += cfg.damping + cfg.lm_damping * cost
+        n = len(g)
+        diagonal = H.reshape(-1)[:: n + 1] if H.flags.c_contiguous else None  # a view of the diagonal
+        if diagonal is not None:
+            diagonal += cfg.damping + cfg.lm_damping * cost
+        else:
+            H[self._diag] += cfg.damping + cfg.lm_damping * cost
         lb, ub = self.step_bounds()
         _, u, info = _dposv(H, g)  # Cholesky solve; H is symmetric positive definite (damped)
         if info == 0 and (u >= lb).all() and (u <= ub).all():
