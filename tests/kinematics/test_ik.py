@@ -278,3 +278,17 @@ def test_print_the_cost_of_one_ik_iteration_on_talos(talos, capsys):
     assert res.report.iterations == 1
     with capsys.disabled():
         print(f"\n[IK] talos ({rb.model.nv} dofs, {ik.n_reduced} reduced): one iteration {best * 1e6:.0f} us")
+
+
+def test_reduce_equals_the_fancy_index_and_add_at_form_layout_included(talos):
+    # J M by column gathers and adds, bit for bit and column-major like J[:, cols]: the normal equations' BLAS
+    # products round differently for a row-major copy
+    rb = talos.kinematics
+    ik = WholeBodyIK(rb, config_for(talos, coupled_joints=(HIP_YAWS,)), talos.q_stand)
+    J = np.random.default_rng(2).normal(size=(18, rb.model.nv))
+    naive = J[:, ik._cols]
+    np.add.at(naive.T, ik._dep_red, J[:, 6 + ik._dependents].T)
+    fast = ik.reduce(J)
+    assert len(ik._dependents) == 1 and np.array_equal(fast, naive)
+    assert fast.flags.f_contiguous == naive.flags.f_contiguous
+    assert np.array_equal(fast.T @ fast, naive.T @ naive)
