@@ -128,9 +128,8 @@ class ComplianceFeedforward:
         w2 = gravity / com_height
         mass = self.mass
         force = np.array([mass * (w2 * (com[0] - zmp[0])), mass * (w2 * (com[1] - zmp[1])), mass * gravity])
-        origins = {
-            side: d.oMi[joint].act(placement).translation for side, (joint, placement) in self._sole_frames.items()
-        }
+        # oMf = oMi[parent] * placement, the same SE3 product as oMi[parent].act(placement)
+        origins = {side: pin.updateFramePlacement(m, d, fid).translation for side, fid in self.sole.items()}
         fext = self._fext
         for joint in self._loaded:
             fext[joint].setZero()
