@@ -70,6 +70,10 @@ class MujocoSensors:
             side: np.array([_sensor_slice(model, f"{side}Fsr{k}").start for k in FSR_ORDER]) for side in ("L", "R")
         }
         self._contact = [_sensor_slice(model, f"{s}_foot_contact") for s in ("l", "r")]
+        found, fz, pos = _CONTACT_LAYOUT["found"], _CONTACT_LAYOUT["force"].start + 2, _CONTACT_LAYOUT["pos"]
+        self._contact_take = np.array(
+            [sl.start + i for sl in self._contact for i in (found, fz, *range(pos.start, pos.stop))], dtype=int
+        )
         rid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_body)
         if rid < 0:
             raise ModelError(f"the model has no body named {root_body!r}")
@@ -95,24 +99,25 @@ class MujocoSensors:
         return SensorRecord(float(data.time), self.joint_names, q, dq, quat, gyro, acc, fsr_l, fsr_r)
 
     def truth(self, data: mujoco.MjData) -> GroundTruth:
-        s = data.sensordata
-        forces = np.zeros(2)
-        cops = np.full((2, 3), np.nan)
-        for i, sl in enumerate(self._contact):
-            block = s[sl]
-            if block[_CONTACT_LAYOUT["found"]] > 0:
-                # the sensor reports the force on the first element (the foot): the floor pushes up, so -z
-                forces[i] = -block[_CONTACT_LAYOUT["force"]][2]
-                cops[i] = block[_CONTACT_LAYOUT["pos"]]
-        f_l, f_r = float(forces[0]), float(forces[1])
+        # per foot: found, vertical force, CoP (x, y, z), gathered at once
+        (found_l, fz_l, *cop_l), (found_r, fz_r, *cop_r) = data.sensordata[self._contact_take].reshape(2, 5).tolist()
+        nan3 = [np.nan, np.nan, np.nan]
+        # the sensor reports the force on the first element (the foot): the floor pushes up, so -z
+        f_l, f_r = (-fz_l if found_l > 0 else 0.0), (-fz_r if found_r > 0 else 0.0)
+        cop_l, cop_r = (cop_l if found_l > 0 else nan3), (cop_r if found_r > 0 else nan3)
         total = f_l + f_r
         if total > 1e-6:
             # the force-weighted mean of the two feet's CoPs, a foot without contact counting zero (nansum)
             w_l, w_r = f_l / total, f_r / total
-            zmp = np.array([_nan0(w_l * float(cops[0, j])) + _nan0(w_r * float(cops[1, j])) for j in (0, 1)])
+            zmp = np.array([_nan0(w_l * cop_l[j]) + _nan0(w_r * cop_r[j]) for j in (0, 1)])
         else:
             zmp = np.full(2, np.nan)
-        return GroundTruth(com=data.subtree_com[self._root].copy(), zmp=zmp, foot_force=forces, foot_cop=cops)
+        return GroundTruth(
+            com=data.subtree_com[self._root].copy(),
+            zmp=zmp,
+            foot_force=np.array([f_l, f_r]),
+            foot_cop=np.array([cop_l, cop_r]),
+        )
 
 
 def _nan0(x: float) -> float:
