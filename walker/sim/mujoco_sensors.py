@@ -70,10 +70,8 @@ class MujocoSensors:
             side: np.array([_sensor_slice(model, f"{side}Fsr{k}").start for k in FSR_ORDER]) for side in ("L", "R")
         }
         self._contact = [_sensor_slice(model, f"{s}_foot_contact") for s in ("l", "r")]
-        found, fz, pos = _CONTACT_LAYOUT["found"], _CONTACT_LAYOUT["force"].start + 2, _CONTACT_LAYOUT["pos"]
-        self._contact_take = np.array(
-            [sl.start + i for sl in self._contact for i in (found, fz, *range(pos.start, pos.stop))], dtype=int
-        )
+        # offsets in a contact sensor's block (_CONTACT_LAYOUT): found, the force's z, the CoP (x, y, z)
+        self._contact_take = np.array([sl.start + i for sl in self._contact for i in (0, 3, 7, 8, 9)], dtype=int)
         rid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_body)
         if rid < 0:
             raise ModelError(f"the model has no body named {root_body!r}")
