@@ -87,3 +87,15 @@ def test_moved_footsteps_equal_a_validated_rebuild_and_reject_non_finite_shifts(
         plan[2].moved(float("nan"), 0.0)
     with pytest.raises(ConfigError, match="Footstep.y must be finite"):
         plan.shifted(2, 0.0, float("inf"))
+
+
+def test_poses_are_the_poses_of_states_after_lunges_and_touch_downs(plan):
+    # poses() is the pose-only fast path of states(); phase_at memoises per plan: same answers on every call
+    feet = FeetTrajectory(plan, height=0.03)
+    swings = swing_phases(plan)
+    feet.replan(plan.shifted(swings[1].index, 0.02, -0.01), swings[1].t_liftoff + 0.2)
+    feet.touch_down(swings[2].side, swings[2].t_liftoff + 0.7 * swings[2].duration)
+    for t in np.arange(-0.2, plan.t_final + 0.2, 0.01):
+        for _ in range(2):
+            states = feet.states(float(t))
+            assert feet.poses(float(t)) == {s: st.pose for s, st in states.items()}

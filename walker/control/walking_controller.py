@@ -44,14 +44,15 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+import pinocchio as pin
 
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import FeetPositions, foot_mass_terms
+from walker.control.foot_masses import FeetPositions, foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
-from walker.gait import FeetTrajectory, FootstepPlan, phase_at
+from walker.gait import FeetTrajectory, FootPose, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
 from walker.kinematics import IKResult, IKTarget, WholeBodyIK, sole_placement
 from walker.lipm import LipmParams, observer_gain, preview_gains
@@ -109,6 +110,11 @@ def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
     scale = min(forward_stride(plan) / cfg.zmp_path_stride, 1.0) if cfg.zmp_path_stride > 0.0 else 1.0
     mid, half = 0.5 * (cfg.zmp_heel + cfg.zmp_toe), 0.5 * (cfg.zmp_toe - cfg.zmp_heel) * scale
     return ZmpShape(((mid - half, cfg.zmp_inward), (mid + half, cfg.zmp_inward)))
+
+
+def _rows(feet_xy: np.ndarray | list[list[float]]) -> list[list[float]]:
+    """The feet (x, y) rows as float lists."""
+    return feet_xy.tolist() if isinstance(feet_xy, np.ndarray) else [[float(v) for v in row] for row in feet_xy]
 
 
 class BalanceStrategy(Protocol):
@@ -196,6 +202,7 @@ class WalkingController:
         self._q_ik_prev: np.ndarray | None = None
         # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
         self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)
+        self._sole_targets: list[tuple[tuple[float, ...], pin.SE3] | None] = [None, None]
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
@@ -269,37 +276,61 @@ class WalkingController:
             self.samples[j] = self._sampler.positions(self.t0 + j * self.dt)
         if self.m_foot:
             lo = max(self._valid - 2, 0)
-            D, S = foot_mass_terms(self.samples[lo:stop], self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
             # accelerations are exact inside the slice; its end frames use a neighbour outside it
             first = lo if lo == 0 else lo + 1
             last = stop if stop == n else stop - 1
-            self.D[first:last] = self.mass * cfg.gravity + D[first - lo : last - lo]
-            self.S[first:last] = S[first - lo : last - lo]
+            if last - first <= 4:  # a control tick's new frames: cheaper one by one (same numbers)
+                mg = self.mass * cfg.gravity
+                for j in range(first, last):
+                    D_j, S_x, S_y = foot_mass_terms_at(
+                        self.samples, j, self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity
+                    )
+                    self.D[j] = mg + D_j
+                    self.S[j] = (S_x, S_y)
+            else:
+                D, S = foot_mass_terms(self.samples[lo:stop], self.dt, self.m_foot, cfg.foot_mass_height, cfg.gravity)
+                self.D[first:last] = self.mass * cfg.gravity + D[first - lo : last - lo]
+                self.S[first:last] = S[first - lo : last - lo]
         self._valid = upto
 
     def _frame(self, t: float) -> int:
         return min(max(round((t - self.t0) / self.dt), 0), len(self.ref) - 1)
 
-    def _body_com(self, com: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+    # The four conversions between the LIPM body and the whole robot work on two numbers: plain floats, the same
+    # operations in the same order as numpy's (a sum over the two feet is 0.0 + a + b, as numpy's sum).
+
+    def _body_com(self, com: np.ndarray, feet_xy: np.ndarray | list[list[float]]) -> np.ndarray:
         """LIPM body CoM from the whole-body CoM and the feet (x, y) rows."""
         if not self.m_foot:
             return np.asarray(com, dtype=float)
-        return (self.mass * np.asarray(com) - self.m_foot * feet_xy.sum(axis=0)) / self.m_body
+        (lx, ly), (rx, ry) = _rows(feet_xy)
+        cx, cy = float(com[0]), float(com[1])
+        m, m_f, m_b = self.mass, self.m_foot, self.m_body
+        return np.array([(m * cx - m_f * (0.0 + lx + rx)) / m_b, (m * cy - m_f * (0.0 + ly + ry)) / m_b])
 
-    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
+    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray | list[list[float]]) -> np.ndarray:
         if not self.m_foot:
             return c_body
-        return (self.m_body * c_body + self.m_foot * feet_xy.sum(axis=0)) / self.mass
+        (lx, ly), (rx, ry) = _rows(feet_xy)
+        cx, cy = float(c_body[0]), float(c_body[1])
+        m, m_f, m_b = self.mass, self.m_foot, self.m_body
+        return np.array([(m_b * cx + m_f * (0.0 + lx + rx)) / m, (m_b * cy + m_f * (0.0 + ly + ry)) / m])
 
     def _whole_zmp(self, p_body: np.ndarray, j: int) -> np.ndarray:
         if not self.m_foot:
             return p_body
-        return (self.m_body * self.config.gravity * p_body + self.S[j]) / self.D[j]
+        w = self.m_body * self.config.gravity
+        s_x, s_y = self.S[j].tolist()
+        d = float(self.D[j])
+        return np.array([(w * float(p_body[0]) + s_x) / d, (w * float(p_body[1]) + s_y) / d])
 
     def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
         if not self.m_foot:
             return p
-        return (self.D[j] * p - self.S[j]) / (self.m_body * self.config.gravity)
+        w = self.m_body * self.config.gravity
+        s_x, s_y = self.S[j].tolist()
+        d = float(self.D[j])
+        return np.array([(d * float(p[0]) - s_x) / w, (d * float(p[1]) - s_y) / w])
 
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
@@ -340,6 +371,14 @@ class WalkingController:
         self._foot_terms(plan, frame - self.delay - 2)
         self._ensure_terms(self.k + self.N + 4)
 
+    def _sole_target(self, i: int, pose: FootPose) -> pin.SE3:
+        """The IK's sole placement for a foot pose; a stance foot keeps its pose for many ticks: reuse it."""
+        key = (pose.x, pose.y, pose.z, pose.yaw)
+        last = self._sole_targets[i]
+        if last is None or last[0] != key:
+            last = self._sole_targets[i] = (key, sole_placement(*key))
+        return last[1]
+
     # --------------------------------------------------------------------------------------------- tick
 
     def step(self, record: SensorRecord) -> JointCommand:
@@ -351,13 +390,14 @@ class WalkingController:
         self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         obs = self.observer
-        delta = np.zeros((2, 2))
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
             j = self._frame(record.t)
             delta = obs.error(
                 self._body_com(est.com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp_measured[:2]), j)
             )
+        else:
+            delta = np.zeros((2, 2))
         e, e_now, dT = obs.correct(delta)
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
@@ -382,17 +422,12 @@ class WalkingController:
                     self._follow_landing(ph.swing.index, landed, k + 1)
         poses = self.feet.poses(t_next)
         left, right = poses["left"], poses["right"]
-        feet_xy = np.array([[left.x, left.y], [right.x, right.y]])
-        com_xy = self._whole_com(x_next[0], feet_xy)
+        com_xy = self._whole_com(x_next[0], [[left.x, left.y], [right.x, right.y]])
         zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
         com_target = np.array([com_xy[0], com_xy[1], self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
-        target = IKTarget(
-            com=com_target,
-            left_sole=sole_placement(left.x, left.y, left.z, left.yaw),
-            right_sole=sole_placement(right.x, right.y, right.z, right.yaw),
-        )
+        target = IKTarget(com=com_target, left_sole=self._sole_target(0, left), right_sole=self._sole_target(1, right))
         result = self.ik.solve(target)
         self.last_ik = result
         q_target = result.joint_targets
@@ -411,6 +446,8 @@ class WalkingController:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
         zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
         odo = est.com if est.com_odometry is None else est.com_odometry
+        com_x, com_y, com_z = est.com.tolist()
+        (_, _), (vel_x, vel_y), (_, _) = x_next.tolist()
         info = {
             "frame": float(k),
             "sensor_t": record.t,
@@ -418,9 +455,9 @@ class WalkingController:
             "zmp_ref_y": ref_now[1],
             "zmp_x": float(zmp_meas[0]),
             "zmp_y": float(zmp_meas[1]),
-            "com_x": float(est.com[0]),
-            "com_y": float(est.com[1]),
-            "com_z": float(est.com[2]),
+            "com_x": com_x,
+            "com_y": com_y,
+            "com_z": com_z,
             # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
             # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
             "com_odo_x": float(odo[0]),
@@ -429,16 +466,16 @@ class WalkingController:
             "com_ref_y": float(com_xy[1]),
             "obs_zmp_x": float(zmp_next[0]),
             "obs_zmp_y": float(zmp_next[1]),
-            "obs_com_vel_x": float(x_next[1, 0]),
-            "obs_com_vel_y": float(x_next[1, 1]),
+            "obs_com_vel_x": vel_x,
+            "obs_com_vel_y": vel_y,
             "e_com_x": float(e[0, 0]),
             "e_com_y": float(e[0, 1]),
             "step_index": float(ph.index),
             "support": float(SUPPORT_CODES[support]),
             "step_mod_x": float(self.step_shift[0]),
             "step_mod_y": float(self.step_shift[1]),
-            "ik_iterations": float(result.report.iterations),
-            "ik_com_error": float(result.report.com_error),
+            "ik_iterations": float(result.iterations),
+            "ik_com_error": result.com_error,
         }
         # the pattern is ``lead`` frames ahead: log its columns at the robot's time, those of tick k - lead (the
         # robot's ZMP now should be at the reference of pattern frame k - lead; the first ``lead`` ticks, still

@@ -160,6 +160,11 @@ class IKResult:
     lower_limits: np.ndarray = field(repr=False)
     upper_limits: np.ndarray = field(repr=False)
 
+    @property
+    def com_error(self) -> float:
+        """[m] |c* - c| (the report's, without building the report)."""
+        return _block_norms(self.task_errors[:3])[0]
+
     @cached_property
     def report(self) -> IKReport:
         """The errors in detail (computed on first access: the control loop rarely needs it every tick)."""
@@ -225,6 +230,8 @@ class WholeBodyIK:
         self._dependents = np.array([i for i in range(n) if rep[i] != i and rep[i] in red_of_rep], dtype=int)
         self._dep_rep = np.array([rep[i] for i in self._dependents], dtype=int)
         self._dep_red = self._red_of_joint[self._dependents]
+        # (reduced column, full column) of each dependent joint: its Jacobian column is added to its group's
+        self._dep_pairs = tuple(zip(self._dep_red.tolist(), (6 + self._dependents).tolist(), strict=True))
         self._held = np.array([i for i in range(n) if rep[i] in held_value], dtype=int)
         self._held_value = np.array([held_value[rep[i]] for i in self._held], dtype=float)
         self.n_reduced = 6 + len(free)
@@ -285,9 +292,10 @@ class WholeBodyIK:
 
     def reduce(self, J: np.ndarray) -> np.ndarray:
         """J M: columns of a (., nv) Jacobian mapped to the reduced variables (coupled columns summed)."""
-        Jr = J[:, self._cols]
-        if len(self._dependents):
-            np.add.at(Jr.T, self._dep_red, J[:, 6 + self._dependents].T)
+        # Column-major, as J[:, cols] makes it: the products of the normal equations depend on the layout
+        Jr = J.T.take(self._cols, axis=0).T
+        for red, col in self._dep_pairs:  # in order, as np.add.at(Jr.T, dep_red, J[:, dep_cols].T)
+            Jr[:, red] += J[:, col]
         return Jr
 
     def expand(self, u: np.ndarray) -> np.ndarray:
@@ -313,17 +321,18 @@ class WholeBodyIK:
         rb.update(self._q, jacobians=with_jacobians)
         c, pl, Rl, pr, Rr, Rt = goal
         e = self._e
-        e[0:3] = c - d.com[0]
-        Ml, Mr = d.oMf[self._fid_l], d.oMf[self._fid_r]
-        e[3:6] = pl - Ml.translation
+        oMf = d.oMf
+        np.subtract(c, d.com[0], out=e[0:3])
+        Ml, Mr = oMf[self._fid_l], oMf[self._fid_r]
+        np.subtract(pl, Ml.translation, out=e[3:6])
         e[6:9] = pin.log3(Rl @ Ml.rotation.T)
-        e[9:12] = pr - Mr.translation
+        np.subtract(pr, Mr.translation, out=e[9:12])
         e[12:15] = pin.log3(Rr @ Mr.rotation.T)
-        R_torso = d.oMf[self._fid_t].rotation
+        R_torso = oMf[self._fid_t].rotation
         if Rt is None:
             # Upright, yaw free: the rotation (about a horizontal world axis) that takes the torso's z axis to
             # the world's, angle * (z x e_z) / |z x e_z|; its world-z component is zero (and weighted zero).
-            zx, zy, zz = float(R_torso[0, 2]), float(R_torso[1, 2]), float(R_torso[2, 2])
+            zx, zy, zz = R_torso[:, 2].tolist()
             sin_tilt = math.hypot(zx, zy)
             k = math.atan2(sin_tilt, zz) / sin_tilt if sin_tilt > 1e-15 else 1.0
             e[15], e[16], e[17] = k * zy, -k * zx, 0.0
@@ -358,9 +367,18 @@ class WholeBodyIK:
 
     def _converged(self, e: np.ndarray) -> bool:
         """CoM, sole and torso errors within the tolerances (e: the 18 task errors, in blocks of 3)."""
-        n = _block_norms(e)
+        v = e.tolist()
         tp, tr = self.config.tolerance_position, self.config.tolerance_orientation
-        return n[0] < tp and n[1] < tp and n[3] < tp and n[2] < tr and n[4] < tr and n[5] < tr
+        sqrt = math.sqrt
+        # the norms of _block_norms, each taken only if the ones before it are within tolerance
+        return (
+            sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < tp
+            and sqrt(v[3] * v[3] + v[4] * v[4] + v[5] * v[5]) < tp
+            and sqrt(v[9] * v[9] + v[10] * v[10] + v[11] * v[11]) < tp
+            and sqrt(v[6] * v[6] + v[7] * v[7] + v[8] * v[8]) < tr
+            and sqrt(v[12] * v[12] + v[13] * v[13] + v[14] * v[14]) < tr
+            and sqrt(v[15] * v[15] + v[16] * v[16] + v[17] * v[17]) < tr
+        )
 
     def step_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of the reduced step u at the current iterate (base unbounded)."""
@@ -377,10 +395,15 @@ class WholeBodyIK:
         ``cost`` is the weighted squared error sum_i w_i |e_i|^2; it scales the Levenberg-Marquardt damping.
         """
         cfg = self.config
-        H[self._diag] += cfg.damping + cfg.lm_damping * cost
+        n = len(g)
+        diagonal = H.reshape(-1)[:: n + 1] if H.flags.c_contiguous else None  # a view of the diagonal
+        if diagonal is not None:
+            diagonal += cfg.damping + cfg.lm_damping * cost
+        else:
+            H[self._diag] += cfg.damping + cfg.lm_damping * cost
         lb, ub = self.step_bounds()
         _, u, info = _dposv(H, g)  # Cholesky solve; H is symmetric positive definite (damped)
-        if info == 0 and np.all(u >= lb) and np.all(u <= ub):
+        if info == 0 and (u >= lb).all() and (u <= ub).all():
             return u, False
         return self.bounded_step(H, g, lb, ub), True
 

@@ -8,6 +8,7 @@ Index arrays are built once; each read is a handful of numpy gathers.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import mujoco
@@ -69,39 +70,53 @@ class MujocoSensors:
             side: np.array([_sensor_slice(model, f"{side}Fsr{k}").start for k in FSR_ORDER]) for side in ("L", "R")
         }
         self._contact = [_sensor_slice(model, f"{s}_foot_contact") for s in ("l", "r")]
+        # offsets in a contact sensor's block (_CONTACT_LAYOUT): found, the force's z, the CoP (x, y, z)
+        self._contact_take = np.array([sl.start + i for sl in self._contact for i in (0, 3, 7, 8, 9)], dtype=int)
         rid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root_body)
         if rid < 0:
             raise ModelError(f"the model has no body named {root_body!r}")
         self._root = rid
+        # read(): one index array over every field, and each field's slice of the gathered vector
+        parts = [
+            self._q,
+            self._dq,
+            np.arange(self._quat.start, self._quat.stop),
+            np.arange(self._gyro.start, self._gyro.stop),
+            np.arange(self._acc.start, self._acc.stop),
+            self._fsr["L"],
+            self._fsr["R"],
+        ]
+        self._take = np.concatenate(parts).astype(int)
+        bounds = np.cumsum([0] + [len(p) for p in parts])
+        self._fields = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(bounds))
 
     def read(self, data: mujoco.MjData) -> SensorRecord:
-        s = data.sensordata
-        return SensorRecord(
-            t=float(data.time),
-            joint_names=self.joint_names,
-            q=s[self._q].copy(),
-            dq=s[self._dq].copy(),
-            imu_quat=s[self._quat].copy(),
-            imu_gyro=s[self._gyro].copy(),
-            imu_acc=s[self._acc].copy(),
-            fsr_left=s[self._fsr["L"]].copy(),
-            fsr_right=s[self._fsr["R"]].copy(),
-        )
+        # one gather of every reading, then views of the gathered copy
+        v = data.sensordata[self._take]
+        q, dq, quat, gyro, acc, fsr_l, fsr_r = (v[sl] for sl in self._fields)
+        return SensorRecord(float(data.time), self.joint_names, q, dq, quat, gyro, acc, fsr_l, fsr_r)
 
     def truth(self, data: mujoco.MjData) -> GroundTruth:
-        s = data.sensordata
-        forces = np.zeros(2)
-        cops = np.full((2, 3), np.nan)
-        for i, sl in enumerate(self._contact):
-            block = s[sl]
-            if block[_CONTACT_LAYOUT["found"]] > 0:
-                # the sensor reports the force on the first element (the foot): the floor pushes up, so -z
-                forces[i] = -block[_CONTACT_LAYOUT["force"]][2]
-                cops[i] = block[_CONTACT_LAYOUT["pos"]]
-        total = forces.sum()
+        # per foot: found, vertical force, CoP (x, y, z), gathered at once
+        (found_l, fz_l, *cop_l), (found_r, fz_r, *cop_r) = data.sensordata[self._contact_take].reshape(2, 5).tolist()
+        nan3 = [np.nan, np.nan, np.nan]
+        # the sensor reports the force on the first element (the foot): the floor pushes up, so -z
+        f_l, f_r = (-fz_l if found_l > 0 else 0.0), (-fz_r if found_r > 0 else 0.0)
+        cop_l, cop_r = (cop_l if found_l > 0 else nan3), (cop_r if found_r > 0 else nan3)
+        total = f_l + f_r
         if total > 1e-6:
-            w = forces / total
-            zmp = np.nansum(cops[:, :2] * w[:, None], axis=0)
+            # the force-weighted mean of the two feet's CoPs, a foot without contact counting zero (nansum)
+            w_l, w_r = f_l / total, f_r / total
+            zmp = np.array([_nan0(w_l * cop_l[j]) + _nan0(w_r * cop_r[j]) for j in (0, 1)])
         else:
             zmp = np.full(2, np.nan)
-        return GroundTruth(com=data.subtree_com[self._root].copy(), zmp=zmp, foot_force=forces, foot_cop=cops)
+        return GroundTruth(
+            com=data.subtree_com[self._root].copy(),
+            zmp=zmp,
+            foot_force=np.array([f_l, f_r]),
+            foot_cop=np.array([cop_l, cop_r]),
+        )
+
+
+def _nan0(x: float) -> float:
+    return 0.0 if x != x else x

@@ -72,8 +72,14 @@ class PushInjector:
             self._bodies.append(bid)
         self._touched: set[int] = set()
 
+    def active(self, t: float) -> bool:
+        """Whether a push acts at time ``t`` (then :meth:`apply` needs the positions of this step)."""
+        return any(p.active(t) for p in self.pushes)
+
     def apply(self, data: mujoco.MjData) -> np.ndarray:
         """Set the wrenches for ``data.time``; returns the total applied horizontal force (fx, fy) [N]."""
+        if not self.pushes:
+            return np.zeros(2)
         for b in self._touched:
             data.xfrc_applied[b] = 0.0
         self._touched.clear()
