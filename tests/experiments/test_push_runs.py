@@ -162,3 +162,17 @@ def test_deviation_trigger_steps_the_accumulated_push_and_ignores_quiet_walking(
 def test_unknown_lunge_trigger_is_rejected_with_the_choices():
     with pytest.raises(ConfigError, match="balance.lunge_trigger"):
         load_scenario("largest-push").with_params({"balance.lunge_trigger": "dcm"})
+
+
+def test_deviation_lunge_once_decides_each_footstep_at_its_trigger():
+    base = load_scenario("largest-push").with_params(
+        {"duration": 3.5, "balance.lunge_trigger": "deviation", "balance.deviation_once": True}
+    )
+    once = run_scenario(base)
+    every = run_scenario(base.with_params({"balance.deviation_once": False}))
+    assert once.events and every.events
+    # one decision per footstep; a footstep may also take what the limits clipped from the one before (a second
+    # application), never more
+    assert all(e["ticks"] <= 2 for e in once.events), once.events
+    assert max(e["ticks"] for e in every.events) > 2
+    assert any(np.hypot(*e["clipped"]) > 0 for e in once.events)  # the carry case is exercised

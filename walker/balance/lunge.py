@@ -13,6 +13,15 @@ by :class:`walker.lipm.LungePlanner`. A share m for a lunge at frame F shifts th
 footstep can take and carry the remainder to the next footstep (objective 6); the reference shift follows what
 the footsteps really took, so reference and feet stay together. The swing foot in the air is retargeted
 smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
+
+``trigger_on = "deviation"`` reads the same corrections differently. The bias-free corrections accumulate into
+the deviation D = (dI, dc, dc/dt, dp) that the preview controller carries but has not been compensated by a lunge,
+propagated one frame per tick by the controller's closed loop (:func:`walker.lipm.lunge.deviation_matrix`,
+exact by linearity); the lunge engages when the DCM of D, |dc + dc'/omega|, exceeds ``deviation_trigger``, and
+its first tick steps the whole of D (eq. 15 for a deferred deviation, with the integral's term:
+``lunge_gain_profile(..., integral=True)``). While engaged, each new correction is stepped as it comes (or, with
+``once``, accumulates for the next footstep); the lunge ends when its footstep lands. Small corrections of normal
+walking decay in D instead of moving footsteps, so quiet walking is that of the walker without lunges.
 """
 
 from __future__ import annotations
@@ -59,8 +68,6 @@ class LungeParams:
     # |dc + dc'/omega| of the accumulated deviation (no release: an engaged lunge ends when its footstep lands)
     once: bool = False  # trigger_on = "deviation": one lunge per footstep, decided when the trigger fires; later
     # corrections accumulate and may trigger the next footstep's (else every engaged tick's correction is stepped)
-    deadband: bool = False  # trigger_on = "deviation": the first lunge steps only the part of the deviation
-    # beyond the trigger (scaled by 1 - on / |DCM|), leaving the rest to the preview controller
 
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
@@ -221,19 +228,16 @@ class LungeStrategy:
         dev = self._deviation(controller, T, e_now - np.array(self._bias).reshape(e_now.shape))
         if self._engaged and self._window_end is not None and controller.time(controller.k) >= self._window_end:
             self._engaged = False  # the lunge's footstep has landed
-        scale = p.fraction
         if not self._engaged:
             omega = controller.gains.lipm.omega
             magnitude = math.hypot(dev[1, 0] + dev[2, 0] / omega, dev[1, 1] + dev[2, 1] / omega)
             if not p.deviation_trigger.engaged(magnitude, False):
                 return None
             self._engaged, self._window_end = True, None
-            if p.deadband:  # the ankle (the preview controller's ZMP) keeps what is below the trigger
-                scale *= 1.0 - p.deviation_trigger.on / magnitude
         elif p.once and self._window_end is not None:
             return None  # decided: later corrections accumulate for the next footstep
-        if self._lunge(controller, T, scale * dev):
-            dev[:] = 0.0  # stepped (or, for 1 - scale of it, left to the preview controller)
+        if self._lunge(controller, T, p.fraction * dev):
+            dev[:] = 0.0  # stepped (or, for 1 - fraction of it, left to the preview controller)
         return None
 
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:

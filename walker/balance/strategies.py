@@ -82,7 +82,6 @@ def make_strategy(scenario: Any) -> Any:
             fraction=b.fraction,
             trigger_on=b.lunge_trigger,
             deviation_trigger=TriggerThreshold(on=b.deviation_threshold),
-            deadband=b.deviation_deadband,
             once=b.deviation_once,
         )
     )

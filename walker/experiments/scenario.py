@@ -117,7 +117,6 @@ class BalanceConfig:
     # correction is stepped while the measured CoM error exceeds threshold)
     deviation_threshold: float = 0.01  # [m] lunge_trigger = "deviation": engage above this DCM deviation
     deviation_once: bool = False  # lunge_trigger = "deviation": one lunge per footstep, decided at the trigger
-    deviation_deadband: bool = False  # lunge_trigger = "deviation": step only the deviation beyond the threshold
     threshold: float = 0.004  # [m] lunge_trigger = "correction": react only when the measured CoM error exceeds
     release: float = 0.002  # [m] ... and stop when it falls below this (hysteresis)
     variant: str = "paper"  # lunge gain: "paper" (eq. 31) or "no_identity"
