@@ -47,7 +47,7 @@ def _as_slice(rows: slice | np.ndarray) -> slice | np.ndarray:
     return slice(int(r[0]), int(r[0]) + len(r)) if np.array_equal(r, np.arange(r[0], r[0] + len(r))) else rows
 
 
-class JointMap:
+class RecordJointOrder:
     """Maps a sensor record's joint order onto a robot's (missing joints: an error; extra ones: ignored)."""
 
     def __init__(self, robot: RobotKinematics, names: Sequence[str]) -> None:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from walker.errors import ConfigError, check_choice, check_finite, check_range
-from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, JointMap
+from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
 from walker.estimation.zmp import ZMPMeasurement, measure_zmp
@@ -167,7 +167,7 @@ class StateEstimator:
         self.odometry = {side: p.copy() for side, p in self.anchors.items()}  # world soles by leg odometry
         self._tracker = SupportTracker(config.support_hysteresis, config.min_contact_force, initial_support)
         self._velocity = FilteredDifference(config.com_velocity_cutoff)
-        self._map: JointMap | None = None
+        self._map: RecordJointOrder | None = None
 
     def set_anchor(self, side: Side, p_world_sole: Sequence[float] | np.ndarray) -> None:
         """Set where sole ``side`` is in the world (e.g. its planned footstep at touch-down)."""
@@ -182,7 +182,7 @@ class StateEstimator:
 
     def _joints(self, record: SensorRecord) -> np.ndarray:
         if self._map is None or self._map.names != tuple(record.joint_names):
-            self._map = JointMap(self.robot, record.joint_names)
+            self._map = RecordJointOrder(self.robot, record.joint_names)
         return self._map(record.q)
 
     def update(
