@@ -50,9 +50,10 @@ class LungeParams:
     carry_steps: int = 1  # footsteps after the lunge step that may take what the limits clip
     fraction: float = 1.0  # share of each correction turned into lunges; the preview controller balances the rest
     # (by linearity, eqs. 24-25: the remainder is a share with no lunge). 1 is the paper: the whole error is stepped
-    shape: str = "ramp"  # "step": p^m jumps by m at the landing (eqs. 17-18, LungePlanner); "ramp": p^m rises to m
-    # over the lunge step's double support, as the walker's reference does when a footstep moves (the ZMP can only
-    # reach the new foot as the weight moves onto it); eq. 15 holds for both (lunge_gain_profile)
+    shape: str = "step"  # "step": p^m jumps by m at the landing (eqs. 17-18, LungePlanner), the paper's; "ramp":
+    # p^m rises to m over the lunge step's double support, as the walker's reference does when a footstep moves;
+    # eq. 15 holds for both (lunge_gain_profile). The step gave the smaller ZMP error integral on most pushes of
+    # the lunge-shape sweeps (README, "The section-4 claim over a sweep")
     end_at_landing: bool = True  # an engaged lunge ends when its first footstep lands (else: when the error
     # falls below the release threshold)
     bias_time_constant: float = 1.0  # [s] the observer's corrections have a bias in normal walking (the robot

@@ -131,7 +131,8 @@ class BalanceConfig:
     bias_time_constant: float = 1.0  # [s] lunge: low-pass of the observer corrections removed as walking bias
     end_at_landing: bool = True  # lunge: an engaged lunge ends when its first footstep lands
     fraction: float = 1.0  # lunge: share of each error stepped; the preview controller balances the rest
-    shape: str = "ramp"  # lunge: reference modification "ramp" (over the double support) or "step" (eqs. 17-18)
+    shape: str = "step"  # lunge: reference modification "step" (at the landing, eqs. 17-18) or "ramp" (over the
+    # double support)
     dcm_threshold: float = 0.025  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
     # that one is on the observer's CoM correction (lunge); the measured DCM error of the unpushed paper walk
     # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
