@@ -23,6 +23,7 @@ demo: $(STAMP)
 	$(PY) -m walker lipm fig3 --out results/paper
 	$(PY) -m walker push --scenario paper-push --compare --out results/push/paper-push
 	$(PY) -m walker push --scenario largest-push --compare --out results/push/largest-push
+	$(PY) -m walker push --scenario lateral-single-support --compare --out results/push/lateral-single-support
 	$(PY) -m walker.experiments.push_report results/push
 
 bench: $(STAMP)
