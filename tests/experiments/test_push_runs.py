@@ -176,3 +176,14 @@ def test_deviation_lunge_once_decides_each_footstep_at_its_trigger():
     assert all(e["ticks"] <= 2 for e in once.events), once.events
     assert max(e["ticks"] for e in every.events) > 2
     assert any(np.hypot(*e["clipped"]) > 0 for e in once.events)  # the carry case is exercised
+
+
+def test_the_papers_section4_result_on_a_lateral_push_both_survive():
+    """lateral-single-support (make demo): the lunge is stable from the next step on, the walker alone needs two
+    steps, and the ZMP error integral after the push is smaller with the lunge (README, paper section 4)."""
+    base = load_scenario("lateral-single-support").with_params({"duration": 5.0})
+    lunge, none = run_scenario(base), run_scenario(base.with_params({"balance.strategy": "none"}))
+    assert lunge.status == none.status == "recovered"
+    assert lunge.metrics["steps_to_stabilize"] == 1 and none.metrics["steps_to_stabilize"] == 2
+    ratio = lunge.metrics["zmp_error_integral_after_push"] / none.metrics["zmp_error_integral_after_push"]
+    assert ratio < 0.9, ratio
