@@ -16,7 +16,9 @@ from walker.estimation import (
     quat_wxyz_to_matrix,
 )
 from walker.interfaces import FSR_ORDER, SensorRecord
-from walker.kinematics import RobotKinematics, example_robot
+from walker.kinematics import RobotKinematics
+
+from .talos_fsrs import talos_with_fsrs
 
 # FSRs on a rectangle of the sole (sole frame): centre X0 ahead of the ankle, half-sizes A (x), B (y)
 X0, A, B = 0.02, 0.09, 0.05
@@ -25,16 +27,7 @@ FSR_XY = {"FL": (X0 + A, B), "FR": (X0 + A, -B), "RL": (X0 - A, B), "RR": (X0 - 
 
 @pytest.fixture(scope="module")
 def talos():
-    ex = example_robot("talos")
-    model = ex.kinematics.model.copy()
-    for side, sole in (("left", ex.left_sole), ("right", ex.right_sole)):
-        f = model.frames[model.getFrameId(sole)]
-        for name in FSR_ORDER:
-            x, y = FSR_XY[name]
-            M = f.placement * pin.SE3(np.eye(3), np.array([x, y, 0.0]))
-            model.addFrame(
-                pin.Frame(f"{side}_fsr_{name}", f.parentJoint, model.getFrameId(sole), M, pin.FrameType.OP_FRAME)
-            )
+    ex, model = talos_with_fsrs(FSR_XY)
     # an IMU mounted at an angle on the torso: the base orientation must undo the mounting rotation
     imu = model.frames[model.getFrameId("imu_link")]
     mount = pin.SE3(pin.utils.rpyToMatrix(0.3, -0.2, 1.0), np.array([0.01, -0.02, 0.03]))

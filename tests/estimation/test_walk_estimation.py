@@ -15,25 +15,18 @@ from walker.kinematics import (
     IKTarget,
     RobotKinematics,
     WholeBodyIK,
-    example_robot,
     posture_of,
     sole_placement,
 )
+
+from .talos_fsrs import talos_with_fsrs
 
 FSR_XY = {"FL": (0.1, 0.05), "FR": (0.1, -0.05), "RL": (-0.08, 0.05), "RR": (-0.08, -0.05)}
 
 
 @pytest.fixture(scope="module")
 def talos():
-    ex = example_robot("talos")
-    model = ex.kinematics.model.copy()
-    for side, sole in (("left", ex.left_sole), ("right", ex.right_sole)):
-        f = model.frames[model.getFrameId(sole)]
-        for name in FSR_ORDER:
-            M = f.placement * pin.SE3(np.eye(3), np.array([*FSR_XY[name], 0.0]))
-            model.addFrame(
-                pin.Frame(f"{side}_{name}", f.parentJoint, model.getFrameId(sole), M, pin.FrameType.OP_FRAME)
-            )
+    ex, model = talos_with_fsrs(FSR_XY, "{side}_{fsr}")
     return ex, RobotKinematics(model), RobotKinematics(model)  # one for the IK, one for the estimator
 
 
