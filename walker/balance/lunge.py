@@ -35,7 +35,7 @@ import numpy as np
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
-from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant, deviation_matrix, preview_tail_sums
+from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant, deviation_matrix
 
 
 @dataclass(frozen=True)
@@ -165,13 +165,18 @@ class LungeStrategy:
         """G_e (3,) of a ramp of ``n`` equal increments from frame T + t_first + 1 on (one step at T + t_first if
         ``n`` is 0), :func:`walker.lipm.lunge.lunge_gain_profile`. A lunge footstep lands T_MIN .. max_lookahead
         frames ahead, so one table per ramp length, built on first use, holds every gain a tick can ask for."""
+        profile = self._gain_profile(controller)
+        table = self._ramp_tables.get(n)
+        if table is None:
+            table = self._ramp_tables[n] = profile.ramp_table(n, self.params.max_lookahead)
+        return table[t_first]
+
+    def _gain_profile(self, controller: Any) -> GainProfile:
+        """:class:`walker.lipm.lunge.GainProfile` of the controller's gains (the ramp tables belong to it)."""
         if self._profile is None or self._profile_of is not controller.gains:
             self._profile_of, self._profile = controller.gains, GainProfile(controller.gains, self.params.variant)
             self._ramp_tables = {}
-        table = self._ramp_tables.get(n)
-        if table is None:
-            table = self._ramp_tables[n] = self._profile.ramp_table(n, self.params.max_lookahead)
-        return table[t_first]
+        return self._profile
 
     def _ramp_requests(
         self, controller: Any, T: int, e: np.ndarray, indices: list[int]
@@ -186,9 +191,7 @@ class LungeStrategy:
             if len(e) == 4:  # an accumulated deviation: the integral's gain too (rare, computed directly)
                 n_ds = max(f1 - f0, 0)
                 t, w = (np.arange(f0 + 1, f1 + 1) - T, np.full(n_ds, 1.0 / n_ds)) if n_ds else ([f0 - T], [1.0])
-                self._ramp_gain(controller, f0 - T, n_ds)  # builds the profile
-                assert self._profile is not None
-                gain = self._profile(np.asarray(t), np.asarray(w), integral=True)
+                gain = self._gain_profile(controller)(np.asarray(t), np.asarray(w), integral=True)
             else:
                 gain = self._ramp_gain(controller, f0 - T, max(f1 - f0, 0))
             m = alpha * (gain @ e)
@@ -201,11 +204,12 @@ class LungeStrategy:
         """The paper's steps at the landing frames, split by :class:`walker.lipm.LungePlanner`."""
         frames = tuple(self._ds_frames(controller, i)[0] for i in indices)
         frame_to_index = dict(zip(frames, indices, strict=True))
+        profile = self._gain_profile(controller) if len(e) == 4 else None
         out = []
         for share in self._planner(controller, frames).plan(T, e[-3:]):
             m = share.m
-            if len(e) == 4:  # the integral's deviation (lunge_gain_profile with integral=True, one increment)
-                m = m - share.alpha * controller.gains.GI / preview_tail_sums(controller.gains)[share.t] * e[0]
+            if profile is not None:  # the integral's deviation: G_I dI over the preview gains on frames >= T + t
+                m = m - share.alpha * profile.GI / profile.tail[max(share.t - 2, 0)] * e[0]
             out.append(
                 (frame_to_index.get(share.requested_frame, indices[0]), (float(m[0]), float(m[1])), share.fallback)
             )
@@ -213,7 +217,7 @@ class LungeStrategy:
 
     def _deviation(self, controller: Any, T: int, fresh: np.ndarray) -> np.ndarray:
         """The accumulated deviation D(T) (4, 2): the last one propagated to frame T plus this tick's correction."""
-        if self._dev is None or self._dev_frame is None or self._M is None:
+        if self._M is None or self._dev is None or self._dev_frame is None:  # the first tick sets all three
             self._M = deviation_matrix(controller.gains)
             self._dev = np.zeros((4, fresh.shape[1]))
         else:
