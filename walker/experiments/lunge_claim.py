@@ -40,12 +40,15 @@ NO_WORSE_INTEGRAL = 1.05  # [-] "no worse": integral at most this times the base
 class ClaimCounts:
     variant: str
     both_survive: int  # pushes both the variant and the baseline survive with every seed
-    fewer_steps_smaller_integral: int
-    next_step: int  # ... and the variant's median steps == 1
+    next_step: int  # of the pushes in ``cells``, those with the variant's median steps == 1
     no_worse: int
     only_variant_survives: int
     only_baseline_survives: int
-    cells: list[tuple[float, float]]  # (direction, impulse) of the pushes counted in fewer_steps_smaller_integral
+    cells: list[tuple[float, float]]  # (direction, impulse) of the pushes with fewer steps and smaller integral
+
+    @property
+    def fewer_steps_smaller_integral(self) -> int:
+        return len(self.cells)
 
 
 def variant_labels(df: Any) -> Any:
@@ -92,7 +95,7 @@ def count_claim(cells: Any, variant: str) -> ClaimCounts:
     base = cells[cells["variant"] == BASELINE].set_index(["direction", "impulse"])
     var = cells[cells["variant"] == variant].set_index(["direction", "impulse"])
     common = base.index.intersection(var.index)
-    both = only_v = only_b = fewer = nxt = no_worse = 0
+    both = only_v = only_b = nxt = no_worse = 0
     hits: list[tuple[float, float]] = []
     for key in common:
         b, v = base.loc[key], var.loc[key]
@@ -104,11 +107,10 @@ def count_claim(cells: Any, variant: str) -> ClaimCounts:
         both += 1
         steps_b, steps_v = b["steps"], v["steps"]
         if steps_v < steps_b and v["integral"] < b["integral"]:
-            fewer += 1
             hits.append((float(key[0]), float(key[1])))
             nxt += int(steps_v == 1)
         no_worse += int(steps_v <= steps_b and v["integral"] <= NO_WORSE_INTEGRAL * b["integral"])
-    return ClaimCounts(variant, both, fewer, nxt, no_worse, only_v, only_b, hits)
+    return ClaimCounts(variant, both, nxt, no_worse, only_v, only_b, hits)
 
 
 def _cell_text(row: Any) -> str:
