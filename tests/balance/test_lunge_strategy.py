@@ -42,12 +42,14 @@ class _NumpyReference:
 
 
 def _ticks(n: int, seed: int):
-    """Corrections e (3, 2) and measurement errors delta (2, 2): walking noise with a bias, and pushes."""
+    """Corrections e (3, 2) and measurement errors delta (2, 2): walking noise with a bias, pushes, NaN errors."""
     rng = np.random.default_rng(seed)
     for k in range(n):
         delta = rng.normal(0.0, 0.001, (2, 2)) + 0.0005
         if k % 97 in range(40, 40 + k % 7 + 3):  # a push: the CoM error grows over a few ticks, then decays
             delta[0] += rng.choice([-1.0, 1.0], 2) * rng.uniform(0.003, 0.02, 2)
+        if k % 211 == 5:  # a lost measurement: a NaN error never engages (nor releases) a lunge
+            delta[0, k % 2] = np.nan
         e = rng.normal(0.0, 1e-4, (3, 2)) + np.array([[1e-5], [-2e-5], [3e-5]])
         yield k, e, delta
 

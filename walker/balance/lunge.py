@@ -94,13 +94,13 @@ class LungeStrategy:
         self._armed = True  # a new lunge may start (after the last one's error has fallen below the release)
         self._window_end: float | None = None  # [s] the engaged lunge ends when its first footstep lands
         self._bias = (0.0,) * 6  # low-pass of the corrections e_now (3, 2), row order
-        self._bias_gain = 0.0  # min(1, dt / bias_time_constant), set on the first tick
         self._planners: dict[tuple[int, ...], LungePlanner] = {}
         self._profile: GainProfile | None = None  # lunge_gain_profile's constant parts for _profile_of
         self._profile_of: Any = None
         self._ramp_tables: dict[int, np.ndarray] = {}  # ramp length n -> G_e per t_first (_ramp_gain)
         self._ramps: dict[int, np.ndarray] = {}  # frames of a double support -> (n + 1, 1) ramp 0 .. 1
         self._nominal: Any = None
+        self._quiet: tuple[float, float, bool, float] | None = None  # set on the first tick (_first_tick)
         self.steps: dict[int, dict[str, Any]] = {}  # per footstep: requested, applied, clipped, ticks
         self.unapplied = np.zeros(2)
         self._dev: np.ndarray | None = None  # (4, 2) accumulated deviation (dI, c, dc/dt, p) per plane
@@ -248,40 +248,14 @@ class LungeStrategy:
     def update(self, controller: Any, T: int, e_now: np.ndarray, delta: np.ndarray) -> None:
         """One tick: the trigger's state machine, then :meth:`_lunge` while engaged.
 
-        Almost every tick is not engaged; that path is a few float operations on the two arrays read once each.
+        Almost every tick is not engaged; that path is a few float operations on the two arrays, read once each,
+        with the thresholds and the low-pass gain unpacked on the first tick (:meth:`_first_tick`).
         """
-        if self._nominal is None:
-            self._nominal = controller.plan
-            tau = self.params.bias_time_constant
-            self._bias_gain = min(1.0, controller.dt / tau) if tau > 0 else 0.0
-        if self.params.trigger_on == "deviation":
-            if not self._engaged:
-                self._low_pass_bias(e_now)
-            return self._update_deviation(controller, T, e_now)
-        c_x, c_y = delta.tolist()[0]  # the CoM row of the measurement error
-        magnitude = math.hypot(c_x, c_y)  # within 1 ulp of np.hypot; only compared with the thresholds
-        trigger = self.params.trigger
-        if not self._engaged:
-            self._low_pass_bias(e_now)
-            if not self._armed:
-                self._armed = magnitude < trigger.release
-            if not (self._armed and trigger.engaged(magnitude, False)):
-                return None
-            self._engaged, self._armed, self._window_end = True, False, None
-        elif not trigger.engaged(magnitude, True) or (
-            self.params.end_at_landing
-            and self._window_end is not None
-            and controller.time(controller.k) >= self._window_end
-        ):
-            self._engaged = False
-            return None
-        self._lunge(controller, T, self.params.fraction * (e_now - np.array(self._bias).reshape(e_now.shape)))
-        return None
-
-    def _low_pass_bias(self, e_now: np.ndarray) -> None:
-        """b <- b + g (e - b) per entry of e (3, 2), row order, in floats."""
-        if self._bias_gain:
-            g = self._bias_gain
+        quiet = self._quiet
+        if quiet is None:
+            quiet = self._first_tick(controller)
+        on, release, by_deviation, g = quiet
+        if g and not self._engaged:  # the bias low-pass: b <- b + g (e - b) per entry of e (3, 2), in floats
             b0, b1, b2, b3, b4, b5 = self._bias
             (e0, e1), (e2, e3), (e4, e5) = e_now.tolist()
             self._bias = (
@@ -292,6 +266,34 @@ class LungeStrategy:
                 b4 + g * (e4 - b4),
                 b5 + g * (e5 - b5),
             )
+        if by_deviation:
+            return self._update_deviation(controller, T, e_now)
+        c_x, c_y = delta.tolist()[0]  # the CoM row of the measurement error
+        magnitude = math.hypot(c_x, c_y)  # within 1 ulp of np.hypot; only compared with the thresholds
+        if not self._engaged:
+            if not self._armed:
+                self._armed = magnitude < release
+            if not (self._armed and magnitude > on):  # TriggerThreshold.engaged(magnitude, False), unpacked
+                return None
+            self._engaged, self._armed, self._window_end = True, False, None
+        elif not magnitude >= release or (  # not TriggerThreshold.engaged(magnitude, True): NaN releases
+            self.params.end_at_landing
+            and self._window_end is not None
+            and controller.time(controller.k) >= self._window_end
+        ):
+            self._engaged = False
+            return None
+        self._lunge(controller, T, self.params.fraction * (e_now - np.array(self._bias).reshape(e_now.shape)))
+        return None
+
+    def _first_tick(self, controller: Any) -> tuple[float, float, bool, float]:
+        """Keep the nominal plan; (trigger on, release, by deviation, low-pass gain) for :meth:`update`."""
+        p = self.params
+        self._nominal = controller.plan
+        tau = p.bias_time_constant
+        gain = min(1.0, controller.dt / tau) if tau > 0 else 0.0  # of the corrections' bias low-pass
+        self._quiet = (p.trigger.on, p.trigger.release, p.trigger_on == "deviation", gain)
+        return self._quiet
 
     def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> bool:
         """The engaged tick: split ``e_now`` (a correction (3, 2), or an accumulated deviation (4, 2)) over the
