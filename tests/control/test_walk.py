@@ -40,6 +40,21 @@ def test_estimated_com_stays_within_5_mm_of_the_true_com_while_walking(paper_wal
     err = np.hypot(c["com_odo_x"][d:] - c["com_true_x"][:-d], c["com_odo_y"][d:] - c["com_true_y"][:-d])
     assert np.max(err[d:]) < 0.005
     assert np.max(err[d:]) > 0.0  # a real estimate, not a copy of the truth
+    m = walk_metrics(c)
+    assert m.com_error_max == pytest.approx(np.max(err[d:]), abs=1e-12)  # the metric is this error
+    assert 0.0 < m.com_rel_error_max < 0.005 and 0.0 < m.anchor_error_max < 0.005
+
+
+def test_the_com_relative_to_the_support_sole_stays_within_5_mm_while_the_odometry_drifts():
+    # 20 s at 10 cm/s: the feet slide a little every step (< 2 mm), the odometry's sole anchors add it up and the
+    # world-frame CoM error grows with the distance walked (29.6 mm after 60 s, results/bench.md); the CoM
+    # relative to the support sole, what the walker balances with, stays as accurate as in a short walk
+    res, _ = run_walk(WalkCommand(speed_x=0.10, step_duration=0.5), 20.0)
+    assert res.status == "ok", res.reason
+    m = walk_metrics(res.columns)
+    assert m.com_rel_error_max < 0.005 and m.slip_max < 0.002
+    assert m.anchor_error_max > 2 * m.com_rel_error_max  # the drift is the anchors', not the kinematics'
+    assert m.com_error_max > 0.8 * m.anchor_error_max
 
 
 def test_turning_walk_keeps_its_feet_flat_and_still():

@@ -5,8 +5,6 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import numpy as np
-
 from walker.bench.walk_loop import run_walk, walk_metrics
 from walker.gait import WalkCommand
 
@@ -18,9 +16,13 @@ frames late with noise, seed 0), walking from the stand and ending standing. ZMP
 reference|, the measurement realigned by the 3-frame sensor delay. Tilt and slip: of a foot carrying more than
 5 N (slip: largest horizontal sole travel during one ground contact). CoP margin: smallest distance of a loaded
 foot's contact-force centre of pressure inside its sole rectangle (negative: outside; -0.1 mm is the soft
-contact's penetration). CoM error: |estimated CoM (world frame by leg odometry, `com_odo_x/y`) - MuJoCo's
-CoM|, the estimate realigned by the delay. Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2
-deg, slip < 2 mm per step, CoP inside, CoM error <= 5 mm."""
+contact's penetration). CoM error: largest |estimated - MuJoCo's CoM| in the plane, the estimate realigned by
+the delay, three ways (`walker.bench.walk_loop`): *world*, the leg-odometry estimate (`com_odo_x/y`);
+*rel. sole*, the CoM relative to the support sole (estimate relative to its anchor vs truth relative to the true
+sole), which is what the walker balances with; *anchor*, the error of the support sole's odometry anchor, which
+sums the feet's slides on the floor over every step (invisible to encoders, IMU and FSRs) and is most of the
+world error of the long walks. Goals (issue 4): no fall, median <= 10 mm, p99 <= 25 mm, tilt < 2 deg, slip < 2
+mm per step, CoP inside, CoM error <= 5 mm."""
 
 
 def gaits(duration: float = DURATION) -> dict[str, object]:
@@ -45,13 +47,12 @@ def row(name: str, command: Any, duration: float = DURATION) -> str:
     wall = time.perf_counter() - t0
     c = res.columns
     m = walk_metrics(c)
-    d = 3
-    com_err = np.hypot(c["com_odo_x"][d:] - c["com_true_x"][:-d], c["com_odo_y"][d:] - c["com_true_y"][:-d])[d:]
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:.1f} s ({res.reason})"
     return (
         f"| {name} | {status} | {1e3 * m.zmp_error_median:.1f} | {1e3 * m.zmp_error_p99:.1f} | "
         f"{m.tilt_max:.2f} | {1e3 * m.slip_max:.1f} | {1e3 * m.cop_margin_min:.1f} | "
-        f"{1e3 * float(np.nanmax(com_err)):.1f} | {m.distance:.2f} | {res.t_end / wall:.1f} |"
+        f"{1e3 * m.com_error_max:.1f} | {1e3 * m.com_rel_error_max:.1f} | {1e3 * m.anchor_error_max:.1f} | "
+        f"{m.distance:.2f} | {res.t_end / wall:.1f} |"
     )
 
 
@@ -62,8 +63,8 @@ def run() -> str:
             DESCRIPTION,
             "",
             "| gait | status | ZMP error median [mm] | p99 [mm] | max tilt [deg] | max slip [mm] | min CoP margin [mm] "
-            "| max CoM error [mm] | CoM travel [m] | real-time factor |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "| CoM error world [mm] | rel. sole [mm] | anchor [mm] | CoM travel [m] | real-time factor |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
             *rows,
         ]
     )

@@ -2,8 +2,17 @@
 balance metrics (issue 4, "Must show").
 
 :class:`TruthProbe` wraps a controller and adds ground-truth columns that only the simulator knows (sole tilt,
-each loaded foot's contact centre of pressure in its sole frame and its distance to the sole's edge); the
-controller itself never sees them. :func:`walk_metrics` turns a log into the numbers the issue asks for.
+each loaded foot's contact centre of pressure in its sole frame and its distance to the sole's edge) and the
+estimator's leg-odometry anchor of its support sole; the controller itself never sees the truth.
+:func:`walk_metrics` turns a log into the numbers the issue asks for.
+
+The world-frame CoM estimate (leg odometry) is the support sole's anchor plus the CoM relative to that sole from
+the encoders and the IMU. The anchor is where the kinematics put the sole when it took over the support, so it is
+off by however far the feet have slid on the floor since the start: small per step (the slip metric) but summed
+over every step, and invisible to encoders, IMU and FSRs. :func:`walk_metrics` therefore reports the CoM error
+twice: in the world (``com_error_max``, drift included) and relative to the support sole (``com_rel_error_max``,
+what the walker balances with: its plan's frame takes the sole where the plan has it), with the anchor's own
+error (``anchor_error_max``) beside them.
 """
 
 from __future__ import annotations
@@ -37,7 +46,8 @@ class TruthProbe:
 
     Columns: ``tilt_left/right`` [deg] angle between the sole normal and the world z; ``cop_margin_left/right``
     [m] distance of the foot's contact CoP inside its sole rectangle (negative: outside; NaN when the foot
-    carries less than ``CONTACT_FORCE``).
+    carries less than ``CONTACT_FORCE``); ``odo_support_left`` (1 left, 0 right) and ``odo_sole_x/y`` [m], the
+    estimator's support sole and its leg-odometry anchor, both of the sensor record's time.
     """
 
     def __init__(self, controller: WalkingController, model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -61,6 +71,11 @@ class TruthProbe:
                 x0, x1, y0, y1 = self.boxes[side]
                 margin = float(min(local[0] - x0, x1 - local[0], local[1] - y0, y1 - local[1]))
             cmd.info[f"cop_margin_{side}"] = margin
+        est = self.controller.estimate
+        if est is not None:
+            anchor = self.controller.estimator.odometry[est.support]
+            cmd.info["odo_support_left"] = 1.0 if est.support == "left" else 0.0
+            cmd.info["odo_sole_x"], cmd.info["odo_sole_y"] = float(anchor[0]), float(anchor[1])
         return cmd
 
 
@@ -113,6 +128,12 @@ class WalkMetrics:
     slip_max: float  # [m] largest horizontal sole travel during one ground contact
     cop_margin_min: float  # [m] smallest distance of a loaded foot's contact CoP inside its sole
     distance: float  # [m] true CoM travel in the plane
+    # [m] largest |estimated - true| CoM in the plane, the estimate realigned by the delay (NaN without the
+    # TruthProbe's odometry columns): world frame by leg odometry; relative to the support sole; the anchor of
+    # the support sole (the sum of the feet's slides since the start, module docstring)
+    com_error_max: float = float("nan")
+    com_rel_error_max: float = float("nan")
+    anchor_error_max: float = float("nan")
 
 
 def _slip(x: np.ndarray, y: np.ndarray, loaded: np.ndarray) -> float:
@@ -150,4 +171,21 @@ def walk_metrics(c: dict[str, np.ndarray], delay: int = 3, skip: float = 0.0) ->
         slip,
         float(margins.min()) if len(margins) else np.nan,
         dist,
+        *_com_errors(c, delay, k0),
     )
+
+
+def _com_errors(c: dict[str, np.ndarray], delay: int, k0: int) -> tuple[float, float, float]:
+    """(world, relative to the support sole, support sole's anchor) largest CoM errors [m] (WalkMetrics)."""
+    if "odo_sole_x" not in c or len(c["t"]) <= delay:
+        return (np.nan,) * 3
+    d, n = delay, len(c["t"])
+    est = slice(d + k0, n)  # row k estimates the record of row k - d
+    true = slice(k0, n - d)
+    left = c["odo_support_left"][est] > 0.5
+    sole_true = [np.where(left, c[f"foot_left_{a}"][true], c[f"foot_right_{a}"][true]) for a in "xy"]
+    com_err = [c[f"com_odo_{a}"][est] - c[f"com_true_{a}"][true] for a in "xy"]
+    anchor_err = [c[f"odo_sole_{a}"][est] - sole_true[i] for i, a in enumerate("xy")]
+    rel_err = [com_err[i] - anchor_err[i] for i in range(2)]
+    world, rel, anchor = (float(np.nanmax(np.hypot(*e))) for e in (com_err, rel_err, anchor_err))
+    return world, rel, anchor
