@@ -149,14 +149,16 @@ def test_deviation_trigger_steps_the_accumulated_push_and_ignores_quiet_walking(
     )
     quiet = run_scenario(base.with_params({"push.force": 0.0}))
     assert quiet.status == "recovered" and quiet.events == []  # walking noise stays below the 1 cm trigger
+    alone = run_scenario(base.with_params({"push.force": 0.0, "balance.strategy": "none"}))
+    assert all(np.array_equal(quiet.columns[k], alone.columns[k], equal_nan=True) for k in alone.columns)
     out = run_scenario(base)
     assert out.status == "recovered" and out.events
-    first = out.events[0]
-    # a push to the right (-y): the whole accumulated deviation is stepped at once, to the right, and more than
-    # the literal per-tick lunge steps on its engaged ticks
-    assert first["requested"][1] < -0.01
+    # a push to the right (-y): the accumulated deviation moves the next footstep to the right; the literal
+    # trigger also lunges on the corrections of walking before and after it (footsteps moved towards +y)
+    assert all(e["requested"][1] < -0.005 for e in out.events), out.events
     literal = run_scenario(base.with_params({"balance.lunge_trigger": "correction"}))
-    assert abs(first["requested"][1]) > abs(literal.events[0]["requested"][1])
+    assert len(out.events) < len(literal.events)
+    assert any(e["requested"][1] > 0.0 for e in literal.events)
 
 
 def test_unknown_lunge_trigger_is_rejected_with_the_choices():

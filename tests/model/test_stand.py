@@ -146,8 +146,9 @@ def test_a_pushed_over_robot_lands_on_non_foot_geoms(mj_model, direction):
     torso = model.body("torso").id
     floor = model.geom("floor").id
     touched = set()
-    for i in range(1500):  # 3 s
-        data.xfrc_applied[torso, :2] = 40.0 * np.array(direction) if i < 50 else 0.0
+    dt = model.opt.timestep
+    for i in range(round(3.0 / dt)):  # 3 s, pushed for the first 0.1 s
+        data.xfrc_applied[torso, :2] = 40.0 * np.array(direction) if i < round(0.1 / dt) else 0.0
         mujoco.mj_step(model, data)
         touched |= {int(g) for c in data.contact[: data.ncon] for g in (c.geom1, c.geom2)}
     data.xfrc_applied[:] = 0.0
@@ -157,9 +158,9 @@ def test_a_pushed_over_robot_lands_on_non_foot_geoms(mj_model, direction):
     assert sum(int(w.number) for w in data.warning) == 0
 
 
-@pytest.mark.parametrize("timestep", [0.001, 0.005])
+@pytest.mark.parametrize("timestep", [0.002, 0.005])
 def test_stand_holds_at_other_physics_timesteps(files, timestep):
-    """The walker runs physics at 1-2 ms; the model (implicitfast) also stands at 1 ms and 5 ms."""
+    """The walker runs physics at 1 ms by default; the model (implicitfast) also stands at 2 ms and 5 ms."""
     from walker.sim.mujoco_model import load_mujoco
 
     model = load_mujoco(files)

@@ -257,7 +257,7 @@ def test_targets_are_ramped_over_the_control_period(tiny_model):
                 tiny_model,
                 data,
                 StepTarget(),
-                config=LoopConfig(duration=0.1, interpolate_targets=interp),
+                config=LoopConfig(physics_dt=0.002, duration=0.1, interpolate_targets=interp),
                 sensor_model=SensorModel.ideal(),
                 seed=0,
                 fall=TINY_FALL,

@@ -11,7 +11,7 @@ from walker.gait import WalkCommand
 TITLE = "Whole-body walker: the issue's gaits, 60 s each"
 DURATION = 60.0  # [s]
 DESCRIPTION = """\
-Each row is one 60 s run of `walker.bench.walk_loop.run_walk` (nao_like, physics 2 ms, control 10 ms, sensors 3
+Each row is one 60 s run of `walker.bench.walk_loop.run_walk` (nao_like, physics 1 ms, control 10 ms, sensors 3
 frames late with noise, seed 0), walking from the stand and ending standing. ZMP error: |measured (FSR) ZMP -
 reference|, the measurement realigned by the 3-frame sensor delay. Tilt and slip: of a foot carrying more than
 5 N (slip: largest horizontal sole travel during one ground contact). CoP margin: smallest distance of a loaded

@@ -97,7 +97,7 @@ def run_walk(
     command: WalkCommand | Sequence[tuple[float, WalkCommand]],
     duration: float,
     *,
-    physics_dt: float = 0.002,
+    physics_dt: float = 0.001,
     seed: int = 0,
     config: WalkerConfig | None = None,
     sensor_model: SensorModel | None = None,

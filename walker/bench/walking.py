@@ -19,10 +19,10 @@ from walker.sim.sensor_model import SensorModel
 
 TITLE = "Whole-body walker in MuJoCo (paper gait, 5 cm/s, 1 s steps)"
 DURATION = 10.0  # [s] simulated
-PHYSICS_DT = 0.002  # [s]
+PHYSICS_DT = 0.001  # [s] the walker's default (walker.experiments.scenario.SimConfig)
 GOAL_RATIO = 1.5
 DESCRIPTION = """\
-A 10 s walk of the `nao_like` robot at the paper's gait (physics 2 ms `implicitfast`, control 10 ms, sensors 3
+A 10 s walk of the `nao_like` robot at the paper's gait (physics 1 ms `implicitfast`, control 10 ms, sensors 3
 frames late with noise). *closed loop*: `walker.sim.run_closed_loop` with `walker.control.WalkingController`
 (sensor reading, delay and noise, estimation, observer, preview control, swing feet, IK, servo-compliance
 feedforward, logging, fall and divergence checks). *bare*: a plain `mj_step` loop of the same model from the same

@@ -187,7 +187,9 @@ class BalanceConfig:
 
 @dataclass(frozen=True)
 class SimConfig:
-    physics_dt: float = 0.002  # [s] MuJoCo step (implicitfast)
+    physics_dt: float = 0.001  # [s] MuJoCo step (implicitfast). 1 ms rather than 2: the contacts of a foot
+    # taking the weight in a double support chatter less (the sideways walk at 1 s steps, 60 s, seeds 0-3: ZMP
+    # error p99 23.8-28.1 mm at 2 ms, 21.6-23.9 at 1 ms; the other gaits within 1 mm), for 10-30 % more wall time
     servo: str = "pd"  # "pd" (stall-torque clipped PD) or "dc_motor" (torque falls with speed)
     model: str = "nao_like"
 

@@ -495,9 +495,10 @@ FSR_SITES: tuple[str, ...] = tuple(s.name for s in SITES if "Fsr" in s.name)
 
 FRICTION = 0.7  # [-] sole-floor Coulomb friction, BHdim soleFriction (C15)
 
-TIMESTEP = 0.002  # [s] MuJoCo step (implicitfast; the walker runs physics at 1-2 ms)
-# Joint equality RHipYawPitch = LHipYawPitch: time constant twice the step, the stiffest MuJoCo recommends.
-HIP_YAW_PITCH_SOLREF = (2 * TIMESTEP, 1.0)  # [s, -]
+TIMESTEP = 0.001  # [s] MuJoCo step (implicitfast), the walker's default (walker.experiments.scenario.SimConfig)
+# Joint equality RHipYawPitch = LHipYawPitch: time constant twice the largest step the walker allows (2 ms), the
+# stiffest MuJoCo recommends there (it was 2 x TIMESTEP when the step was 2 ms).
+HIP_YAW_PITCH_SOLREF = (0.004, 1.0)  # [s, -] at least two physics steps at 1-2 ms
 
 # The stand posture: B-Human / HULKs walking hip height (C10), torso upright, feet flat under the hips.
 STAND_HIP_HEIGHT = 0.23  # [m] sole plane -> hip joints

@@ -32,7 +32,7 @@ class Controller(Protocol):
 
 @dataclass(frozen=True)
 class LoopConfig:
-    physics_dt: float = 0.002  # [s] MuJoCo timestep (implicitfast is stable at 1-10 ms)
+    physics_dt: float = 0.001  # [s] MuJoCo timestep (implicitfast is stable at 1-10 ms; see SimConfig)
     control_dt: float = 0.01  # [s] controller period (Nao DCM: 10 ms)
     duration: float = 10.0  # [s]
     interpolate_targets: bool = True  # ramp the servo targets linearly over each control period (as the Nao's

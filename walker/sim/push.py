@@ -54,7 +54,7 @@ class Push:
         return np.array([self.force * math.cos(a), self.force * math.sin(a), 0.0])
 
     def active(self, t: float) -> bool:
-        # half-open window [t_start, t_end): a 0.01 s push at 2 ms physics is exactly five steps
+        # half-open window [t_start, t_end): a 0.01 s push at 1 ms physics is exactly ten steps
         return self.t_start - 1e-12 <= t < self.t_end - 1e-12
 
 
