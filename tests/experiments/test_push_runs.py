@@ -145,7 +145,9 @@ def test_bad_push_input_fails_before_the_run_with_a_clear_message(tmp_path, caps
 
 def test_deviation_trigger_steps_the_accumulated_push_and_ignores_quiet_walking():
     base = load_scenario("largest-push").with_params(
-        {"duration": 3.0, "balance.lunge_trigger": "deviation", "push.force": 45.0}
+        # the paper's sizing (all of the deviation), which this checks; with stance_share the left stance foot
+        # absorbs this 0.45 N s push and nothing is stepped
+        {"duration": 3.0, "balance.lunge_trigger": "deviation", "push.force": 45.0, "balance.stance_share": False}
     )
     quiet = run_scenario(base.with_params({"push.force": 0.0}))
     assert quiet.status == "recovered" and quiet.events == []  # walking noise stays below the 1 cm trigger
@@ -181,7 +183,9 @@ def test_deviation_lunge_once_decides_each_footstep_at_its_trigger():
 def test_the_papers_section4_result_on_a_lateral_push_both_survive():
     """lateral-single-support (make demo): the lunge is stable from the next step on, the walker alone needs two
     steps, and the ZMP error integral after the push is smaller with the lunge (README, paper section 4)."""
-    base = load_scenario("lateral-single-support").with_params({"duration": 5.0})
+    # the paper's sizing (all of the error stepped); with stance_share the stance foot's outer edge takes part of
+    # this push towards the stance side, and the lunge then needs two steps as well (integral 37 vs 43 mm s)
+    base = load_scenario("lateral-single-support").with_params({"duration": 5.0, "balance.stance_share": False})
     lunge, none = run_scenario(base), run_scenario(base.with_params({"balance.strategy": "none"}))
     assert lunge.status == none.status == "recovered"
     assert lunge.metrics["steps_to_stabilize"] == 1 and none.metrics["steps_to_stabilize"] == 2

@@ -14,6 +14,21 @@ footstep can take and carry the remainder to the next footstep (objective 6); th
 the footsteps really took, so reference and feet stay together. The swing foot in the air is retargeted
 smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
 
+**What the stance foot absorbs** (``stance_share``, default on). The LIPM of eq. 31 has no sole edges, so the
+paper's G_e(t) e steps all of a disturbance. The robot's ZMP may also leave the reference up to the stance sole's
+edge until the lunge footstep lands, and by xi' = omega (xi - p) that alone absorbs a DCM error up to
+b = d_edge (1 - exp(-omega t_left)) towards each edge (:func:`stance_absorbable`). The lunge steps only the rest:
+per axis of the stance sole, the DCM of the engagement's corrections X passes a dead zone [-b-, b+], and each
+tick steps the share of its correction that the dead zone's output S(X) grows by, so the engagement's lunges add
+up to S(X) (by linearity, eqs. 24-25). Why: sagittally a Nao sole reaches 8 cm ahead of a reference 1-2 cm in
+front of the ankle, laterally towards the swing foot only 1-2 cm; at 0.5 s steps, 40 % into a single support,
+b predicts the walker's own limits without a lunge (about 6 cm of DCM, 2.0 N s, forward; 1 cm, 0.5 N s,
+towards the swing side: measured 2.06 and 0.50 N s). Sized by the LIPM alone, the lunge moved the swinging foot
+7 cm forward in the last 0.15 s of its swing for a 2.06 N s push the toe absorbs; the foot hit the ground early,
+5 cm short of where the walker froze its target, the estimate anchored on that target was off by 2-5 cm and the
+walker fell (and the 4 mm trigger, which fires on walking noise at 0.5 s steps, moved footsteps by up to 3 cm
+without a push; that noise stays inside b). ``stance_share = False`` is the paper's sizing.
+
 ``trigger_on = "deviation"`` reads the same corrections differently. The bias-free corrections accumulate into
 the deviation D = (dI, dc, dc/dt, dp) that the preview controller carries but has not been compensated by a lunge,
 propagated one frame per tick by the controller's closed loop (:func:`walker.lipm.lunge.deviation_matrix`,
@@ -33,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from walker.balance.limits import StepLimits, TriggerThreshold, distribute, footstep_events
+from walker.balance.mpc_qp import SoleRectangle
 from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import Lunge
 from walker.lipm.lunge import T_MIN, GainProfile, LungePlanner, Variant, deviation_matrix
@@ -69,6 +85,10 @@ class LungeParams:
     # |dc + dc'/omega| of the accumulated deviation (no release: an engaged lunge ends when its footstep lands)
     once: bool = False  # trigger_on = "deviation": one lunge per footstep, decided when the trigger fires; later
     # corrections accumulate and may trigger the next footstep's (else every engaged tick's correction is stepped)
+    stance_share: bool = True  # step only the part of the disturbance's DCM that the stance foot's ZMP cannot
+    # absorb before the lunge footstep lands (:func:`stance_absorbable`); False steps all of it, the paper's
+    # LIPM, whose ZMP has no sole edge
+    sole: SoleRectangle = field(default_factory=SoleRectangle)  # the stance sole the ZMP may use (its margin too)
 
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
@@ -106,6 +126,11 @@ class LungeStrategy:
         self._dev: np.ndarray | None = None  # (4, 2) accumulated deviation (dI, c, dc/dt, p) per plane
         self._dev_frame: int | None = None
         self._M: np.ndarray | None = None
+        # stance_share, per engagement: the stance sole's frame (rotation world -> sole), the DCM it absorbs
+        # towards (-x, -y) and (+x, +y) in that frame, and the DCM of the engagement's corrections so far
+        self._stance_rot = np.eye(2)
+        self._absorb = np.zeros((2, 2))
+        self._engaged_dcm = np.zeros(2)
 
     @property
     def events(self) -> list[dict[str, Any]]:
@@ -293,6 +318,46 @@ class LungeStrategy:
                 b5 + g * (e5 - b5),
             )
 
+    def _start_stance_share(self, controller: Any, index: int) -> None:
+        """At an engagement's first lunge onto footstep ``index``: what the stance foot ``index - 1`` absorbs."""
+        stance = controller.plan[index - 1]
+        c, s = math.cos(stance.yaw), math.sin(stance.yaw)
+        self._stance_rot = np.array([[c, s], [-s, c]])  # world -> sole frame
+        k = min(controller.k, len(controller.ref) - 1)
+        p_ref = self._stance_rot @ (np.asarray(controller.ref[k], dtype=float) - (stance.x, stance.y))
+        t_left = controller.plan[index].t_begin - controller.time(controller.k)
+        omega = controller.gains.lipm.omega
+        self._absorb = stance_absorbable(self.params.sole, stance.side, p_ref, omega, max(t_left, 0.0))
+        self._engaged_dcm = np.zeros(2)
+
+    def _stance_part(self, controller: Any, e_now: np.ndarray) -> np.ndarray:
+        """The part of the correction ``e_now`` ((3, 2) rows c, c', p; or (4, 2) with dI first) to step: per axis
+        of the stance sole, the engagement's corrections add up to a DCM X, the stance foot absorbs X up to
+        ``self._absorb`` (a dead zone) and the lunge steps the rest, S(X) = X - b+ above b+, X + b- below -b-,
+        0 between. This tick steps the share (S(X_new) - S(X_old)) / (X_new - X_old) of its correction, so the
+        engagement's lunges add up to S(X) exactly (the lunge is linear in e, eqs. 24-25)."""
+        omega = controller.gains.lipm.omega
+        rows = e_now[-3:]
+        R = self._stance_rot
+        e_sole = e_now @ R.T  # columns in the sole frame
+        d_dcm = R @ (rows[0] + rows[1] / omega)
+        x_old = self._engaged_dcm
+        x_new = x_old + d_dcm
+        self._engaged_dcm = x_new
+        lo, hi = self._absorb
+
+        def dead_zone(x: np.ndarray) -> np.ndarray:
+            return np.where(x > hi, x - hi, np.where(x < -lo, x + lo, 0.0))
+
+        s_old, s_new = dead_zone(x_old), dead_zone(x_new)
+        share = np.zeros(2)
+        for j in range(2):
+            if abs(x_new[j] - x_old[j]) > 1e-12:
+                share[j] = (s_new[j] - s_old[j]) / (x_new[j] - x_old[j])
+            else:
+                share[j] = 1.0 if s_new[j] != 0.0 else 0.0
+        return (e_sole * share) @ R
+
     def _lunge(self, controller: Any, T: int, e_now: np.ndarray) -> bool:
         """The engaged tick: split ``e_now`` (a correction (3, 2), or an accumulated deviation (4, 2)) over the
         next footsteps and apply it; False if no footstep can take it."""
@@ -304,6 +369,12 @@ class LungeStrategy:
             return False
         if self._window_end is None:
             self._window_end = controller.plan[indices[0]].t_begin
+            if p.stance_share:
+                self._start_stance_share(controller, indices[0])
+        if p.stance_share:
+            e_now = self._stance_part(controller, e_now)
+            if not np.any(e_now):
+                return True  # all of it within what the stance foot absorbs: the preview controller balances it
         if p.shape == "ramp":
             requests = self._ramp_requests(controller, T, e_now, indices)
         else:
@@ -330,3 +401,27 @@ class LungeStrategy:
             first["fallbacks"] += bool(note)
             self.unapplied = self.unapplied + np.array(adj.unapplied)
         return True
+
+
+def stance_absorbable(sole: SoleRectangle, side: str, p_ref: np.ndarray, omega: float, t_left: float) -> np.ndarray:
+    """DCM error [m] the stance foot's ZMP can absorb before a footstep lands ``t_left`` seconds later.
+
+    With the ZMP held at an offset d from the reference p_ref (a deviation the sole allows), the DCM error obeys
+    xi' = omega (xi - d): from xi_0 it is xi(t) = d + (xi_0 - d) exp(omega t), zero at the landing for
+    xi_0 = d (1 - exp(-omega t_left)). The sole allows d up to its edge: the DCM error it absorbs towards each
+    side is b = d_edge (1 - exp(-omega t_left)), d_edge the distance from p_ref to that edge (inside the sole's
+    margin; 0 if p_ref is beyond it). A lunge needs to step only the rest (the capture point of a finite foot).
+
+    Args:
+        sole: the sole rectangle (left-foot numbers, mirrored for a right foot) and its margin.
+        side: the stance foot, "left" or "right".
+        p_ref: (2,) reference ZMP in the stance sole's frame [m].
+        omega: LIPM eigenfrequency sqrt(g / z) [1/s].
+        t_left: time until the footstep lands [s], >= 0.
+    Returns:
+        (2, 2): row 0 towards -x, -y, row 1 towards +x, +y, in the sole frame, each >= 0.
+    """
+    check_range("stance_absorbable.t_left", t_left, 0.0, unit="s")
+    (x_lo, x_hi), (y_lo, y_hi) = sole.bounds(side)
+    edge = np.array([[p_ref[0] - x_lo, p_ref[1] - y_lo], [x_hi - p_ref[0], y_hi - p_ref[1]]])
+    return np.maximum(edge, 0.0) * (1.0 - math.exp(-omega * t_left))

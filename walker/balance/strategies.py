@@ -6,6 +6,7 @@ from typing import Any
 
 from walker.balance.limits import StepLimits, TriggerThreshold
 from walker.balance.lunge import LungeParams, LungeStrategy
+from walker.balance.mpc_qp import SoleRectangle
 from walker.errors import check_choice
 
 
@@ -83,6 +84,8 @@ def make_strategy(scenario: Any) -> Any:
             trigger_on=b.lunge_trigger,
             deviation_trigger=TriggerThreshold(on=b.deviation_threshold),
             once=b.deviation_once,
+            stance_share=b.stance_share,
+            sole=SoleRectangle(margin=b.stance_sole_margin),
         )
     )
 

@@ -133,6 +133,9 @@ class BalanceConfig:
     fraction: float = 1.0  # lunge: share of each error stepped; the preview controller balances the rest
     shape: str = "step"  # lunge: reference modification "step" (at the landing, eqs. 17-18) or "ramp" (over the
     # double support)
+    stance_share: bool = True  # lunge: step only the DCM the stance foot's ZMP cannot absorb before the landing
+    # (walker.balance.lunge.stance_absorbable); false: the paper, all of it
+    stance_sole_margin: float = 0.01  # [m] lunge, stance_share: the sole's edges the ZMP may reach, shrunk by this
     dcm_threshold: float = 0.025  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
     # that one is on the observer's CoM correction (lunge); the measured DCM error of the unpushed paper walk
     # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
@@ -169,6 +172,7 @@ class BalanceConfig:
         check_range("balance.fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("balance.carry_steps", self.carry_steps, 0, 10)
         check_range("balance.bias_time_constant", self.bias_time_constant, 0.0, 100.0, unit="s")
+        check_range("balance.stance_sole_margin", self.stance_sole_margin, 0.0, 0.03, unit="m")
         check_range("balance.dcm_threshold", self.dcm_threshold, 0.0, 0.5, unit="m")
         check_range("balance.dcm_release", self.dcm_release, 0.0, self.dcm_threshold, unit="m")
         check_choice("balance.dcm_signal", self.dcm_signal, ("measured", "observer"))
