@@ -19,6 +19,8 @@ from walker.experiments.baselines import compare, markdown
 from walker.provenance import provenance
 
 DIRECTIONS = {"lateral (270 deg, toward the swing side)": 270.0, "sagittal (0 deg, forward)": 0.0}
+# beside the four strategies: the lunge stepping only what the stance foot cannot absorb (walker.balance.lunge)
+VARIANTS = {"lunge (stance share)": {"balance.strategy": "lunge", "balance.stance_share": True}}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,7 +47,9 @@ def main(argv: list[str] | None = None) -> int:
             "push.progress": 0.4,
             "push.at": 2.0,
         }
-        results, ref, settings = compare("paper-push", base, DIRECTIONS, workers=args.workers, tolerance=args.tolerance)
+        results, ref, settings = compare(
+            "paper-push", base, DIRECTIONS, variants=VARIANTS, workers=args.workers, tolerance=args.tolerance
+        )
         parts += [
             f"## {step:g} s steps",
             "",

@@ -146,6 +146,7 @@ def compare(
     directions: dict[str, float],
     *,
     strategies: tuple[str, ...] = STRATEGIES,
+    variants: dict[str, dict[str, Any]] | None = None,
     ref_shares: tuple[float, ...] = (0.9, 0.7, 0.5, 0.3),
     workers: int = 2,
     tolerance: float = 0.1,
@@ -156,35 +157,33 @@ def compare(
     ``base`` holds the dotted overrides shared by every run (gait, phase, push duration); ``directions`` maps a
     label to a push direction [deg]. The reference push is the first of ``ref_shares`` x the smallest
     largest-survived impulse over the strategies in the first direction that every strategy survives (the last
-    share if none is). Returns the results, the reference impulse [N s] and the settings used.
+    share if none is). ``variants`` adds rows: label -> overrides (with its ``balance.strategy``), e.g. a lunge with
+    other settings. Returns the results, the reference impulse [N s] and the settings used.
     """
     from walker.experiments.bisect_push import bisect_many
     from walker.experiments.scenario import load_scenario
 
-    configs = [{**base, "balance.strategy": s, "push.direction": d} for s in strategies for d in directions.values()]
-    found = bisect_many(scenario_name, configs, workers=workers, tolerance=tolerance, hi=hi)
-    largest: dict[str, dict[str, float]] = {s: {} for s in strategies}
-    failed: dict[str, dict[str, float]] = {s: {} for s in strategies}
+    rows = {s: {"balance.strategy": s} for s in strategies} | dict(variants or {})
     labels = list(directions)
-    for cfg, res in zip(configs, found, strict=True):
-        label = labels[list(directions.values()).index(cfg["push.direction"])]
-        largest[cfg["balance.strategy"]][label] = res.largest_survived_Ns
-        failed[cfg["balance.strategy"]][label] = res.smallest_failed_Ns
+    jobs = [(name, label) for name in rows for label in labels]
+    configs = [{**base, **rows[name], "push.direction": directions[label]} for name, label in jobs]
+    found = bisect_many(scenario_name, configs, workers=workers, tolerance=tolerance, hi=hi)
+    largest: dict[str, dict[str, float]] = {name: {} for name in rows}
+    failed: dict[str, dict[str, float]] = {name: {} for name in rows}
+    for (name, label), res in zip(jobs, found, strict=True):
+        largest[name][label] = res.largest_survived_Ns
+        failed[name][label] = res.smallest_failed_Ns
     first = labels[0]
     sc0 = load_scenario(scenario_name).with_params(base)
-    limit = min(largest[s][first] for s in strategies)
+    limit = min(largest[name][first] for name in rows)
     for share in ref_shares:
         ref_impulse = share * limit
         runs = {}
-        for s in strategies:
+        for name, overrides in rows.items():
             sc = sc0.with_params(
-                {
-                    "balance.strategy": s,
-                    "push.direction": directions[first],
-                    "push.force": ref_impulse / sc0.push.duration,
-                }
+                {**overrides, "push.direction": directions[first], "push.force": ref_impulse / sc0.push.duration}
             )
-            runs[s] = timed_run(sc)
+            runs[name] = timed_run(sc)
         if all(out.status == "recovered" for out, _ in runs.values()):
             break
     results = []
@@ -289,30 +288,36 @@ def _times(mpc: float, lunge: float) -> str:
 
 
 def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
-    """The issue's two goals, each stated as met or missed with the numbers."""
+    """The issue's two goals, each stated as met or missed with the numbers, for the lunge and each lunge variant
+    (a row whose label starts with ``lunge``)."""
     by = {r.strategy: r for r in results}
     out = []
-    if "lunge" in by:
+    lunges = [r.strategy for r in results if r.strategy.startswith("lunge")]
+    for name in lunges:
         for lab in labels:
             best = max(r.largest_Ns[lab] for r in results)
             winner = max(results, key=lambda r: r.largest_Ns[lab]).strategy
-            mine = by["lunge"].largest_Ns[lab]
+            mine = by[name].largest_Ns[lab]
             ok = mine >= 0.9 * best
             out.append(
-                f"- Goal, lunge within 10 % of the best survived impulse ({lab}): "
-                f"{'met' if ok else 'missed'}: lunge {mine:.2f} N s, best {best:.2f} N s ({winner})."
+                f"- Goal, {name} within 10 % of the best survived impulse ({lab}): "
+                f"{'met' if ok else 'missed'}: {name} {mine:.2f} N s, best {best:.2f} N s ({winner})."
             )
-    if "lunge" in by and "mpc" in by:
-        lunge, mpc = by["lunge"], by["mpc"]
-        (lb, lb99), (mb, mb99) = lunge.balance_us, mpc.balance_us
-        (lc, lc99), (mc, mc99) = lunge.control_us, mpc.control_us
-        lt, mt = lunge.tick_us[0], mpc.tick_us[0]
+    if "mpc" not in by:
+        return out
+    mpc = by["mpc"]
+    (mb, mb99), (mc, mc99), mt = mpc.balance_us, mpc.control_us, mpc.tick_us[0]
+    for name in lunges:
+        lunge = by[name]
+        (lb, lb99), (lc, lc99), lt = lunge.balance_us, lunge.control_us, lunge.tick_us[0]
         out.append(
-            f"- Goal, lunge tick cost >= 100x below the MPC's, on the strategy's own hook (the lunge's `update` vs "
+            f"- Goal, {name} tick cost >= 100x below the MPC's, on the strategy's own hook (the lunge's `update` vs "
             f"the MPC's `control`): {'met' if mb >= 100 * lb else 'missed'}: {mb / lb:.0f}x median "
             f"({lb:.1f} vs {mb:.0f} us), {mb99 / lb99:.1f}x p99 ({lb99:.0f} vs {mb99:.0f} us; the lunge's p99 is a "
             "tick that moves footsteps)."
         )
+        if name != "lunge":
+            continue
         out.append(
             "- Like for like (the MPC's `control` replaces the preview controller, so the lunge's counterpart is "
             "tick steps 3-5: hook, plan change, reference window and preview controller): lunge "
