@@ -292,3 +292,65 @@ def test_reduce_equals_the_fancy_index_and_add_at_form_layout_included(talos):
     assert len(ik._dependents) == 1 and np.array_equal(fast, naive)
     assert fast.flags.f_contiguous == naive.flags.f_contiguous
     assert np.array_equal(fast.T @ fast, naive.T @ naive)
+
+
+def _plain_errors(ik, goal):
+    """The task errors in plain numpy form (the reference of WholeBodyIK._task_errors)."""
+    rb = ik.robot
+    c, pl, Rl, pr, Rr, Rt = goal
+    Ml, Mr, Mt = (rb.placement(f) for f in (ik._fid_l, ik._fid_r, ik._fid_t))
+    if Rt is None:
+        z = Mt.rotation[:, 2]
+        sin_tilt = np.hypot(z[0], z[1])
+        k = np.arctan2(sin_tilt, z[2]) / sin_tilt if sin_tilt > 1e-15 else 1.0
+        torso = np.array([k * z[1], -k * z[0], 0.0])
+    else:
+        torso = pin.log3(Rt @ Mt.rotation.T)
+    return np.concatenate(
+        [
+            c - rb.com(),
+            pl - Ml.translation,
+            pin.log3(Rl @ Ml.rotation.T),
+            pr - Mr.translation,
+            pin.log3(Rr @ Mr.rotation.T),
+            torso,
+        ]
+    )
+
+
+@pytest.mark.parametrize("torso", ["rotation", "free"])
+def test_fast_task_errors_projection_and_step_bounds_equal_their_plain_forms(talos, torso):
+    rb = talos.kinematics
+    ik = WholeBodyIK(rb, config_for(talos, coupled_joints=(HIP_YAWS,)), talos.q_stand)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        t = target_of(talos, legs_moved(talos, rng, equal=[HIP_YAWS]))
+        Rt = t.torso_rotation if torso == "rotation" else None
+        goal = (
+            t.com,
+            t.left_sole.translation,
+            t.left_sole.rotation,
+            t.right_sole.translation,
+            t.right_sole.rotation,
+            Rt,
+        )
+        ik._q = legs_moved(talos, rng, scale=0.3)
+        for jac in (True, False):
+            e, v = ik._task_errors(ik._goal_lists(goal), with_jacobians=jac)
+            plain = _plain_errors(ik, goal)
+            assert np.array_equal(e, plain) and v == plain.tolist()
+            assert ik._converged(v) == ik._converged(e)
+        # _project: np.clip of the free joints, held angles, coupled copies
+        joints = ik._q[7:] + rng.normal(scale=2.0, size=rb.n_joints)
+        joints[3] = np.nan
+        plain = joints.copy()
+        plain[ik._held] = ik._held_value
+        plain[ik._reps] = np.clip(plain[ik._reps], ik._lo, ik._hi)
+        plain[ik._dependents] = plain[ik._dep_rep]
+        ik._project(joints)
+        assert np.array_equal(joints, plain, equal_nan=True)
+        # solve_step's bound buffers are step_bounds()
+        H = np.eye(ik.n_reduced)
+        ik.solve_step(H, rng.normal(scale=1e-3, size=ik.n_reduced), 0.0)
+        lb, ub = ik.step_bounds()
+        assert np.array_equal(ik._lb_buf, lb) and np.array_equal(ik._ub_buf, ub)

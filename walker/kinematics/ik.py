@@ -253,7 +253,6 @@ class WholeBodyIK:
         self._posture_red = np.array([self._red_of_joint[i] for i, _ in posture] if task else [], dtype=int)
         self._posture_rows = np.arange(len(posture)) if task else np.zeros(0, dtype=int)
         # Buffers of the task stack: rows CoM (3), left sole (6), right sole (6), torso orientation (3).
-        self._e = np.zeros(18)
         self._A = np.zeros((18, robot.model.nv))
         self._row_scale = np.sqrt(
             np.repeat([config.weight_com, config.weight_sole, config.weight_sole, config.weight_torso], [3, 6, 6, 3])
@@ -266,6 +265,13 @@ class WholeBodyIK:
         self._q_reps = 7 + self._reps
         self._lb = np.full(self.n_reduced, -_INF)
         self._ub = np.full(self.n_reduced, _INF)
+        # the hot path's fixed views and buffers: row scales as columns, the joint parts of the step bounds
+        self._scale_col = self._row_scale[:, None]
+        self._scale_col_yaw_free = self._row_scale_yaw_free[:, None]
+        self._lb_buf, self._ub_buf = self._lb.copy(), self._ub.copy()
+        self._lb_joints, self._ub_joints = self._lb_buf[6:], self._ub_buf[6:]
+        self._no_posture = np.zeros(0)  # e_p where no posture task reads it (recomputed for the result)
+        self._A_rows = (self._A[0:3], self._A[3:9], self._A[9:15], self._A[15:18])
         self.reset(q_init)
 
     # ------------------------------------------------------------------------------------------- state
@@ -285,7 +291,11 @@ class WholeBodyIK:
 
     def _project(self, joints: np.ndarray) -> None:
         joints[self._held] = self._held_value
-        joints[self._reps] = np.clip(joints[self._reps], self._lo, self._hi)
+        # np.clip(x, lo, hi) is minimum(maximum(x, lo), hi) (NaN kept), without its Python-level wrapper
+        r = joints.take(self._reps)
+        np.maximum(r, self._lo, out=r)
+        np.minimum(r, self._hi, out=r)
+        joints[self._reps] = r
         joints[self._dependents] = joints[self._dep_rep]
 
     # ------------------------------------------------------------------------------------------- maps
@@ -317,17 +327,36 @@ class WholeBodyIK:
 
     def _errors(self, goal: tuple, with_jacobians: bool) -> tuple[np.ndarray, np.ndarray]:
         """The 18 task errors and the posture errors at the current iterate (after a kinematics update)."""
-        rb, d = self.robot, self.robot.data
-        rb.update(self._q, jacobians=with_jacobians)
+        e = self._task_errors(self._goal_lists(goal), with_jacobians)[0]
+        return e, self._posture_errors()
+
+    @staticmethod
+    def _goal_lists(goal: tuple) -> tuple:
+        """The goal with its position vectors as float lists (what :meth:`_task_errors` subtracts from)."""
         c, pl, Rl, pr, Rr, Rt = goal
-        e = self._e
+        return (np.asarray(c, dtype=float).tolist(), pl.tolist(), Rl, pr.tolist(), Rr, Rt)
+
+    def _posture_errors(self) -> np.ndarray:
+        return self._posture_target - self._q[self._posture_q]
+
+    def _task_errors(self, goal: tuple, with_jacobians: bool) -> tuple[np.ndarray, list[float]]:
+        """The 18 task errors at the current iterate (after a kinematics update), as an array and as floats.
+
+        ``goal`` as :meth:`_goal_lists` makes it. Plain float differences, each the very number numpy's
+        elementwise subtraction gives; the rotation errors are log3 of the same matrix products.
+        """
+        self.robot.update(self._q, jacobians=with_jacobians)
+        (cx, cy, cz), (lx, ly, lz), Rl, (rx, ry, rz), Rr, Rt = goal
+        d = self.robot.data
         oMf = d.oMf
-        np.subtract(c, d.com[0], out=e[0:3])
         Ml, Mr = oMf[self._fid_l], oMf[self._fid_r]
-        np.subtract(pl, Ml.translation, out=e[3:6])
-        e[6:9] = pin.log3(Rl @ Ml.rotation.T)
-        np.subtract(pr, Mr.translation, out=e[9:12])
-        e[12:15] = pin.log3(Rr @ Mr.rotation.T)
+        mx, my, mz = d.com[0].tolist()
+        ax, ay, az = Ml.translation.tolist()
+        bx, by, bz = Mr.translation.tolist()
+        v = [cx - mx, cy - my, cz - mz, lx - ax, ly - ay, lz - az]
+        v += pin.log3(Rl @ Ml.rotation.T).tolist()
+        v += (rx - bx, ry - by, rz - bz)
+        v += pin.log3(Rr @ Mr.rotation.T).tolist()
         R_torso = oMf[self._fid_t].rotation
         if Rt is None:
             # Upright, yaw free: the rotation (about a horizontal world axis) that takes the torso's z axis to
@@ -335,24 +364,28 @@ class WholeBodyIK:
             zx, zy, zz = R_torso[:, 2].tolist()
             sin_tilt = math.hypot(zx, zy)
             k = math.atan2(sin_tilt, zz) / sin_tilt if sin_tilt > 1e-15 else 1.0
-            e[15], e[16], e[17] = k * zy, -k * zx, 0.0
+            v += (k * zy, -k * zx, 0.0)
         else:
-            e[15:18] = pin.log3(Rt @ R_torso.T)
-        return e.copy(), self._posture_target - self._q[self._posture_q]
+            v += pin.log3(Rt @ R_torso.T).tolist()
+        return np.array(v), v
 
     def _normal_equations(self, goal: tuple, e: np.ndarray, e_p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """H = A^T A, g = A^T b of the weighted step problem, and the weighted squared error (needs the
         Jacobians of the last update)."""
         rb, d = self.robot, self.robot.data
+        m, world = rb.model, pin.LOCAL_WORLD_ALIGNED
         Rt = goal[5]
-        A = self._A
-        A[0:3] = d.Jcom
-        A[3:9] = pin.getFrameJacobian(rb.model, d, self._fid_l, pin.LOCAL_WORLD_ALIGNED)
-        A[9:15] = pin.getFrameJacobian(rb.model, d, self._fid_r, pin.LOCAL_WORLD_ALIGNED)
-        A[15:18] = pin.getFrameJacobian(rb.model, d, self._fid_t, pin.LOCAL_WORLD_ALIGNED)[3:]
-        Ar = self.reduce(A)
-        scale = self._row_scale if Rt is not None else self._row_scale_yaw_free
-        Ar *= scale[:, None]
+        a_com, a_left, a_right, a_torso = self._A_rows
+        a_com[:] = d.Jcom
+        a_left[:] = pin.getFrameJacobian(m, d, self._fid_l, world)
+        a_right[:] = pin.getFrameJacobian(m, d, self._fid_r, world)
+        a_torso[:] = pin.getFrameJacobian(m, d, self._fid_t, world)[3:]
+        Ar = self.reduce(self._A)
+        if Rt is not None:
+            scale, scale_col = self._row_scale, self._scale_col
+        else:
+            scale, scale_col = self._row_scale_yaw_free, self._scale_col_yaw_free
+        Ar *= scale_col
         b = e * scale
         H = Ar.T @ Ar
         g = Ar.T @ b
@@ -365,9 +398,9 @@ class WholeBodyIK:
             cost += wp * float(e_task @ e_task)
         return H, g, cost
 
-    def _converged(self, e: np.ndarray) -> bool:
+    def _converged(self, e: np.ndarray | list[float]) -> bool:
         """CoM, sole and torso errors within the tolerances (e: the 18 task errors, in blocks of 3)."""
-        v = e.tolist()
+        v = e.tolist() if isinstance(e, np.ndarray) else e
         tp, tr = self.config.tolerance_position, self.config.tolerance_orientation
         sqrt = math.sqrt
         # the norms of _block_norms, each taken only if the ones before it are within tolerance
@@ -401,11 +434,16 @@ class WholeBodyIK:
             diagonal += cfg.damping + cfg.lm_damping * cost
         else:
             H[self._diag] += cfg.damping + cfg.lm_damping * cost
-        lb, ub = self.step_bounds()
+        # step_bounds() into fixed buffers (the base rows stay unbounded)
+        qj = self._q.take(self._q_reps)
+        s = cfg.max_joint_step
+        lb, ub = self._lb_buf, self._ub_buf
+        np.maximum(np.subtract(self._lo, qj, out=self._lb_joints), -s, out=self._lb_joints)
+        np.minimum(np.subtract(self._hi, qj, out=self._ub_joints), s, out=self._ub_joints)
         _, u, info = _dposv(H, g)  # Cholesky solve; H is symmetric positive definite (damped)
         if info == 0 and (u >= lb).all() and (u <= ub).all():
             return u, False
-        return self.bounded_step(H, g, lb, ub), True
+        return self.bounded_step(H, g, lb.copy(), ub.copy()), True
 
     @staticmethod
     def bounded_step(H: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
@@ -441,12 +479,15 @@ class WholeBodyIK:
             self._project(q[7:])
             self._q = q
         taken = constrained = 0
+        goal_f = self._goal_lists(goal)
+        posture_task = len(self._posture_rows) > 0
         while True:
             last = taken >= iters
-            e, e_p = self._errors(goal, with_jacobians=not last)
-            converged = self._converged(e)
+            e, v = self._task_errors(goal_f, with_jacobians=not last)
+            converged = self._converged(v)
             if last or converged:
                 break
+            e_p = self._posture_errors() if posture_task else self._no_posture
             H, g, cost = self._normal_equations(goal, e, e_p)
             u, active = self.solve_step(H, g, cost)
             constrained += active
@@ -456,7 +497,7 @@ class WholeBodyIK:
             self._project(q[7:])
             self._q = q
             taken += 1
-        result = self._result(e, e_p, taken, constrained, converged)
+        result = self._result(e, self._posture_errors(), taken, constrained, converged)
         self._history = [*self._history[-1:], result.q] if converged else []
         return result
 
