@@ -56,3 +56,45 @@ def test_bad_stiffness_is_rejected_with_the_expected_shape(setup):
         ComplianceFeedforward(setup.kinematics, np.ones(3), "l_sole", "r_sole")
     with pytest.raises(ConfigError, match="finite and >= 0"):
         ComplianceFeedforward(setup.kinematics, -np.ones(24), "l_sole", "r_sole")
+
+
+def test_float_wrenches_equal_the_numpy_form_bit_for_bit(setup):
+    rng = np.random.default_rng(3)
+    cases = [(rng.normal(scale=0.1, size=3), rng.normal(scale=0.1, size=3)) for _ in range(200)]
+    o = rng.normal(scale=0.1, size=3)
+    cases.append((o, o + np.array([0.0, 0.0, 1e-3])))  # soles on top of each other: alpha = 1/2
+    for o_l, o_r in cases:
+        zmp = rng.normal(scale=0.15, size=2)  # often beyond a sole: alpha clipped to 0 or 1
+        force = np.array([rng.normal(), rng.normal(), 30.0])
+        for support in (None, "left", "right"):
+            plain = ComplianceFeedforward.wrenches(None, {"left": o_l, "right": o_r}, support, zmp, force)
+            fast = ComplianceFeedforward._wrenches_fast(o_l, o_r, support, *zmp.tolist(), force.tolist())
+            assert [s for s, _ in fast] == list(plain)
+            for side, (f, r) in fast:
+                assert f == plain[side][0].tolist() and r == plain[side][1].tolist()
+
+
+@pytest.mark.parametrize("support", [None, "left", "right"])
+def test_generalized_forces_equal_rnea_with_the_plain_wrenches(setup, support):
+    import pinocchio as pin
+
+    ff = _ff(setup)
+    m, d = ff.model, ff.model.createData()
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = setup.q_stand.copy()
+        q[7:] += rng.normal(scale=0.05, size=len(q) - 7)
+        zmp, com = rng.normal(scale=0.03, size=2), rng.normal(scale=0.03, size=2)
+        pin.forwardKinematics(m, d, q)
+        origins = {side: pin.updateFramePlacement(m, d, fid).translation for side, fid in ff.sole.items()}
+        w2 = G / ZC
+        force = ff.mass * np.array([w2 * (com[0] - zmp[0]), w2 * (com[1] - zmp[1]), G])
+        force[2] = ff.mass * G
+        fext = pin.StdVec_Force()
+        for _j in range(m.njoints):
+            fext.append(pin.Force.Zero())
+        for side, (f, r) in ff.wrenches(origins, support, zmp, force).items():
+            joint = ff._sole_frames[side][0]
+            fext[joint] = d.oMi[joint].actInv(pin.Force(f, np.cross(r, f)))
+        plain = pin.rnea(m, d, q, np.zeros(m.nv), np.zeros(m.nv), fext)
+        assert np.array_equal(ff.generalized(q, support, zmp, com, G, ZC), plain)

@@ -127,22 +127,47 @@ class ComplianceFeedforward:
         pin.forwardKinematics(m, d, q)
         w2 = gravity / com_height
         mass = self.mass
-        force = np.array([mass * (w2 * (com[0] - zmp[0])), mass * (w2 * (com[1] - zmp[1])), mass * gravity])
+        zx, zy = float(zmp[0]), float(zmp[1])
+        force = [mass * (w2 * (float(com[0]) - zx)), mass * (w2 * (float(com[1]) - zy)), mass * gravity]
         # oMf = oMi[parent] * placement, the same SE3 product as oMi[parent].act(placement)
-        origins = {side: pin.updateFramePlacement(m, d, fid).translation for side, fid in self.sole.items()}
+        fid_l, fid_r = self.sole["left"], self.sole["right"]
+        o_l = pin.updateFramePlacement(m, d, fid_l).translation
+        o_r = pin.updateFramePlacement(m, d, fid_r).translation
         fext = self._fext
         for joint in self._loaded:
             fext[joint].setZero()
         self._loaded = []
-        for side, (f, r) in self.wrenches(origins, support, zmp, force).items():
+        for side, (f, r) in self._wrenches_fast(o_l, o_r, support, zx, zy, force):
             joint = self._sole_frames[side][0]
             # the wrench in the world frame about the world origin, then in the joint's local frame
-            fx, fy, fz = f.tolist()
-            rx, ry, rz = r.tolist()
+            fx, fy, fz = f
+            rx, ry, rz = r
             moment = np.array([ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx])  # r x f
-            fext[joint] = d.oMi[joint].actInv(pin.Force(f, moment))
+            fext[joint] = d.oMi[joint].actInv(pin.Force(np.array(f), moment))
             self._loaded.append(joint)
         return pin.rnea(m, d, q, self._zero, self._zero, fext).copy()
+
+    @staticmethod
+    def _wrenches_fast(
+        o_l: np.ndarray, o_r: np.ndarray, support: str | None, zx: float, zy: float, force: list[float]
+    ) -> list[tuple[str, tuple[list[float], list[float]]]]:
+        """:meth:`wrenches` in floats, bit for bit: (side, (f, r)) pairs in its order, the products and sums
+        elementwise as numpy's, the two dot products still numpy's (their rounding is BLAS's)."""
+        if support is not None:
+            o = o_l if support == "left" else o_r
+            return [(support, (force, [zx, zy, float(o[2])]))]
+        lx, ly, lz = o_l.tolist()
+        rx, ry, rz = o_r.tolist()
+        seg = np.array([lx - rx, ly - ry])
+        n2 = float(seg @ seg)
+        alpha = 0.5 if n2 < 1e-12 else min(max(float(np.array([zx - rx, zy - ry]) @ seg / n2), 0.0), 1.0)
+        beta = 1.0 - alpha
+        off_x, off_y = zx - (alpha * lx + beta * rx), zy - (alpha * ly + beta * ry)
+        out = []
+        for side, share, (ox, oy, oz) in (("left", alpha, (lx, ly, lz)), ("right", beta, (rx, ry, rz))):
+            if share > 0.0:
+                out.append((side, ([share * v for v in force], [ox + off_x, oy + off_y, oz])))
+        return out
 
     def offsets(self, tau: np.ndarray) -> np.ndarray:
         """Target offsets tau / kp [rad]; a coupled pair's torques both go to the driver's target."""
