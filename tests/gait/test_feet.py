@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from walker.errors import ConfigError
-from walker.gait import FeetTrajectory, FootPose, WalkCommand, plan_walk, swing_phases
+from walker.gait import FeetTrajectory, FootPose, WalkCommand, phase_at, plan_walk, swing_phases
 
 
 @pytest.fixture()
@@ -99,3 +99,5 @@ def test_poses_are_the_poses_of_states_after_lunges_and_touch_downs(plan):
         for _ in range(2):
             states = feet.states(float(t))
             assert feet.poses(float(t)) == {s: st.pose for s, st in states.items()}
+        # a caller's phase of the same plan and time gives the same poses
+        assert feet.poses(float(t), phase=phase_at(feet.plan, float(t))) == feet.poses(float(t))

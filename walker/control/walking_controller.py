@@ -39,6 +39,7 @@ With a = 0 and servo_delay_frames = 0 this is the plain scheme above.
 from __future__ import annotations
 
 import itertools
+import operator
 from collections import deque
 from dataclasses import dataclass
 from typing import Protocol
@@ -78,6 +79,7 @@ PATTERN_COLUMNS = (
 )
 """Log columns of the pattern (plan, observer, preview, feet): logged ``servo_lead_frames`` late, at the robot's
 time (see the module docstring)."""
+_pattern_of = operator.itemgetter(*PATTERN_COLUMNS)  # info -> the tuple of its pattern columns
 
 
 @dataclass(frozen=True)
@@ -383,7 +385,7 @@ class WalkingController:
 
     def step(self, record: SensorRecord) -> JointCommand:
         cfg, k = self.config, self.k
-        t_next = self.time(k + 1)
+        t_next = self.t0 + (k + 1) * self.dt  # self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         self._ensure_terms(k + self.N + 4)
         est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
@@ -413,18 +415,21 @@ class WalkingController:
             u = self.pattern.control(self, k)  # type: ignore[attr-defined]  # e.g. the MPC
         x_next = obs.advance(u)
         # 6. swing feet and IK at t(k + 1)
-        ph = phase_at(self.plan, t_next)
+        plan = self.plan
+        ph = phase_at(plan, t_next)
         if ph.swing is not None and ph.swing.progress(t_next) > 0.5:
             fsr = record.fsr_left if ph.swing.side == "left" else record.fsr_right
-            if float(np.sum(fsr)) > cfg.touchdown_force * self.weight and not self.feet.has_landed(ph.swing.index):
+            if float(fsr.sum()) > cfg.touchdown_force * self.weight and not self.feet.has_landed(ph.swing.index):
                 landed = self.feet.touch_down(ph.swing.side, t_next)
                 if landed is not None:
                     self._follow_landing(ph.swing.index, landed, k + 1)
-        poses = self.feet.poses(t_next)
+        # the phase just computed serves the feet too, unless a touch-down above changed the plan
+        poses = self.feet.poses(t_next, phase=ph if self.plan is plan and self.feet.plan is plan else None)
         left, right = poses["left"], poses["right"]
         com_xy = self._whole_com(x_next[0], [[left.x, left.y], [right.x, right.y]])
         zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
-        com_target = np.array([com_xy[0], com_xy[1], self.com_z])
+        com_ref_x, com_ref_y = com_xy.tolist()
+        com_target = np.array([com_ref_x, com_ref_y, self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
         target = IKTarget(com=com_target, left_sole=self._sole_target(0, left), right_sole=self._sole_target(1, right))
@@ -444,43 +449,47 @@ class WalkingController:
             ref_now = self.ref[min(k, len(self.ref) - 1)]
         else:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
-        zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
+        zmp_x, zmp_y = (np.nan, np.nan) if zmp_measured is None else zmp_measured[:2].tolist()
         odo = est.com if est.com_odometry is None else est.com_odometry
         com_x, com_y, com_z = est.com.tolist()
+        odo_x, odo_y = odo[:2].tolist()
         (_, _), (vel_x, vel_y), (_, _) = x_next.tolist()
+        obs_zmp_x, obs_zmp_y = zmp_next.tolist()
+        e_com_x, e_com_y = e[0].tolist()
+        mod_x, mod_y = self.step_shift.tolist()
         info = {
             "frame": float(k),
             "sensor_t": record.t,
             "zmp_ref_x": ref_now[0],
             "zmp_ref_y": ref_now[1],
-            "zmp_x": float(zmp_meas[0]),
-            "zmp_y": float(zmp_meas[1]),
+            "zmp_x": zmp_x,
+            "zmp_y": zmp_y,
             "com_x": com_x,
             "com_y": com_y,
             "com_z": com_z,
             # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
             # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
-            "com_odo_x": float(odo[0]),
-            "com_odo_y": float(odo[1]),
-            "com_ref_x": float(com_xy[0]),
-            "com_ref_y": float(com_xy[1]),
-            "obs_zmp_x": float(zmp_next[0]),
-            "obs_zmp_y": float(zmp_next[1]),
+            "com_odo_x": odo_x,
+            "com_odo_y": odo_y,
+            "com_ref_x": com_ref_x,
+            "com_ref_y": com_ref_y,
+            "obs_zmp_x": obs_zmp_x,
+            "obs_zmp_y": obs_zmp_y,
             "obs_com_vel_x": vel_x,
             "obs_com_vel_y": vel_y,
-            "e_com_x": float(e[0, 0]),
-            "e_com_y": float(e[0, 1]),
+            "e_com_x": e_com_x,
+            "e_com_y": e_com_y,
             "step_index": float(ph.index),
             "support": float(SUPPORT_CODES[support]),
-            "step_mod_x": float(self.step_shift[0]),
-            "step_mod_y": float(self.step_shift[1]),
+            "step_mod_x": mod_x,
+            "step_mod_y": mod_y,
             "ik_iterations": float(result.iterations),
             "ik_com_error": result.com_error,
         }
         # the pattern is ``lead`` frames ahead: log its columns at the robot's time, those of tick k - lead (the
         # robot's ZMP now should be at the reference of pattern frame k - lead; the first ``lead`` ticks, still
         # standing, log tick 0's)
-        self._pattern_history.append(tuple(info[key] for key in PATTERN_COLUMNS))
+        self._pattern_history.append(_pattern_of(info))
         info.update(zip(PATTERN_COLUMNS, self._pattern_history[0], strict=True))
         self.k += 1
         return JointCommand(self.joint_names, q_target, info)

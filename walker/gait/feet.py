@@ -17,7 +17,7 @@ import numpy as np
 
 from walker.errors import ConfigError, check_choice, check_range
 from walker.gait.footsteps import FootstepPlan, Side
-from walker.gait.phases import SwingPhase, phase_at
+from walker.gait.phases import GaitPhase, SwingPhase, phase_at
 from walker.gait.swing import FootPose, SwingState, SwingTrajectory
 
 
@@ -87,9 +87,10 @@ class FeetTrajectory:
             return None
         return ph.swing.side, self._swing(ph.swing)
 
-    def poses(self, t: float) -> dict[Side, FootPose]:
-        """The poses of :meth:`states` (without their derivatives)."""
-        ph = phase_at(self._plan, t)
+    def poses(self, t: float, phase: GaitPhase | None = None) -> dict[Side, FootPose]:
+        """The poses of :meth:`states` (without their derivatives); ``phase``: ``phase_at(self.plan, t)`` if the
+        caller has it already."""
+        ph = phase_at(self._plan, t) if phase is None else phase
         out: dict[Side, FootPose] = {}
         sides: tuple[tuple[Side, int], ...] = (("left", ph.left_index), ("right", ph.right_index))
         for side, index in sides:
