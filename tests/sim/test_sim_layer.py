@@ -344,3 +344,28 @@ def test_divergence_monitor_reports_nan_and_passes_huge_finite_states(tiny_model
     data.qvel[:2] = 0.0
     data.qpos[2] = np.nan
     assert mon.check(data) == f"NaN or inf in the state at t = {data.time:.4f} s"
+
+
+def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_vanishing():
+    from walker.sim.closed_loop import _Recorder
+
+    rng = np.random.default_rng(0)
+    rows = []
+    for i in range(30):
+        row = {"t": 0.01 * i, "a": float(rng.normal()), "b": np.float64(rng.normal())}
+        if 10 <= i < 20:
+            row["late"] = float(rng.normal())  # appears at row 10, gone after row 19
+        if i == 25:
+            row = {"b": -0.0, "t": 0.25, "a": np.nan}  # same keys, another order
+        rows.append(row)
+    rec = _Recorder(40)
+    plain: dict[str, np.ndarray] = {}
+    for i, row in enumerate(rows):
+        rec.add(row)
+        for k, v in row.items():
+            plain.setdefault(k, np.full(40, np.nan))[i] = v
+    cols = rec.finish()
+    assert list(cols) == list(plain)
+    for k, col in cols.items():
+        expected = plain[k][: len(rows)]
+        assert np.array_equal(col, expected, equal_nan=True) and np.array_equal(np.signbit(col), np.signbit(expected))

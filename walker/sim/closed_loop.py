@@ -67,24 +67,47 @@ class LoopResult:
 
 
 class _Recorder:
-    """Preallocated per-tick columns; controller ``info`` keys become columns on the first tick."""
+    """Preallocated per-tick columns; controller ``info`` keys become columns on the first tick.
+
+    Rows with the same keys in the same order as the row before (every tick of a run, in practice) are kept as
+    value tuples and written into the columns in one go when the keys change or at :meth:`finish` (one numpy
+    conversion instead of a store per value and tick; the same float64 values).
+    """
 
     def __init__(self, n: int) -> None:
         self.n = n
         self.i = 0
         self.cols: dict[str, np.ndarray] = {}
+        self._keys: tuple[str, ...] = ()  # keys of the pending rows
+        self._pending: list[tuple[float, ...]] = []
+        self._first = 0  # row index of the first pending row
 
     def add(self, values: dict[str, float]) -> None:
-        if self.i == 0:
-            self.cols = {k: np.full(self.n, np.nan) for k in values}
-        for k, v in values.items():
+        keys = tuple(values)
+        if keys != self._keys:
+            self._flush()
+            self._keys = keys
+        self._pending.append(tuple(values.values()))
+        self.i += 1
+
+    def _flush(self) -> None:
+        if not self._pending:
+            self._first = self.i
+            return
+        if not self.cols:
+            self.cols = {k: np.full(self.n, np.nan) for k in self._keys}
+        block = np.array(self._pending, dtype=float).reshape(len(self._pending), len(self._keys))
+        rows = slice(self._first, self._first + len(self._pending))
+        for j, k in enumerate(self._keys):
             col = self.cols.get(k)
             if col is None:  # a signal that appeared later: NaN before it
                 col = self.cols[k] = np.full(self.n, np.nan)
-            col[self.i] = v
-        self.i += 1
+            col[rows] = block[:, j]
+        self._pending = []
+        self._first = self.i
 
     def finish(self) -> dict[str, np.ndarray]:
+        self._flush()
         return {k: v[: self.i].copy() for k, v in self.cols.items()}
 
 
@@ -152,6 +175,7 @@ def run_closed_loop(
     ctrl, interpolate, no_pushes = data.ctrl, config.interpolate_targets, not pushes
     push_active, apply_pushes, check_divergence = injector.active, injector.apply, divergence.check
     mj_step = mujoco.mj_step
+    site_xpos = data.site_xpos
     for tick in range(config.ticks):
         for sub in range(substeps):
             if sub and (no_pushes or not push_active(data.time)):
@@ -182,19 +206,20 @@ def run_closed_loop(
                     ramp = previous + fractions * (target - previous)
                     previous = target.copy()
                     truth = sensors.truth(data)
+                    (com_x, com_y, com_z), (zmp_x, zmp_y) = truth.com.tolist(), truth.zmp.tolist()
+                    f_left, f_right = truth.foot_force.tolist()
                     row = {
                         "t": float(data.time),
-                        "com_true_x": truth.com[0],
-                        "com_true_y": truth.com[1],
-                        "com_true_z": truth.com[2],
-                        "zmp_true_x": truth.zmp[0],
-                        "zmp_true_y": truth.zmp[1],
-                        "force_left": truth.foot_force[0],
-                        "force_right": truth.foot_force[1],
+                        "com_true_x": com_x,
+                        "com_true_y": com_y,
+                        "com_true_z": com_z,
+                        "zmp_true_x": zmp_x,
+                        "zmp_true_y": zmp_y,
+                        "force_left": f_left,
+                        "force_right": f_right,
                     }
                     for (kx, ky, kz), sid in foot_keys:
-                        p = data.site_xpos[sid]
-                        row[kx], row[ky], row[kz] = p[0], p[1], p[2]
+                        row[kx], row[ky], row[kz] = site_xpos[sid].tolist()
                 assert act_map is not None  # set on the first tick, before any substep
                 if interpolate:
                     ctrl[act_ids] = ramp[sub]
