@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,7 +64,18 @@ def _rotation_quat(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _rotated(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``quat_mul(quat, _rotation_quat(v))`` with the rotation's entries as floats (the same operations)."""
+    angle = math.sqrt(float(v.dot(v)))
+    if angle == 0.0:
+        return quat_mul(quat, _rotation_quat(v))
+    half = angle / 2
+    c, s = float(np.cos(half)), float(np.sin(half))
+    x, y, z = v.tolist()
+    return quat_mul(quat, (c, s * (x / angle), s * (y / angle), s * (z / angle)))
+
+
+def quat_mul(a: np.ndarray | Sequence[float], b: np.ndarray | Sequence[float]) -> np.ndarray:
     """Hamilton product of (w, x, y, z) quaternions."""
     aw, ax, ay, az = a.tolist() if isinstance(a, np.ndarray) else a
     bw, bx, by, bz = b.tolist() if isinstance(b, np.ndarray) else b
@@ -129,7 +141,7 @@ class DelayedNoisySensors:
             q *= m.joint_resolution
         quat = r.imu_quat
         if m.orientation_noise:
-            quat = quat_mul(quat, _rotation_quat(noise[i : i + 3]))
+            quat = _rotated(quat, noise[i : i + 3])
             i += 3
         return SensorRecord(
             r.t,
