@@ -354,3 +354,14 @@ def test_fast_task_errors_projection_and_step_bounds_equal_their_plain_forms(tal
         ik.solve_step(H, rng.normal(scale=1e-3, size=ik.n_reduced), 0.0)
         lb, ub = ik.step_bounds()
         assert np.array_equal(ik._lb_buf, lb) and np.array_equal(ik._ub_buf, ub)
+
+
+def test_expand_equals_the_scatter_form(talos):
+    rb = talos.kinematics
+    ik = WholeBodyIK(rb, config_for(talos, coupled_joints=(HIP_YAWS,)), talos.q_stand)
+    u = np.random.default_rng(6).normal(size=ik.n_reduced)
+    plain = np.zeros(rb.model.nv)
+    plain[ik._cols] = u
+    plain[6 + ik._dependents] = u[ik._dep_red]
+    assert len(ik._held) > 0 and len(ik._dependents) == 1
+    assert np.array_equal(ik.expand(u), plain) and not np.signbit(ik.expand(u)[6 + ik._held]).any()

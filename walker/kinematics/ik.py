@@ -231,6 +231,11 @@ class WholeBodyIK:
         self._dep_rep = np.array([rep[i] for i in self._dependents], dtype=int)
         self._dep_red = self._red_of_joint[self._dependents]
         # (reduced column, full column) of each dependent joint: its Jacobian column is added to its group's
+        # expand(): the reduced index each velocity entry copies, n_reduced (an appended zero) for held joints
+        self._expand_from = np.full(robot.model.nv, 6 + len(free), dtype=int)
+        self._expand_from[self._cols] = np.arange(6 + len(free))
+        self._expand_from[6 + self._dependents] = self._dep_red
+        self._zero1 = np.zeros(1)
         self._dep_pairs = tuple(zip(self._dep_red.tolist(), (6 + self._dependents).tolist(), strict=True))
         self._held = np.array([i for i in range(n) if rep[i] in held_value], dtype=int)
         self._held_value = np.array([held_value[rep[i]] for i in self._held], dtype=float)
@@ -310,10 +315,8 @@ class WholeBodyIK:
 
     def expand(self, u: np.ndarray) -> np.ndarray:
         """M u: a reduced velocity as a full velocity (every coupled joint moves with its group)."""
-        v = np.zeros(self.robot.model.nv)
-        v[self._cols] = u
-        v[6 + self._dependents] = u[self._dep_red]
-        return v
+        # one gather from (u, 0): held joints read the appended zero
+        return np.concatenate((u, self._zero1)).take(self._expand_from)
 
     # ------------------------------------------------------------------------------------------- solving
 
