@@ -89,3 +89,20 @@ def test_splitting_a_force_over_the_fsrs_inverts_the_cop():
     assert np.array_equal(split_force_over_fsrs(0.0, np.zeros(2), nao_left), np.zeros(4))
     with pytest.raises(ConfigError, match="at least 3 FSR points"):
         split_force_over_fsrs(1.0, np.zeros(2), nao_left[:2])
+
+
+def test_clipped_zmp_fast_path_equals_measure_zmp_bit_for_bit():
+    from walker.estimation.zmp import measure_zmp_clipped
+
+    rng = np.random.default_rng(1)
+    for i in range(300):
+        # some feet in the air, some below threshold, some FSRs exactly zero after the clip
+        fl = np.maximum(rng.normal(scale=[0.3, 5.0, 20.0][i % 3], size=4), 0.0)
+        fr = np.maximum(rng.normal(scale=[20.0, 0.3, 0.0][i % 3], size=4), 0.0)
+        pl, pr = SQUARE + rng.normal(scale=0.1, size=3), SQUARE + rng.normal(scale=0.1, size=3)
+        a = measure_zmp(fl, fr, pl, pr, min_force=1.0)
+        b = measure_zmp_clipped(fl, fr, pl, pr, float(fl.sum()), float(fr.sum()), min_force=1.0)
+        assert (a.zmp is None) == (b.zmp is None) and (a.zmp is None or np.array_equal(a.zmp, b.zmp))
+        for fa, fb in ((a.left, b.left), (a.right, b.right)):
+            assert fa.force == fb.force and (fa.cop is None) == (fb.cop is None)
+            assert fa.cop is None or np.array_equal(fa.cop, fb.cop)

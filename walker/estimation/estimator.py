@@ -31,7 +31,7 @@ from walker.errors import ConfigError, check_choice, check_finite, check_range
 from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
-from walker.estimation.zmp import ZMPMeasurement, measure_zmp
+from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
 from walker.gait.footsteps import Side
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics.robot import RobotKinematics
@@ -198,7 +198,8 @@ class StateEstimator:
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
         f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
-        support, changed = self._tracker.update(float(f_l.sum()), float(f_r.sum()))
+        force_l, force_r = float(f_l.sum()), float(f_r.sum())
+        support, changed = self._tracker.update(force_l, force_r)
         if p_world_soles is not None and p_world_support is None:
             p_world_support = p_world_soles[support]
         if changed and p_world_support is None and previous is not None:
@@ -219,6 +220,9 @@ class StateEstimator:
             p_new[2] = self.config.ground_height
             self.odometry[support] = p_new
         com_odometry = base.com + (self.odometry[support] - self.anchors[support])
-        zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
+        if f_l.shape == f_r.shape == (len(FSR_ORDER),):
+            zmp = measure_zmp_clipped(f_l, f_r, points[:4], points[4:], force_l, force_r, self.config.min_contact_force)
+        else:  # the checks of measure_zmp name the wrong count
+            zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
         return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry)

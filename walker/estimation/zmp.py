@@ -78,6 +78,27 @@ def measure_zmp(
     return ZMPMeasurement(zmp, left, right)
 
 
+def measure_zmp_clipped(
+    f_left: np.ndarray,
+    f_right: np.ndarray,
+    p_world_fsr_left: np.ndarray,
+    p_world_fsr_right: np.ndarray,
+    force_left: float,
+    force_right: float,
+    min_force: float = 1.0,
+) -> ZMPMeasurement:
+    """:func:`measure_zmp` for readings already clipped at zero: float arrays (n,) matching the (n, 3) point
+    arrays, whose sums ``force_left = float(f_left.sum())`` and ``force_right`` the caller has (the estimator
+    needs them for the support tracker). The same numbers, without repeating the clip, the sums and the checks."""
+    m_l = f_left @ p_world_fsr_left
+    m_r = f_right @ p_world_fsr_right
+    left = FootPressure(force_left, m_l / force_left if force_left >= min_force and force_left > 0.0 else None)
+    right = FootPressure(force_right, m_r / force_right if force_right >= min_force and force_right > 0.0 else None)
+    F = force_left + force_right
+    zmp = ((m_l + m_r) / F)[:2] if F >= min_force and F > 0.0 else None
+    return ZMPMeasurement(zmp, left, right)
+
+
 def split_force_over_fsrs(force: float, cop: np.ndarray, points: np.ndarray) -> np.ndarray:
     """FSR readings [N] that sum to ``force`` and put the centre of pressure at ``cop`` (the CoP's inverse).
 
