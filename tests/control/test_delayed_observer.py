@@ -100,3 +100,32 @@ def test_the_walker_default_weights_are_stable_with_five_frames_of_lag():
 def test_bad_delay_is_rejected():
     with pytest.raises(ConfigError, match=r"observer delay = -1; valid range is integers >= 0 frames"):
         DelayedObserver(A0, 0.01, _L((1.0, 1.0, 1.0)), -1, np.zeros((3, 1)))
+
+
+@pytest.mark.parametrize("delay", [1, 2, 3, 4])
+def test_stored_dt_u_equals_the_plain_predictor_bit_for_bit(delay):
+    # the plain form: b u(k - d + j) recomputed from the sent inputs at every correction
+    L = _L((1.0, 1.0, 1.0))
+    rng = np.random.default_rng(delay)
+    x0 = rng.normal(scale=0.01, size=(3, 2))
+    obs = DelayedObserver(A0, LIPM.dt, L, delay, x0)
+    x_obs, x_hat, inputs = x0.copy(), x0.copy(), deque([np.zeros(2)] * delay, maxlen=delay)
+    A_pred = np.linalg.matrix_power(A0, delay - 1)
+    for _ in range(20):
+        delta = rng.normal(scale=1e-3, size=(2, 2))
+        e, e_now, _ = obs.correct(delta)
+        e_plain = L @ delta
+        x = A0 @ x_obs + e_plain
+        x[2] += LIPM.dt * inputs[0]
+        x_obs = x
+        for u_past in list(inputs)[1:]:
+            x = A0 @ x
+            x[2] += LIPM.dt * u_past
+        x_hat = x
+        assert np.array_equal(obs.x_obs, x_obs) and np.array_equal(obs.x_hat, x_hat)
+        assert np.array_equal(e, e_plain) and np.array_equal(e_now, A_pred @ e_plain)
+        u = rng.normal(size=2)
+        x_next = A0 @ x_hat
+        x_next[2] += LIPM.dt * u
+        inputs.append(u.copy())
+        assert np.array_equal(obs.advance(u), x_next)

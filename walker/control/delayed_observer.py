@@ -40,6 +40,8 @@ class DelayedObserver:
         self.x_obs = self.x_hat.copy()  # state on the delayed time line, x_obs(k - d)
         planes = self.x_hat.shape[1]
         self.inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
+        # b u = (0, 0, dt u) of each input above: dt u computed once, when the input is sent
+        self._dt_inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
         self._A_pred = np.linalg.matrix_power(self.A0, max(self.delay - 1, 0))
         self._e = np.zeros_like(self.x_hat)
 
@@ -59,11 +61,12 @@ class DelayedObserver:
             self._e = e  # enters x_hat(k + 1) in advance()
             return e, e, 0
         x = self.A0 @ self.x_obs + e
-        x[2] += self.dt * self.inputs[0]
+        dt_inputs = iter(self._dt_inputs)
+        x[2] += next(dt_inputs)  # dt u(k - d)
         self.x_obs = x
-        for u_past in list(self.inputs)[1:]:
+        for dt_u in dt_inputs:
             x = self.A0 @ x
-            x[2] += self.dt * u_past
+            x[2] += dt_u
         self.x_hat = x
         return e, self._A_pred @ e, -1
 
@@ -73,9 +76,11 @@ class DelayedObserver:
         if not self.delay:
             x_next += self._e
             self._e = np.zeros_like(self._e)
-        x_next[2] += self.dt * np.asarray(u)
+        dt_u = self.dt * np.asarray(u, dtype=float)
+        x_next[2] += dt_u
         if self.delay:
             self.inputs.append(np.asarray(u, dtype=float).copy())
+            self._dt_inputs.append(dt_u)
         else:
             self.x_obs = x_next
         self.x_hat = x_next
