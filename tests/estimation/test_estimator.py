@@ -256,3 +256,30 @@ def test_floating_base_returns_world_points_on_the_feet_and_elsewhere(talos):
 def world_placement(rb, q, frame):
     rb.update(q, jacobians=False)
     return rb.placement(frame).homogeneous
+
+
+def test_floating_base_live_views_equal_fresh_lookups_and_follow_a_new_data(talos):
+    # the estimator reads the Pinocchio data through views taken once; the plain form looks every value up
+    from walker.estimation import FloatingBaseEstimator
+
+    ex, rb = talos
+    names = ("left_fsr_FL", "imu_link", "right_fsr_RR", "left_fsr_RR")
+    fb = FloatingBaseEstimator(rb, "imu_mounted", ex.left_sole, ex.right_sole, points=names)
+    rng = np.random.default_rng(9)
+    for i in range(6):
+        if i == 3:
+            rb.data = rb.model.createData()  # the views must be taken again from the new data
+        q = true_configuration(ex, rb, rng)
+        quat = pin.Quaternion(rng.normal(size=4)).normalized()
+        p_sole = rng.normal(scale=0.1, size=3)
+        support = ("left", "right")[i % 2]
+        base, soles, _ = fb.update(q[7:], [quat.w, quat.x, quat.y, quat.z], support, p_sole)
+        d, oMf = rb.data, rb.data.oMf
+        R = quat_wxyz_to_matrix([quat.w, quat.x, quat.y, quat.z]) @ oMf[rb.frame_id("imu_mounted")].rotation.T
+        sole = ex.left_sole if support == "left" else ex.right_sole
+        p_base = p_sole - R @ oMf[rb.frame_id(sole)].translation
+        M = pin.SE3(R, p_base)
+        assert np.array_equal(base.R_world_base, R) and np.array_equal(base.p_world_base, p_base)
+        assert np.array_equal(base.com, p_base + R @ d.com[0])
+        for side, name in (("left", ex.left_sole), ("right", ex.right_sole)):
+            assert np.array_equal(soles[side], (M * oMf[rb.frame_id(name)]).homogeneous)

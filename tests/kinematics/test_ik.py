@@ -323,7 +323,7 @@ def test_fast_task_errors_projection_and_step_bounds_equal_their_plain_forms(tal
     rb = talos.kinematics
     ik = WholeBodyIK(rb, config_for(talos, coupled_joints=(HIP_YAWS,)), talos.q_stand)
     rng = np.random.default_rng(5)
-    for _ in range(5):
+    for i in range(5):
         t = target_of(talos, legs_moved(talos, rng, equal=[HIP_YAWS]))
         Rt = t.torso_rotation if torso == "rotation" else None
         goal = (
@@ -335,6 +335,8 @@ def test_fast_task_errors_projection_and_step_bounds_equal_their_plain_forms(tal
             Rt,
         )
         ik._q = legs_moved(talos, rng, scale=0.3)
+        if i == 3:
+            rb.data = rb.model.createData()  # the IK's live views must follow to a new data
         for jac in (True, False):
             e, v = ik._task_errors(ik._goal_lists(goal), with_jacobians=jac)
             plain = _plain_errors(ik, goal)

@@ -125,6 +125,18 @@ class FloatingBaseEstimator:
         self._loose_rows = np.array(loose, dtype=int)
         self._loose_ids = [robot.frame_id(points[i]) for i in loose]
         self._q = robot.configuration()  # base at the origin, identity orientation
+        self._views_of: object = None  # the Pinocchio data of self._live (see _bind)
+        self._live: tuple = ()
+
+    def _bind(self, d: pin.Data) -> None:
+        """Live views into Pinocchio data ``d`` (its bindings return arrays and placements that share the data's
+        memory, so every update shows through): the CoM, the IMU frame's rotation, the sole frames' placements and
+        origins. Looked up once per data object instead of at every update."""
+        oMf = d.oMf
+        frames = {side: oMf[fid] for side, fid in self._sole.items()}
+        origins = {side: M.translation for side, M in frames.items()}
+        self._live = (d.com[0], oMf[self._imu].rotation, frames, origins)
+        self._views_of = d
 
     def set_sole_points(self, side: Side, rows: np.ndarray, offsets: np.ndarray) -> None:
         """Make points ``rows`` rigid on sole ``side`` at ``offsets`` (n, 3) in the sole frame, replacing where
@@ -176,18 +188,21 @@ class FloatingBaseEstimator:
         rb, d = self.robot, self.robot.data
         rb.update(q, jacobians=False)
         R_world_imu = quat_wxyz_to_matrix(imu_quat_wxyz)
-        oMf = d.oMf
-        R = R_world_imu @ oMf[self._imu].rotation.T
-        p_base = p_sole - R @ oMf[self._sole[support]].translation
-        com = p_base + R @ d.com[0]
+        if self._views_of is not d:
+            self._bind(d)
+        com_base, R_base_imu, frames, origins = self._live
+        R = R_world_imu @ R_base_imu.T
+        p_base = p_sole - R @ origins[support]
+        com = p_base + R @ com_base
         M_world_base = pin.SE3(R, p_base)
-        placements = {side: M_world_base * oMf[fid] for side, fid in self._sole.items()}
+        placements = {side: M_world_base * M for side, M in frames.items()}
         soles = {side: M.homogeneous for side, M in placements.items()}
         pts = np.empty((len(self.point_names), 3))
         for side, rows, offsets in self._rigid:
             M = placements[side]
             pts[rows] = M.translation + offsets @ M.rotation.T
         if self._loose_ids:
+            oMf = d.oMf
             local = np.array([oMf[f].translation for f in self._loose_ids])
             pts[self._loose_rows] = p_base + local @ R.T
         return BaseEstimate(R, p_base, com, q[7:].copy()), soles, pts

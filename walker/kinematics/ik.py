@@ -275,6 +275,8 @@ class WholeBodyIK:
         self._scale_col_yaw_free = self._row_scale_yaw_free[:, None]
         self._lb_buf, self._ub_buf = self._lb.copy(), self._ub.copy()
         self._lb_joints, self._ub_joints = self._lb_buf[6:], self._ub_buf[6:]
+        self._views_of: object = None  # the Pinocchio data of self._live (see _views)
+        self._live: tuple[np.ndarray, ...] = ()
         self._no_posture = np.zeros(0)  # e_p where no posture task reads it (recomputed for the result)
         self._A_rows = (self._A[0:3], self._A[3:9], self._A[9:15], self._A[15:18])
         self.reset(q_init)
@@ -350,27 +352,46 @@ class WholeBodyIK:
         """
         self.robot.update(self._q, jacobians=with_jacobians)
         (cx, cy, cz), (lx, ly, lz), Rl, (rx, ry, rz), Rr, Rt = goal
-        d = self.robot.data
-        oMf = d.oMf
-        Ml, Mr = oMf[self._fid_l], oMf[self._fid_r]
-        mx, my, mz = d.com[0].tolist()
-        ax, ay, az = Ml.translation.tolist()
-        bx, by, bz = Mr.translation.tolist()
+        com, p_left, R_left, p_right, R_right, R_torso, z_torso, _ = self._views()
+        mx, my, mz = com.tolist()
+        ax, ay, az = p_left.tolist()
+        bx, by, bz = p_right.tolist()
         v = [cx - mx, cy - my, cz - mz, lx - ax, ly - ay, lz - az]
-        v += pin.log3(Rl @ Ml.rotation.T).tolist()
+        v += pin.log3(Rl @ R_left.T).tolist()
         v += (rx - bx, ry - by, rz - bz)
-        v += pin.log3(Rr @ Mr.rotation.T).tolist()
-        R_torso = oMf[self._fid_t].rotation
+        v += pin.log3(Rr @ R_right.T).tolist()
         if Rt is None:
             # Upright, yaw free: the rotation (about a horizontal world axis) that takes the torso's z axis to
             # the world's, angle * (z x e_z) / |z x e_z|; its world-z component is zero (and weighted zero).
-            zx, zy, zz = R_torso[:, 2].tolist()
+            zx, zy, zz = z_torso.tolist()
             sin_tilt = math.hypot(zx, zy)
             k = math.atan2(sin_tilt, zz) / sin_tilt if sin_tilt > 1e-15 else 1.0
             v += (k * zy, -k * zx, 0.0)
         else:
             v += pin.log3(Rt @ R_torso.T).tolist()
         return np.array(v), v
+
+    def _views(self) -> tuple[np.ndarray, ...]:
+        """Live views into the robot's Pinocchio data (its bindings return arrays that share the data's memory,
+        so every update shows through): CoM, left and right sole translation and rotation, torso rotation and
+        its z column, CoM Jacobian. Looked up once per data object instead of at every iteration."""
+        d = self.robot.data
+        if self._views_of is not d:
+            oMf = d.oMf
+            Ml, Mr, Mt = oMf[self._fid_l], oMf[self._fid_r], oMf[self._fid_t]
+            R_torso = Mt.rotation
+            self._live = (
+                d.com[0],
+                Ml.translation,
+                Ml.rotation,
+                Mr.translation,
+                Mr.rotation,
+                R_torso,
+                R_torso[:, 2],
+                d.Jcom,
+            )
+            self._views_of = d
+        return self._live
 
     def _normal_equations(self, goal: tuple, e: np.ndarray, e_p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """H = A^T A, g = A^T b of the weighted step problem, and the weighted squared error (needs the
@@ -379,7 +400,7 @@ class WholeBodyIK:
         m, world = rb.model, pin.LOCAL_WORLD_ALIGNED
         Rt = goal[5]
         a_com, a_left, a_right, a_torso = self._A_rows
-        a_com[:] = d.Jcom
+        a_com[:] = self._views()[7]
         a_left[:] = pin.getFrameJacobian(m, d, self._fid_l, world)
         a_right[:] = pin.getFrameJacobian(m, d, self._fid_r, world)
         a_torso[:] = pin.getFrameJacobian(m, d, self._fid_t, world)[3:]
