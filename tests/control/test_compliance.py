@@ -81,7 +81,9 @@ def test_generalized_forces_equal_rnea_with_the_plain_wrenches(setup, support):
     ff = _ff(setup)
     m, d = ff.model, ff.model.createData()
     rng = np.random.default_rng(4)
-    for _ in range(5):
+    for i in range(5):
+        if i == 3:
+            ff.data = m.createData()  # its live views follow a new data
         q = setup.q_stand.copy()
         q[7:] += rng.normal(scale=0.05, size=len(q) - 7)
         zmp, com = rng.normal(scale=0.03, size=2), rng.normal(scale=0.03, size=2)

@@ -77,6 +77,8 @@ class ComplianceFeedforward:
         self._loaded: list[int] = []  # joints whose entry of _fext is set
         # each sole frame's parent joint and placement in it (Model.frames copies a frame on every access)
         frames = robot.model.frames
+        self._views_of: object = None  # the Pinocchio data of self._live
+        self._live: tuple = ()
         self._sole_frames = {
             side: (int(frames[fid].parentJoint), frames[fid].placement) for side, fid in self.sole.items()
         }
@@ -130,9 +132,17 @@ class ComplianceFeedforward:
         zx, zy = float(zmp[0]), float(zmp[1])
         force = [mass * (w2 * (float(com[0]) - zx)), mass * (w2 * (float(com[1]) - zy)), mass * gravity]
         # oMf = oMi[parent] * placement, the same SE3 product as oMi[parent].act(placement)
-        fid_l, fid_r = self.sole["left"], self.sole["right"]
-        o_l = pin.updateFramePlacement(m, d, fid_l).translation
-        o_r = pin.updateFramePlacement(m, d, fid_r).translation
+        # the sole origins and joint placements as live views into d (Pinocchio's bindings share its memory)
+        if self._views_of is not d:
+            oMf, oMi = d.oMf, d.oMi
+            self._live = tuple(
+                (fid, oMf[fid].translation, oMi[self._sole_frames[side][0]])
+                for side, fid in (("left", self.sole["left"]), ("right", self.sole["right"]))
+            )
+            self._views_of = d
+        (fid_l, o_l, oMi_l), (fid_r, o_r, oMi_r) = self._live
+        pin.updateFramePlacement(m, d, fid_l)
+        pin.updateFramePlacement(m, d, fid_r)
         fext = self._fext
         for joint in self._loaded:
             fext[joint].setZero()
@@ -143,7 +153,7 @@ class ComplianceFeedforward:
             fx, fy, fz = f
             rx, ry, rz = r
             moment = np.array([ry * fz - rz * fy, rz * fx - rx * fz, rx * fy - ry * fx])  # r x f
-            fext[joint] = d.oMi[joint].actInv(pin.Force(np.array(f), moment))
+            fext[joint] = (oMi_l if side == "left" else oMi_r).actInv(pin.Force(np.array(f), moment))
             self._loaded.append(joint)
         return pin.rnea(m, d, q, self._zero, self._zero, fext).copy()
 
