@@ -80,3 +80,25 @@ def test_terms_filled_tick_by_tick_equal_the_full_computation():
         ctrl._ensure_terms(k)
     samples, D, S = _full(ctrl, plan)
     assert np.array_equal(ctrl.samples, samples) and np.array_equal(ctrl.D, D) and np.array_equal(ctrl.S, S)
+
+
+def test_tick_by_tick_filling_equals_redoing_the_edge_frame_every_tick():
+    # the plain form resamples the frame past the last valid one and redoes that one's terms on every call
+    # (setting _sampled back to _valid does exactly that); the fast form reuses them unless the plan changed
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    fast, plain = WalkingController(setup, plan, WalkerConfig()), WalkingController(setup, plan, WalkerConfig())
+    moved = plan.shifted(3, 0.01, 0.02)
+    for k in range(250):
+        for ctrl in (fast, plain):
+            ctrl.k = k
+            if k == 120:
+                ctrl.apply(Modification(frame=140, shift=np.array([0.01, 0.02]), plan=moved, requested=np.zeros(2)))
+            if ctrl is plain:
+                ctrl._sampled = ctrl._valid
+            ctrl._ensure_terms(k + ctrl.N + 4)
+        n = fast._valid
+        assert n == plain._valid and n > k + fast.N
+        assert np.array_equal(fast.samples[: n + 1], plain.samples[: n + 1])
+        assert np.array_equal(fast.D[:n], plain.D[:n]) and np.array_equal(fast.S[:n], plain.S[:n])

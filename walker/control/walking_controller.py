@@ -263,8 +263,10 @@ class WalkingController:
             self.D = np.zeros(n)
             self.S = np.zeros((n, 2))
             self._valid = 0
+            self._sampled = 0  # samples are valid for frames < _sampled (_valid <= _sampled <= _valid + 1)
         self._sampler = FeetPositions(plan, self.config.step_height)  # = FeetTrajectory(plan).poses, 10x cheaper
         self._valid = min(self._valid, max(from_frame, 0))
+        self._sampled = min(self._sampled, max(from_frame, 0))
 
     def _ensure_terms(self, upto: int) -> None:
         """Make samples, D and S valid for frames < ``upto``."""
@@ -274,12 +276,16 @@ class WalkingController:
             return
         cfg = self.config
         stop = min(upto + 1, n)  # one frame more: the feet accelerations need both neighbours
-        for j in range(self._valid, stop):
+        # the sample one past the last valid frame is there already unless the plan changed since
+        new = self._sampled
+        for j in range(new, stop):
             self.samples[j] = self._sampler.positions(self.t0 + j * self.dt)
+        self._sampled = max(new, stop)
         if self.m_foot:
             lo = max(self._valid - 2, 0)
-            # accelerations are exact inside the slice; its end frames use a neighbour outside it
-            first = lo if lo == 0 else lo + 1
+            # accelerations are exact inside the slice; its end frames use a neighbour outside it. The last valid
+            # frame's terms are redone only if its next sample is new (a plan change); else they are unchanged.
+            first = max(min(self._valid, new - 1), 0)
             last = stop if stop == n else stop - 1
             if last - first <= 4:  # a control tick's new frames: cheaper one by one (same numbers)
                 mg = self.mass * cfg.gravity
