@@ -106,3 +106,23 @@ def test_clipped_zmp_fast_path_equals_measure_zmp_bit_for_bit():
         for fa, fb in ((a.left, b.left), (a.right, b.right)):
             assert fa.force == fb.force and (fa.cop is None) == (fb.cop is None)
             assert fa.cop is None or np.array_equal(fa.cop, fb.cop)
+
+
+def test_filtered_difference_float_path_equals_the_array_form_bit_for_bit():
+    rng = np.random.default_rng(2)
+    for shape in ((3,), (2,)):  # (3,) takes the float path, (2,) the array form
+        f = FilteredDifference(10.0)
+        t, t_prev, x_prev, v = 0.0, 0.0, None, None
+        for i in range(50):
+            t += float(rng.uniform(0.005, 0.015))
+            x = rng.normal(size=shape)
+            hold = i % 7 == 3
+            out = f.update(t, x, hold=hold)
+            if x_prev is None:
+                v = np.zeros(shape)
+            elif not hold:
+                dt = t - t_prev
+                a = dt / (dt + f.tau)
+                v = v + a * ((x - x_prev) / dt - v)
+            t_prev, x_prev = t, x
+            assert np.array_equal(out, v)

@@ -44,6 +44,12 @@ class FilteredDifference:
             raise ConfigError(f"FilteredDifference: time must increase, got t = {t:g} s after {self._t:g} s")
         if not hold:
             a = dt / (dt + self.tau)
-            self.velocity = self.velocity + a * ((x - self._x) / dt - self.velocity)
+            if x.shape == self._x.shape == self.velocity.shape == (3,):  # a position: the same operations in floats
+                (x0, x1, x2), (p0, p1, p2), (v0, v1, v2) = x.tolist(), self._x.tolist(), self.velocity.tolist()
+                self.velocity = np.array(
+                    [v0 + a * ((x0 - p0) / dt - v0), v1 + a * ((x1 - p1) / dt - v1), v2 + a * ((x2 - p2) / dt - v2)]
+                )
+            else:
+                self.velocity = self.velocity + a * ((x - self._x) / dt - self.velocity)
         self._t, self._x = t, x
         return self.velocity.copy()
