@@ -340,6 +340,27 @@ class WalkingController:
         d = float(self.D[j])
         return np.array([(d * float(p[0]) - s_x) / w, (d * float(p[1]) - s_y) / w])
 
+    def _measurement_error(self, com: np.ndarray, zmp: np.ndarray, j: int) -> np.ndarray:
+        """The observer's delta (2, 2) of the measured whole-body CoM and ZMP at frame ``j``:
+        ``observer.error(_body_com(com[:2], feet at j), _body_zmp(zmp[:2], j))``, in floats (the same operations)."""
+        obs = self.observer
+        if not self.m_foot or obs.x_obs.shape != (3, 2):
+            return obs.error(self._body_com(com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp[:2]), j))
+        (lx, ly), (rx, ry) = self.samples[j, :, :2].tolist()
+        cx, cy = com[:2].tolist()
+        px, py = zmp[:2].tolist()
+        m, m_f, m_b = self.mass, self.m_foot, self.m_body
+        w = m_b * self.config.gravity
+        s_x, s_y = self.S[j].tolist()
+        d = float(self.D[j])
+        (o_cx, o_cy), _, (o_px, o_py) = obs.x_obs.tolist()
+        return np.array(
+            [
+                [(m * cx - m_f * (0.0 + lx + rx)) / m_b - o_cx, (m * cy - m_f * (0.0 + ly + ry)) / m_b - o_cy],
+                [(d * px - s_x) / w - o_px, (d * py - s_y) / w - o_py],
+            ]
+        )
+
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
         shift = np.asarray(mod.shift, dtype=float)
@@ -400,10 +421,7 @@ class WalkingController:
         obs = self.observer
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
-            j = self._frame(record.t)
-            delta = obs.error(
-                self._body_com(est.com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp_measured[:2]), j)
-            )
+            delta = self._measurement_error(est.com, zmp_measured, self._frame(record.t))
         else:
             delta = np.zeros((2, 2))
         e, e_now, dT = obs.correct(delta)

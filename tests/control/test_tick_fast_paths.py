@@ -1,0 +1,29 @@
+"""The walking controller's float fast paths equal their numpy forms bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from walker.control import WalkerConfig, WalkingController, nao_like_setup
+from walker.experiments.scenario import Scenario
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return nao_like_setup()
+
+
+@pytest.mark.parametrize("foot_mass", [1.2, 0.0])
+def test_measurement_error_equals_the_observer_error_of_the_body_conversions(setup, foot_mass):
+    soles = setup.sole_positions()
+    plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig(foot_mass=foot_mass))
+    ctrl._ensure_terms(len(ctrl.ref))
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        j = int(rng.integers(0, len(ctrl.ref)))
+        com, zmp = rng.normal(scale=0.1, size=3), rng.normal(scale=0.1, size=2)
+        ctrl.observer.x_obs = rng.normal(scale=0.1, size=(3, 2))
+        plain = ctrl.observer.error(ctrl._body_com(com[:2], ctrl.samples[j, :, :2]), ctrl._body_zmp(zmp, j))
+        assert np.array_equal(ctrl._measurement_error(com, zmp, j), plain)
