@@ -126,3 +126,20 @@ def test_filtered_difference_float_path_equals_the_array_form_bit_for_bit():
                 v = v + a * ((x - x_prev) / dt - v)
             t_prev, x_prev = t, x
             assert np.array_equal(out, v)
+
+
+def test_quaternion_matrix_float_normalisation_equals_the_array_division():
+    from walker.model.joint_map import quat_wxyz_to_matrix
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        a = rng.normal(size=4) * rng.uniform(0.5, 2.0)
+        w, x, y, z = (a / math.sqrt(float(a.dot(a)))).tolist()
+        plain = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        assert np.array_equal(quat_wxyz_to_matrix(a), plain)

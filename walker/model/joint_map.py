@@ -37,8 +37,10 @@ def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) (normalised first)."""
     a = np.asarray(q, dtype=float)
-    # np.linalg.norm of a vector is sqrt(a.dot(a)); the entries as floats make the nine products cheap
-    w, x, y, z = (a / math.sqrt(float(a.dot(a)))).tolist()
+    # np.linalg.norm of a vector is sqrt(a.dot(a)); the entries as floats make the division and the nine
+    # products cheap (each the number numpy's elementwise operation gives)
+    n = math.sqrt(float(a.dot(a)))
+    w, x, y, z = (v / n for v in a.tolist())
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
