@@ -3,6 +3,8 @@ records."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -283,3 +285,26 @@ def test_floating_base_live_views_equal_fresh_lookups_and_follow_a_new_data(talo
         assert np.array_equal(base.com, p_base + R @ d.com[0])
         for side, name in (("left", ex.left_sole), ("right", ex.right_sole)):
             assert np.array_equal(soles[side], (M * oMf[rb.frame_id(name)]).homogeneous)
+
+
+def test_an_unchanged_anchor_is_kept_and_bad_anchors_still_fail_with_the_field(talos):
+    ex, rb = talos
+    q = ex.q_stand
+    rb.update(q, jacobians=False)
+    p_l = rb.placement(ex.left_sole).translation.copy()
+    p_r = rb.placement(ex.right_sole).translation.copy()
+    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r, initial_support="left")
+    rec = record(rb, q, fl=forces_for_cop(800, 0, 0))
+    first = est.update(rec, p_world_support=p_l.copy())
+    kept = est.anchors["left"]
+    again = est.update(dataclasses.replace(rec, t=0.01), p_world_support=p_l.copy())
+    assert est.anchors["left"] is kept and np.array_equal(again.com, first.com)
+    # -0.0 for 0.0 is a new anchor (the same numbers, another bit pattern), as set_anchor stores it
+    est.set_anchor("left", np.array([p_l[0], 0.0, p_l[2]]))
+    kept = est.anchors["left"]
+    est.update(dataclasses.replace(rec, t=0.02), p_world_support=np.array([p_l[0], -0.0, p_l[2]]))
+    assert est.anchors["left"] is not kept and np.signbit(est.anchors["left"][1])
+    with pytest.raises(ConfigError, match=r"left sole position"):
+        est.update(dataclasses.replace(rec, t=0.03), p_world_support=np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ConfigError, match=r"sole position must be \(x, y, z\), got shape \(1, 3\)"):
+        est.update(dataclasses.replace(rec, t=0.04), p_world_support=p_l[None, :])

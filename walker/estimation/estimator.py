@@ -211,8 +211,11 @@ class StateEstimator:
         hold = changed
         if p_world_support is not None:
             p = np.asarray(p_world_support, dtype=float)
-            hold = hold or p.tolist() != self.anchors[support].tolist()  # np.array_equal for (3,) vectors
-            self.set_anchor(support, p)
+            anchor = self.anchors[support]
+            # a stance foot's anchor stays the same for many ticks: bit for bit the same, it is kept as it is
+            if p.shape != (3,) or p.tobytes() != anchor.tobytes():
+                hold = hold or p.tolist() != anchor.tolist()  # np.array_equal for (3,) vectors
+                self.set_anchor(support, p)
         base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
         if changed and previous is not None:
             # odometry: the new support sole sits where this reconstruction puts it relative to the old one
