@@ -52,6 +52,12 @@ def test_standing_sensors_read_weight_and_truth_cop(tiny_model):
     assert np.allclose(truth.foot_cop[:, 1], [0.05, -0.05], atol=1e-5)
     assert rec.joint_names == ("LAnkleRoll", "RAnkleRoll")
     assert np.allclose(rec.q, data.qpos[7:9]) and np.allclose(rec.imu_acc, [0, 0, G], atol=1e-6)
+    # the log row's float values are truth()'s numbers
+    com, zmp, forces = s.truth_values(data)
+    assert com == truth.com.tolist() and zmp == truth.zmp.tolist() and forces == truth.foot_force.tolist()
+    data.sensordata[s._contact_take[:5]] = 0.0  # the left foot in the air: its CoP is NaN, the ZMP the right CoP
+    truth, (com, zmp, forces) = s.truth(data), s.truth_values(data)
+    assert np.isnan(truth.foot_cop[0]).all() and zmp == truth.zmp.tolist() and forces == truth.foot_force.tolist()
 
 
 def test_missing_sensor_names_the_sensor():

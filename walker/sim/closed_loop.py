@@ -205,9 +205,7 @@ def run_closed_loop(
                     target = q_target[act_map[1]]
                     ramp = previous + fractions * (target - previous)
                     previous = target.copy()
-                    truth = sensors.truth(data)
-                    (com_x, com_y, com_z), (zmp_x, zmp_y) = truth.com.tolist(), truth.zmp.tolist()
-                    f_left, f_right = truth.foot_force.tolist()
+                    (com_x, com_y, com_z), (zmp_x, zmp_y), (f_left, f_right) = sensors.truth_values(data)
                     row = {
                         "t": float(data.time),
                         "com_true_x": com_x,

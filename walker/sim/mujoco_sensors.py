@@ -97,6 +97,22 @@ class MujocoSensors:
         return SensorRecord(float(data.time), self.joint_names, q, dq, quat, gyro, acc, fsr_l, fsr_r)
 
     def truth(self, data: mujoco.MjData) -> GroundTruth:
+        (f_l, f_r), (cop_l, cop_r), zmp = self._contacts(data)
+        return GroundTruth(
+            com=data.subtree_com[self._root].copy(),
+            zmp=np.array(zmp),
+            foot_force=np.array([f_l, f_r]),
+            foot_cop=np.array([cop_l, cop_r]),
+        )
+
+    def truth_values(self, data: mujoco.MjData) -> tuple[list[float], list[float], list[float]]:
+        """The CoM (x, y, z), ZMP (x, y) and feet's vertical forces of :meth:`truth` as float lists (for a log
+        row: no arrays, no :class:`GroundTruth`)."""
+        forces, _, zmp = self._contacts(data)
+        return data.subtree_com[self._root].tolist(), zmp, forces
+
+    def _contacts(self, data: mujoco.MjData) -> tuple[list[float], list[list[float]], list[float]]:
+        """Per-foot vertical contact forces, centres of pressure (NaN where no contact) and the ZMP, as floats."""
         # per foot: found, vertical force, CoP (x, y, z), gathered at once
         (found_l, fz_l, *cop_l), (found_r, fz_r, *cop_r) = data.sensordata[self._contact_take].reshape(2, 5).tolist()
         nan3 = [np.nan, np.nan, np.nan]
@@ -107,15 +123,10 @@ class MujocoSensors:
         if total > 1e-6:
             # the force-weighted mean of the two feet's CoPs, a foot without contact counting zero (nansum)
             w_l, w_r = f_l / total, f_r / total
-            zmp = np.array([_nan0(w_l * cop_l[j]) + _nan0(w_r * cop_r[j]) for j in (0, 1)])
+            zmp = [_nan0(w_l * cop_l[j]) + _nan0(w_r * cop_r[j]) for j in (0, 1)]
         else:
-            zmp = np.full(2, np.nan)
-        return GroundTruth(
-            com=data.subtree_com[self._root].copy(),
-            zmp=zmp,
-            foot_force=np.array([f_l, f_r]),
-            foot_cop=np.array([cop_l, cop_r]),
-        )
+            zmp = [np.nan, np.nan]
+        return [f_l, f_r], [cop_l, cop_r], zmp
 
 
 def _nan0(x: float) -> float:
