@@ -27,3 +27,16 @@ def test_measurement_error_equals_the_observer_error_of_the_body_conversions(set
         ctrl.observer.x_obs = rng.normal(scale=0.1, size=(3, 2))
         plain = ctrl.observer.error(ctrl._body_com(com[:2], ctrl.samples[j, :, :2]), ctrl._body_zmp(zmp, j))
         assert np.array_equal(ctrl._measurement_error(com, zmp, j), plain)
+
+
+def test_the_support_sole_lookup_equals_both_planned_soles(setup):
+    soles = setup.sole_positions()
+    plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig())
+    for t in np.arange(-0.1, plan.t_final + 0.1, 0.01).tolist():
+        plain, lazy = ctrl._plan_soles(t), ctrl._plan_sole_lookup(t)
+        assert list(lazy) == list(plain) and len(lazy) == 2
+        for side in ("right", "left"):
+            assert np.array_equal(lazy[side], plain[side])
+    with pytest.raises(KeyError):
+        ctrl._plan_sole_lookup(0.0)["middle"]

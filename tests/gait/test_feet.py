@@ -99,5 +99,7 @@ def test_poses_are_the_poses_of_states_after_lunges_and_touch_downs(plan):
         for _ in range(2):
             states = feet.states(float(t))
             assert feet.poses(float(t)) == {s: st.pose for s, st in states.items()}
-        # a caller's phase of the same plan and time gives the same poses
+        # a caller's phase of the same plan and time gives the same poses, and pose() one side of them
         assert feet.poses(float(t), phase=phase_at(feet.plan, float(t))) == feet.poses(float(t))
+        for side in ("left", "right"):
+            assert feet.pose(side, float(t)) == feet.poses(float(t))[side]

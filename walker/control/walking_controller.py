@@ -41,6 +41,7 @@ from __future__ import annotations
 import itertools
 import operator
 from collections import deque
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -117,6 +118,28 @@ def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
 def _rows(feet_xy: np.ndarray | list[list[float]]) -> list[list[float]]:
     """The feet (x, y) rows as float lists."""
     return feet_xy.tolist() if isinstance(feet_xy, np.ndarray) else [[float(v) for v in row] for row in feet_xy]
+
+
+class _SolesAt(Mapping[str, np.ndarray]):
+    """side -> sole position (3,) of a feet trajectory at one time, each side computed on first access (the
+    estimator reads the support foot's only; :meth:`FeetTrajectory.pose` is the per-side part of ``poses``)."""
+
+    __slots__ = ("_feet", "_t")
+
+    def __init__(self, feet: FeetTrajectory, t: float) -> None:
+        self._feet, self._t = feet, t
+
+    def __getitem__(self, side: str) -> np.ndarray:
+        if side not in ("left", "right"):
+            raise KeyError(side)
+        p = self._feet.pose(side, self._t)  # type: ignore[arg-type]
+        return np.array([p.x, p.y, p.z])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(("left", "right"))
+
+    def __len__(self) -> int:
+        return 2
 
 
 class BalanceStrategy(Protocol):
@@ -381,6 +404,10 @@ class WalkingController:
         poses = self.feet.poses(max(t, self.t0))
         return {side: np.array([p.x, p.y, p.z]) for side, p in poses.items()}
 
+    def _plan_sole_lookup(self, t: float) -> _SolesAt:
+        """:meth:`_plan_soles` for the one side the estimator reads (its support foot), computed when it asks."""
+        return _SolesAt(self.feet, max(t, self.t0))
+
     def _follow_landing(self, index: int, landed: object, frame: int) -> None:
         """After an early touch-down, footstep ``index`` is where the foot stopped: move it there in the plan,
         and every later footstep with it (their steps relative to the real stance foot stay as planned, so the
@@ -415,7 +442,9 @@ class WalkingController:
         t_next = self.t0 + (k + 1) * self.dt  # self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         self._ensure_terms(k + self.N + 4)
-        est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
+        est = self.estimator.update(
+            record, p_world_soles=self._plan_sole_lookup(record.t) if cfg.plan_anchors else None
+        )
         self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         obs = self.observer

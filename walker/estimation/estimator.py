@@ -22,7 +22,7 @@ no load on the feet there is no ZMP and the measurement is ``None``: the observe
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,7 +189,7 @@ class StateEstimator:
         self,
         record: SensorRecord,
         p_world_support: Sequence[float] | np.ndarray | None = None,
-        p_world_soles: dict[str, np.ndarray] | None = None,
+        p_world_soles: Mapping[str, np.ndarray] | None = None,
     ) -> Estimate:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a

@@ -102,6 +102,16 @@ class FeetTrajectory:
                 out[side] = self._stance_pose(index)
         return out
 
+    def pose(self, side: Side, t: float, phase: GaitPhase | None = None) -> FootPose:
+        """``poses(t, phase)[side]`` without the other foot's."""
+        ph = phase_at(self._plan, t) if phase is None else phase
+        if ph.swing is not None and ph.swing.side == side:
+            return self._swing(ph.swing).pose(t)
+        index = ph.left_index if side == "left" else ph.right_index
+        if index in self._swings:
+            return self._swings[index].landing_pose
+        return self._stance_pose(index)
+
     def replan(self, plan: FootstepPlan, t: float) -> None:
         """Switch to ``plan`` at time ``t``; the swing in progress is retargeted to its new footstep.
 
