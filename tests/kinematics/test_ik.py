@@ -367,3 +367,11 @@ def test_expand_equals_the_scatter_form(talos):
     plain[6 + ik._dependents] = u[ik._dep_red]
     assert len(ik._held) > 0 and len(ik._dependents) == 1
     assert np.array_equal(ik.expand(u), plain) and not np.signbit(ik.expand(u)[6 + ik._held]).any()
+
+
+def test_result_com_error_is_the_report_block_norm(talos):
+    ik = WholeBodyIK(talos.kinematics, config_for(talos), talos.q_stand)
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        res = ik.solve(target_of(talos, legs_moved(talos, rng)), max_iterations=1)
+        assert res.com_error == res.report.com_error > 0.0

@@ -502,6 +502,7 @@ class WalkingController:
             ref_now = self.ref[min(k, len(self.ref) - 1)]
         else:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
+        ref_x, ref_y = float(ref_now[0]), float(ref_now[1])
         zmp_x, zmp_y = (np.nan, np.nan) if zmp_measured is None else zmp_measured[:2].tolist()
         odo = est.com if est.com_odometry is None else est.com_odometry
         com_x, com_y, com_z = est.com.tolist()
@@ -513,8 +514,8 @@ class WalkingController:
         info = {
             "frame": float(k),
             "sensor_t": record.t,
-            "zmp_ref_x": ref_now[0],
-            "zmp_ref_y": ref_now[1],
+            "zmp_ref_x": ref_x,
+            "zmp_ref_y": ref_y,
             "zmp_x": zmp_x,
             "zmp_y": zmp_y,
             "com_x": com_x,

@@ -163,7 +163,8 @@ class IKResult:
     @property
     def com_error(self) -> float:
         """[m] |c* - c| (the report's, without building the report)."""
-        return _block_norms(self.task_errors[:3])[0]
+        x, y, z = self.task_errors[:3].tolist()
+        return math.sqrt(x * x + y * y + z * z)  # _block_norms(task_errors)[0]
 
     @cached_property
     def report(self) -> IKReport:
