@@ -103,3 +103,15 @@ def test_poses_are_the_poses_of_states_after_lunges_and_touch_downs(plan):
         assert feet.poses(float(t), phase=phase_at(feet.plan, float(t))) == feet.poses(float(t))
         for side in ("left", "right"):
             assert feet.pose(side, float(t)) == feet.poses(float(t))[side]
+
+
+def test_stance_poses_built_once_per_plan_equal_fresh_ones(plan):
+    feet = FeetTrajectory(plan, height=0.03)
+    fresh = lambda p: [FootPose.of(p[i], feet.ground_z) for i in range(len(p))]  # noqa: E731
+    assert [feet._stance_pose(i) for i in range(len(plan))] * 2 == fresh(plan) * 2
+    swing = swing_phases(plan)[1]
+    moved = plan.shifted(swing.index, 0.02, -0.01)
+    feet.replan(moved, swing.t_liftoff + 0.1)
+    assert [feet._stance_pose(i) for i in range(len(moved))] == fresh(moved) != fresh(plan)
+    feet.ground_z = 0.01
+    assert [feet._stance_pose(i) for i in range(len(moved))] == fresh(moved)

@@ -34,6 +34,7 @@ class FeetTrajectory:
         self.height = check_range("FeetTrajectory.height", height, 0.0, unit="m")
         self.ground_z = float(ground_z)
         self._plan = plan
+        self._planned: dict[int, FootPose] = {}  # footstep index -> FootPose.of(plan[index]), of self._plan
         self._swings: dict[int, SwingTrajectory] = {}
         self._landed: dict[int, FootPose] = {}  # footstep index -> where the foot really stands
 
@@ -44,7 +45,11 @@ class FeetTrajectory:
     def _stance_pose(self, index: int) -> FootPose:
         if index in self._landed:
             return self._landed[index]
-        return FootPose.of(self._plan[index], self.ground_z)
+        # a footstep's pose is asked for at every tick it stands: built once per plan (poses are immutable)
+        pose = self._planned.get(index)
+        if pose is None or pose.z != self.ground_z:
+            pose = self._planned[index] = FootPose.of(self._plan[index], self.ground_z)
+        return pose
 
     def _swing(self, sw: SwingPhase) -> SwingTrajectory:
         tr = self._swings.get(sw.index)
@@ -132,6 +137,7 @@ class FeetTrajectory:
                 f"may move footsteps, not retime the current step"
             )
         self._plan = plan
+        self._planned = {}
         # swings not started yet are rebuilt from the new plan when they begin
         self._swings = {i: tr for i, tr in self._swings.items() if tr.t_liftoff <= t}
         if ph.swing is not None and ph.swing.index in self._swings:
