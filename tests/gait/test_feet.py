@@ -107,7 +107,10 @@ def test_poses_are_the_poses_of_states_after_lunges_and_touch_downs(plan):
 
 def test_stance_poses_built_once_per_plan_equal_fresh_ones(plan):
     feet = FeetTrajectory(plan, height=0.03)
-    fresh = lambda p: [FootPose.of(p[i], feet.ground_z) for i in range(len(p))]  # noqa: E731
+
+    def fresh(p):
+        return [FootPose.of(p[i], feet.ground_z) for i in range(len(p))]
+
     assert [feet._stance_pose(i) for i in range(len(plan))] * 2 == fresh(plan) * 2
     swing = swing_phases(plan)[1]
     moved = plan.shifted(swing.index, 0.02, -0.01)
