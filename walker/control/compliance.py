@@ -83,6 +83,12 @@ class ComplianceFeedforward:
             side: (int(frames[fid].parentJoint), frames[fid].placement) for side, fid in self.sole.items()
         }
 
+    def __getstate__(self) -> dict:
+        # the live views belong to this object's Pinocchio data: a copy (deepcopy, pickle) takes them anew
+        state = self.__dict__.copy()
+        state["_views_of"], state["_live"] = None, ()
+        return state
+
     def wrenches(
         self, q_sole: dict[str, np.ndarray], support: str | None, zmp: np.ndarray, force: np.ndarray
     ) -> dict[str, tuple[np.ndarray, np.ndarray]]:

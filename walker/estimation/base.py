@@ -128,6 +128,12 @@ class FloatingBaseEstimator:
         self._views_of: object = None  # the Pinocchio data of self._live (see _bind)
         self._live: tuple = ()
 
+    def __getstate__(self) -> dict:
+        # the live views belong to this object's Pinocchio data: a copy (deepcopy, pickle) takes them anew
+        state = self.__dict__.copy()
+        state["_views_of"], state["_live"] = None, ()
+        return state
+
     def _bind(self, d: pin.Data) -> None:
         """Live views into Pinocchio data ``d`` (its bindings return arrays and placements that share the data's
         memory, so every update shows through): the CoM, the IMU frame's rotation, the sole frames' placements and

@@ -271,15 +271,11 @@ class WholeBodyIK:
         self._q_reps = 7 + self._reps
         self._lb = np.full(self.n_reduced, -_INF)
         self._ub = np.full(self.n_reduced, _INF)
-        # the hot path's fixed views and buffers: row scales as columns, the joint parts of the step bounds
-        self._scale_col = self._row_scale[:, None]
-        self._scale_col_yaw_free = self._row_scale_yaw_free[:, None]
         self._lb_buf, self._ub_buf = self._lb.copy(), self._ub.copy()
-        self._lb_joints, self._ub_joints = self._lb_buf[6:], self._ub_buf[6:]
         self._views_of: object = None  # the Pinocchio data of self._live (see _views)
         self._live: tuple[np.ndarray, ...] = ()
         self._no_posture = np.zeros(0)  # e_p where no posture task reads it (recomputed for the result)
-        self._A_rows = (self._A[0:3], self._A[3:9], self._A[9:15], self._A[15:18])
+        self._bind_buffers()
         self.reset(q_init)
 
     # ------------------------------------------------------------------------------------------- state
@@ -371,6 +367,28 @@ class WholeBodyIK:
         else:
             v += pin.log3(Rt @ R_torso.T).tolist()
         return np.array(v), v
+
+    def _bind_buffers(self) -> None:
+        """The hot path's fixed views of its own buffers: the task rows of A, the row scales as columns, the
+        joint parts of the step bounds (a copy rebuilds them: copied views would no longer share memory)."""
+        A = self._A
+        self._A_rows = (A[0:3], A[3:9], A[9:15], A[15:18])
+        self._scale_col = self._row_scale[:, None]
+        self._scale_col_yaw_free = self._row_scale_yaw_free[:, None]
+        self._lb_joints, self._ub_joints = self._lb_buf[6:], self._ub_buf[6:]
+
+    def __getstate__(self) -> dict:
+        # views share memory with their base only within one object: a copy (deepcopy, pickle) takes them anew
+        # (the live views from its own Pinocchio data, the buffer views from its own buffers)
+        state = self.__dict__.copy()
+        state["_views_of"], state["_live"] = None, ()
+        for name in ("_A_rows", "_scale_col", "_scale_col_yaw_free", "_lb_joints", "_ub_joints"):
+            del state[name]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_buffers()
 
     def _views(self) -> tuple[np.ndarray, ...]:
         """Live views into the robot's Pinocchio data (its bindings return arrays that share the data's memory,
