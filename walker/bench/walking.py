@@ -45,7 +45,7 @@ _STAGES: tuple[tuple[str, str, str], ...] = (
         "walker.control.walking_controller:WalkingController",
         "_ensure_terms",
     ),
-    ("`MujocoSensors.read` + `truth`", "walker.sim.mujoco_sensors:MujocoSensors", "read truth"),
+    ("`MujocoSensors.read` + `truth_values`", "walker.sim.mujoco_sensors:MujocoSensors", "read truth_values"),
     ("`DelayedNoisySensors.push`", "walker.sim.sensor_model:DelayedNoisySensors", "push"),
     (
         "`DivergenceMonitor.check` (every physics step) + `FallDetector.check`",
