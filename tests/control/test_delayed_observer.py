@@ -129,3 +129,15 @@ def test_stored_dt_u_equals_the_plain_predictor_bit_for_bit(delay):
         x_next[2] += LIPM.dt * u
         inputs.append(u.copy())
         assert np.array_equal(obs.advance(u), x_next)
+
+
+def test_correct_without_e_now_leaves_the_same_state():
+    L = _L((1.0, 1.0, 1.0))
+    x0 = np.array([[0.01, -0.02], [0.1, 0.0], [0.0, 0.03]])
+    a, b = DelayedObserver(A0, LIPM.dt, L, 3, x0), DelayedObserver(A0, LIPM.dt, L, 3, x0)
+    for k in range(5):
+        delta = np.full((2, 2), 1e-3 * (k + 1))
+        (ea, na, ta), (eb, nb, tb) = a.correct(delta), b.correct(delta, now=False)
+        assert nb is None and na is not None and ta == tb and np.array_equal(ea, eb)
+        assert np.array_equal(a.x_hat, b.x_hat) and np.array_equal(a.x_obs, b.x_obs)
+        assert np.array_equal(a.advance(np.array([0.1, -0.2])), b.advance(np.array([0.1, -0.2])))

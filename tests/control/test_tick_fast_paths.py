@@ -40,3 +40,16 @@ def test_the_support_sole_lookup_equals_both_planned_soles(setup):
             assert np.array_equal(lazy[side], plain[side])
     with pytest.raises(KeyError):
         ctrl._plan_sole_lookup(0.0)["middle"]
+
+
+def test_sole_targets_reused_for_the_same_pose_equal_fresh_placements(setup):
+    from walker.gait import FootPose
+    from walker.kinematics import sole_placement
+
+    soles = setup.sole_positions()
+    plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig())
+    a, b = FootPose(0.1, 0.05, 0.0, 0.2), FootPose(0.12, 0.05, 0.01, 0.2)
+    for pose in (a, a, FootPose(0.1, 0.05, 0.0, 0.2), b, b, a):
+        M = ctrl._sole_target(0, pose)
+        assert np.array_equal(M.homogeneous, sole_placement(pose.x, pose.y, pose.z, pose.yaw).homogeneous)

@@ -49,12 +49,13 @@ class DelayedObserver:
         """delta (2, P) = y - C_m x_obs for measured CoM and ZMP rows (P,)."""
         return np.array([np.asarray(c_meas) - self.x_obs[0], np.asarray(p_meas) - self.x_obs[2]])
 
-    def correct(self, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    def correct(self, delta: np.ndarray, now: bool = True) -> tuple[np.ndarray, np.ndarray | None, int]:
         """Apply the measurement error delta (2, P) (zeros: predict only).
 
         Returns:
-            e = L delta, e_now (this tick's correction of x_hat(k)) and the frame offset T - k of the frame
-            whose next state e_now enters (-1 with a delay, 0 without).
+            e = L delta, e_now (this tick's correction of x_hat(k); None with ``now=False``, for a caller that
+            does not read it) and the frame offset T - k of the frame whose next state e_now enters (-1 with a
+            delay, 0 without).
         """
         e = self.L @ delta
         if not self.delay:
@@ -68,7 +69,7 @@ class DelayedObserver:
             x = self.A0 @ x
             x[2] += dt_u
         self.x_hat = x
-        return e, self._A_pred @ e, -1
+        return e, self._A_pred @ e if now else None, -1
 
     def advance(self, u: np.ndarray) -> np.ndarray:
         """x_hat(k + 1) = A0 x_hat(k) (+ e without delay) + b u(k); returns it."""

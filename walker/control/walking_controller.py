@@ -227,7 +227,7 @@ class WalkingController:
         self._q_ik_prev: np.ndarray | None = None
         # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
         self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)
-        self._sole_targets: list[tuple[tuple[float, ...], pin.SE3] | None] = [None, None]
+        self._sole_targets: list[tuple[tuple[float, ...], pin.SE3, FootPose] | None] = [None, None]
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
@@ -429,10 +429,15 @@ class WalkingController:
 
     def _sole_target(self, i: int, pose: FootPose) -> pin.SE3:
         """The IK's sole placement for a foot pose; a stance foot keeps its pose for many ticks: reuse it."""
-        key = (pose.x, pose.y, pose.z, pose.yaw)
         last = self._sole_targets[i]
+        if last is not None and last[2] is pose:  # the very pose object (the feet reuse a stance pose)
+            return last[1]
+        key = (pose.x, pose.y, pose.z, pose.yaw)
         if last is None or last[0] != key:
-            last = self._sole_targets[i] = (key, sole_placement(*key))
+            last = (key, sole_placement(*key), pose)
+        else:
+            last = (key, last[1], pose)
+        self._sole_targets[i] = last
         return last[1]
 
     # --------------------------------------------------------------------------------------------- tick
@@ -453,10 +458,10 @@ class WalkingController:
             delta = self._measurement_error(est.com, zmp_measured, self._frame(record.t))
         else:
             delta = np.zeros((2, 2))
-        e, e_now, dT = obs.correct(delta)
+        e, e_now, dT = obs.correct(delta, now=self.balance is not None)  # e_now: for the balance hook only
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
-        if self.balance is not None and np.any(e_now):
+        if self.balance is not None and e_now is not None and np.any(e_now):
             mod = self.balance.update(self, T, e_now, delta)
             if mod is not None:
                 self.apply(mod)
