@@ -215,6 +215,28 @@ def test_divergence_is_detected(tiny_model):
     assert "BADQVEL" in (mon.check(data) or "") or "backwards" in (mon.check(data) or "")
 
 
+def test_each_bad_warning_is_named_the_first_in_order_and_nan_in_the_state_too(tiny_model):
+    w = mujoco.mjtWarning
+    for bumped, named in (
+        ((w.mjWARN_BADQACC,), "BADQACC"),
+        ((w.mjWARN_BADQVEL,), "BADQVEL"),
+        ((w.mjWARN_BADQACC, w.mjWARN_BADQPOS), "BADQPOS"),
+    ):
+        data = mujoco.MjData(tiny_model)
+        mon = DivergenceMonitor(data)
+        mujoco.mj_step(tiny_model, data)
+        assert mon.check(data) is None
+        for b in bumped:
+            data.warning.number[int(b)] += 1
+        mujoco.mj_step(tiny_model, data)
+        assert mon.check(data) == f"MuJoCo warning {named} at t = {data.time:.4f} s (state reset by the simulator)"
+    data = mujoco.MjData(tiny_model)
+    mon = DivergenceMonitor(data)
+    mujoco.mj_step(tiny_model, data)
+    data.qvel[2] = np.nan
+    assert mon.check(data) == f"NaN or inf in the state at t = {data.time:.4f} s"
+
+
 def test_nan_command_ends_the_run_as_diverged(tiny_model):
     class NaNController(Hold):
         def step(self, record):

@@ -39,9 +39,11 @@ class DivergenceMonitor:
         else:
             number, qpos, qvel = data.warning.number, data.qpos, data.qvel
             ones_q, ones_v = np.ones(len(qpos)), np.ones(len(qvel))
-        for name, w, count in self._warnings:
-            if number[w] > count:
-                return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
+        (_, w0, c0), (_, w1, c1), (_, w2, c2) = self._warnings
+        if number[w0] > c0 or number[w1] > c1 or number[w2] > c2:  # then name the first in order
+            for name, w, count in self._warnings:
+                if number[w] > count:
+                    return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
         t = data.time
         if t <= self._last_time:
             return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {t:.4f} s)"
