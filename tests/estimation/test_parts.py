@@ -89,3 +89,57 @@ def test_splitting_a_force_over_the_fsrs_inverts_the_cop():
     assert np.array_equal(split_force_over_fsrs(0.0, np.zeros(2), nao_left), np.zeros(4))
     with pytest.raises(ConfigError, match="at least 3 FSR points"):
         split_force_over_fsrs(1.0, np.zeros(2), nao_left[:2])
+
+
+def test_clipped_zmp_fast_path_equals_measure_zmp_bit_for_bit():
+    from walker.estimation.zmp import measure_zmp_clipped
+
+    rng = np.random.default_rng(1)
+    for i in range(300):
+        # some feet in the air, some below threshold, some FSRs exactly zero after the clip
+        fl = np.maximum(rng.normal(scale=[0.3, 5.0, 20.0][i % 3], size=4), 0.0)
+        fr = np.maximum(rng.normal(scale=[20.0, 0.3, 0.0][i % 3], size=4), 0.0)
+        pl, pr = SQUARE + rng.normal(scale=0.1, size=3), SQUARE + rng.normal(scale=0.1, size=3)
+        a = measure_zmp(fl, fr, pl, pr, min_force=1.0)
+        b = measure_zmp_clipped(fl, fr, pl, pr, float(fl.sum()), float(fr.sum()), min_force=1.0)
+        assert (a.zmp is None) == (b.zmp is None) and (a.zmp is None or np.array_equal(a.zmp, b.zmp))
+        for fa, fb in ((a.left, b.left), (a.right, b.right)):
+            assert fa.force == fb.force and (fa.cop is None) == (fb.cop is None)
+            assert fa.cop is None or np.array_equal(fa.cop, fb.cop)
+
+
+def test_filtered_difference_float_path_equals_the_array_form_bit_for_bit():
+    rng = np.random.default_rng(2)
+    for shape in ((3,), (2,)):  # (3,) takes the float path, (2,) the array form
+        f = FilteredDifference(10.0)
+        t, t_prev, x_prev, v = 0.0, 0.0, None, None
+        for i in range(50):
+            t += float(rng.uniform(0.005, 0.015))
+            x = rng.normal(size=shape)
+            hold = i % 7 == 3
+            out = f.update(t, x, hold=hold)
+            if x_prev is None:
+                v = np.zeros(shape)
+            elif not hold:
+                dt = t - t_prev
+                a = dt / (dt + f.tau)
+                v = v + a * ((x - x_prev) / dt - v)
+            t_prev, x_prev = t, x
+            assert np.array_equal(out, v)
+
+
+def test_quaternion_matrix_float_normalisation_equals_the_array_division():
+    from walker.model.joint_map import quat_wxyz_to_matrix
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        a = rng.normal(size=4) * rng.uniform(0.5, 2.0)
+        w, x, y, z = (a / math.sqrt(float(a.dot(a)))).tolist()
+        plain = np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+        assert np.array_equal(quat_wxyz_to_matrix(a), plain)

@@ -52,6 +52,12 @@ def test_standing_sensors_read_weight_and_truth_cop(tiny_model):
     assert np.allclose(truth.foot_cop[:, 1], [0.05, -0.05], atol=1e-5)
     assert rec.joint_names == ("LAnkleRoll", "RAnkleRoll")
     assert np.allclose(rec.q, data.qpos[7:9]) and np.allclose(rec.imu_acc, [0, 0, G], atol=1e-6)
+    # the log row's float values are truth()'s numbers
+    com, zmp, forces = s.truth_values(data)
+    assert com == truth.com.tolist() and zmp == truth.zmp.tolist() and forces == truth.foot_force.tolist()
+    data.sensordata[s._contact_take[:5]] = 0.0  # the left foot in the air: its CoP is NaN, the ZMP the right CoP
+    truth, (com, zmp, forces) = s.truth(data), s.truth_values(data)
+    assert np.isnan(truth.foot_cop[0]).all() and zmp == truth.zmp.tolist() and forces == truth.foot_force.tolist()
 
 
 def test_missing_sensor_names_the_sensor():
@@ -209,6 +215,28 @@ def test_divergence_is_detected(tiny_model):
     assert "BADQVEL" in (mon.check(data) or "") or "backwards" in (mon.check(data) or "")
 
 
+def test_each_bad_warning_is_named_the_first_in_order_and_nan_in_the_state_too(tiny_model):
+    w = mujoco.mjtWarning
+    for bumped, named in (
+        ((w.mjWARN_BADQACC,), "BADQACC"),
+        ((w.mjWARN_BADQVEL,), "BADQVEL"),
+        ((w.mjWARN_BADQACC, w.mjWARN_BADQPOS), "BADQPOS"),
+    ):
+        data = mujoco.MjData(tiny_model)
+        mon = DivergenceMonitor(data)
+        mujoco.mj_step(tiny_model, data)
+        assert mon.check(data) is None
+        for b in bumped:
+            data.warning.number[int(b)] += 1
+        mujoco.mj_step(tiny_model, data)
+        assert mon.check(data) == f"MuJoCo warning {named} at t = {data.time:.4f} s (state reset by the simulator)"
+    data = mujoco.MjData(tiny_model)
+    mon = DivergenceMonitor(data)
+    mujoco.mj_step(tiny_model, data)
+    data.qvel[2] = np.nan
+    assert mon.check(data) == f"NaN or inf in the state at t = {data.time:.4f} s"
+
+
 def test_nan_command_ends_the_run_as_diverged(tiny_model):
     class NaNController(Hold):
         def step(self, record):
@@ -344,3 +372,28 @@ def test_divergence_monitor_reports_nan_and_passes_huge_finite_states(tiny_model
     data.qvel[:2] = 0.0
     data.qpos[2] = np.nan
     assert mon.check(data) == f"NaN or inf in the state at t = {data.time:.4f} s"
+
+
+def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_vanishing():
+    from walker.sim.closed_loop import _Recorder
+
+    rng = np.random.default_rng(0)
+    rows = []
+    for i in range(30):
+        row = {"t": 0.01 * i, "a": float(rng.normal()), "b": np.float64(rng.normal())}
+        if 10 <= i < 20:
+            row["late"] = float(rng.normal())  # appears at row 10, gone after row 19
+        if i == 25:
+            row = {"b": -0.0, "t": 0.25, "a": np.nan}  # same keys, another order
+        rows.append(row)
+    rec = _Recorder(40)
+    plain: dict[str, np.ndarray] = {}
+    for i, row in enumerate(rows):
+        rec.add(row)
+        for k, v in row.items():
+            plain.setdefault(k, np.full(40, np.nan))[i] = v
+    cols = rec.finish()
+    assert list(cols) == list(plain)
+    for k, col in cols.items():
+        expected = plain[k][: len(rows)]
+        assert np.array_equal(col, expected, equal_nan=True) and np.array_equal(np.signbit(col), np.signbit(expected))

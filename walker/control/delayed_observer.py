@@ -40,6 +40,8 @@ class DelayedObserver:
         self.x_obs = self.x_hat.copy()  # state on the delayed time line, x_obs(k - d)
         planes = self.x_hat.shape[1]
         self.inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
+        # b u = (0, 0, dt u) of each input above: dt u computed once, when the input is sent
+        self._dt_inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
         self._A_pred = np.linalg.matrix_power(self.A0, max(self.delay - 1, 0))
         self._e = np.zeros_like(self.x_hat)
 
@@ -47,25 +49,27 @@ class DelayedObserver:
         """delta (2, P) = y - C_m x_obs for measured CoM and ZMP rows (P,)."""
         return np.array([np.asarray(c_meas) - self.x_obs[0], np.asarray(p_meas) - self.x_obs[2]])
 
-    def correct(self, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    def correct(self, delta: np.ndarray, now: bool = True) -> tuple[np.ndarray, np.ndarray | None, int]:
         """Apply the measurement error delta (2, P) (zeros: predict only).
 
         Returns:
-            e = L delta, e_now (this tick's correction of x_hat(k)) and the frame offset T - k of the frame
-            whose next state e_now enters (-1 with a delay, 0 without).
+            e = L delta, e_now (this tick's correction of x_hat(k); None with ``now=False``, for a caller that
+            does not read it) and the frame offset T - k of the frame whose next state e_now enters (-1 with a
+            delay, 0 without).
         """
         e = self.L @ delta
         if not self.delay:
             self._e = e  # enters x_hat(k + 1) in advance()
             return e, e, 0
         x = self.A0 @ self.x_obs + e
-        x[2] += self.dt * self.inputs[0]
+        dt_inputs = iter(self._dt_inputs)
+        x[2] += next(dt_inputs)  # dt u(k - d)
         self.x_obs = x
-        for u_past in list(self.inputs)[1:]:
+        for dt_u in dt_inputs:
             x = self.A0 @ x
-            x[2] += self.dt * u_past
+            x[2] += dt_u
         self.x_hat = x
-        return e, self._A_pred @ e, -1
+        return e, self._A_pred @ e if now else None, -1
 
     def advance(self, u: np.ndarray) -> np.ndarray:
         """x_hat(k + 1) = A0 x_hat(k) (+ e without delay) + b u(k); returns it."""
@@ -73,9 +77,11 @@ class DelayedObserver:
         if not self.delay:
             x_next += self._e
             self._e = np.zeros_like(self._e)
-        x_next[2] += self.dt * np.asarray(u)
+        dt_u = self.dt * np.asarray(u, dtype=float)
+        x_next[2] += dt_u
         if self.delay:
             self.inputs.append(np.asarray(u, dtype=float).copy())
+            self._dt_inputs.append(dt_u)
         else:
             self.x_obs = x_next
         self.x_hat = x_next

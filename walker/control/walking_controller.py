@@ -39,7 +39,9 @@ With a = 0 and servo_delay_frames = 0 this is the plain scheme above.
 from __future__ import annotations
 
 import itertools
+import operator
 from collections import deque
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -78,6 +80,7 @@ PATTERN_COLUMNS = (
 )
 """Log columns of the pattern (plan, observer, preview, feet): logged ``servo_lead_frames`` late, at the robot's
 time (see the module docstring)."""
+_pattern_of = operator.itemgetter(*PATTERN_COLUMNS)  # info -> the tuple of its pattern columns
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,28 @@ def _zmp_shape(plan: FootstepPlan, cfg: WalkerConfig) -> ZmpShape:
 def _rows(feet_xy: np.ndarray | list[list[float]]) -> list[list[float]]:
     """The feet (x, y) rows as float lists."""
     return feet_xy.tolist() if isinstance(feet_xy, np.ndarray) else [[float(v) for v in row] for row in feet_xy]
+
+
+class _SolesAt(Mapping[str, np.ndarray]):
+    """side -> sole position (3,) of a feet trajectory at one time, each side computed on first access (the
+    estimator reads the support foot's only; :meth:`FeetTrajectory.pose` is the per-side part of ``poses``)."""
+
+    __slots__ = ("_feet", "_t")
+
+    def __init__(self, feet: FeetTrajectory, t: float) -> None:
+        self._feet, self._t = feet, t
+
+    def __getitem__(self, side: str) -> np.ndarray:
+        if side not in ("left", "right"):
+            raise KeyError(side)
+        p = self._feet.pose(side, self._t)  # type: ignore[arg-type]
+        return np.array([p.x, p.y, p.z])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(("left", "right"))
+
+    def __len__(self) -> int:
+        return 2
 
 
 class BalanceStrategy(Protocol):
@@ -202,7 +227,7 @@ class WalkingController:
         self._q_ik_prev: np.ndarray | None = None
         # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
         self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)
-        self._sole_targets: list[tuple[tuple[float, ...], pin.SE3] | None] = [None, None]
+        self._sole_targets: list[tuple[tuple[float, ...], pin.SE3, FootPose] | None] = [None, None]
         self.estimate: Estimate | None = None  # the last Estimate, for balance hooks that read the measured state
         self.compliance = None
         if cfg.servo_feedforward and robot.servo_stiffness is not None:
@@ -261,8 +286,10 @@ class WalkingController:
             self.D = np.zeros(n)
             self.S = np.zeros((n, 2))
             self._valid = 0
+            self._sampled = 0  # samples are valid for frames < _sampled (_valid <= _sampled <= _valid + 1)
         self._sampler = FeetPositions(plan, self.config.step_height)  # = FeetTrajectory(plan).poses, 10x cheaper
         self._valid = min(self._valid, max(from_frame, 0))
+        self._sampled = min(self._sampled, max(from_frame, 0))
 
     def _ensure_terms(self, upto: int) -> None:
         """Make samples, D and S valid for frames < ``upto``."""
@@ -272,12 +299,16 @@ class WalkingController:
             return
         cfg = self.config
         stop = min(upto + 1, n)  # one frame more: the feet accelerations need both neighbours
-        for j in range(self._valid, stop):
+        # the sample one past the last valid frame is there already unless the plan changed since
+        new = self._sampled
+        for j in range(new, stop):
             self.samples[j] = self._sampler.positions(self.t0 + j * self.dt)
+        self._sampled = max(new, stop)
         if self.m_foot:
             lo = max(self._valid - 2, 0)
-            # accelerations are exact inside the slice; its end frames use a neighbour outside it
-            first = lo if lo == 0 else lo + 1
+            # accelerations are exact inside the slice; its end frames use a neighbour outside it. The last valid
+            # frame's terms are redone only if its next sample is new (a plan change); else they are unchanged.
+            first = max(min(self._valid, new - 1), 0)
             last = stop if stop == n else stop - 1
             if last - first <= 4:  # a control tick's new frames: cheaper one by one (same numbers)
                 mg = self.mass * cfg.gravity
@@ -332,6 +363,27 @@ class WalkingController:
         d = float(self.D[j])
         return np.array([(d * float(p[0]) - s_x) / w, (d * float(p[1]) - s_y) / w])
 
+    def _measurement_error(self, com: np.ndarray, zmp: np.ndarray, j: int) -> np.ndarray:
+        """The observer's delta (2, 2) of the measured whole-body CoM and ZMP at frame ``j``:
+        ``observer.error(_body_com(com[:2], feet at j), _body_zmp(zmp[:2], j))``, in floats (the same operations)."""
+        obs = self.observer
+        if not self.m_foot or obs.x_obs.shape != (3, 2):
+            return obs.error(self._body_com(com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp[:2]), j))
+        (lx, ly), (rx, ry) = self.samples[j, :, :2].tolist()
+        cx, cy = com[:2].tolist()
+        px, py = zmp[:2].tolist()
+        m, m_f, m_b = self.mass, self.m_foot, self.m_body
+        w = m_b * self.config.gravity
+        s_x, s_y = self.S[j].tolist()
+        d = float(self.D[j])
+        (o_cx, o_cy), _, (o_px, o_py) = obs.x_obs.tolist()
+        return np.array(
+            [
+                [(m * cx - m_f * (0.0 + lx + rx)) / m_b - o_cx, (m * cy - m_f * (0.0 + ly + ry)) / m_b - o_cy],
+                [(d * px - s_x) / w - o_px, (d * py - s_y) / w - o_py],
+            ]
+        )
+
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
         shift = np.asarray(mod.shift, dtype=float)
@@ -351,6 +403,10 @@ class WalkingController:
         """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
         poses = self.feet.poses(max(t, self.t0))
         return {side: np.array([p.x, p.y, p.z]) for side, p in poses.items()}
+
+    def _plan_sole_lookup(self, t: float) -> _SolesAt:
+        """:meth:`_plan_soles` for the one side the estimator reads (its support foot), computed when it asks."""
+        return _SolesAt(self.feet, max(t, self.t0))
 
     def _follow_landing(self, index: int, landed: object, frame: int) -> None:
         """After an early touch-down, footstep ``index`` is where the foot stopped: move it there in the plan,
@@ -373,35 +429,39 @@ class WalkingController:
 
     def _sole_target(self, i: int, pose: FootPose) -> pin.SE3:
         """The IK's sole placement for a foot pose; a stance foot keeps its pose for many ticks: reuse it."""
-        key = (pose.x, pose.y, pose.z, pose.yaw)
         last = self._sole_targets[i]
+        if last is not None and last[2] is pose:  # the very pose object (the feet reuse a stance pose)
+            return last[1]
+        key = (pose.x, pose.y, pose.z, pose.yaw)
         if last is None or last[0] != key:
-            last = self._sole_targets[i] = (key, sole_placement(*key))
+            last = (key, sole_placement(*key), pose)
+        else:
+            last = (key, last[1], pose)
+        self._sole_targets[i] = last
         return last[1]
 
     # --------------------------------------------------------------------------------------------- tick
 
     def step(self, record: SensorRecord) -> JointCommand:
         cfg, k = self.config, self.k
-        t_next = self.time(k + 1)
+        t_next = self.t0 + (k + 1) * self.dt  # self.time(k + 1)
         # 1. estimation (the support anchor follows the feet trajectory: planned or early-landed pose)
         self._ensure_terms(k + self.N + 4)
-        est = self.estimator.update(record, p_world_soles=self._plan_soles(record.t) if cfg.plan_anchors else None)
+        est = self.estimator.update(
+            record, p_world_soles=self._plan_sole_lookup(record.t) if cfg.plan_anchors else None
+        )
         self.estimate = est  # for balance hooks that read the measured state (capture point: measured DCM)
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         obs = self.observer
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
-            j = self._frame(record.t)
-            delta = obs.error(
-                self._body_com(est.com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp_measured[:2]), j)
-            )
+            delta = self._measurement_error(est.com, zmp_measured, self._frame(record.t))
         else:
             delta = np.zeros((2, 2))
-        e, e_now, dT = obs.correct(delta)
+        e, e_now, dT = obs.correct(delta, now=self.balance is not None)  # e_now: for the balance hook only
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
-        if self.balance is not None and np.any(e_now):
+        if self.balance is not None and e_now is not None and np.any(e_now):
             mod = self.balance.update(self, T, e_now, delta)
             if mod is not None:
                 self.apply(mod)
@@ -413,18 +473,21 @@ class WalkingController:
             u = self.pattern.control(self, k)  # type: ignore[attr-defined]  # e.g. the MPC
         x_next = obs.advance(u)
         # 6. swing feet and IK at t(k + 1)
-        ph = phase_at(self.plan, t_next)
+        plan = self.plan
+        ph = phase_at(plan, t_next)
         if ph.swing is not None and ph.swing.progress(t_next) > 0.5:
             fsr = record.fsr_left if ph.swing.side == "left" else record.fsr_right
-            if float(np.sum(fsr)) > cfg.touchdown_force * self.weight and not self.feet.has_landed(ph.swing.index):
+            if float(fsr.sum()) > cfg.touchdown_force * self.weight and not self.feet.has_landed(ph.swing.index):
                 landed = self.feet.touch_down(ph.swing.side, t_next)
                 if landed is not None:
                     self._follow_landing(ph.swing.index, landed, k + 1)
-        poses = self.feet.poses(t_next)
+        # the phase just computed serves the feet too, unless a touch-down above changed the plan
+        poses = self.feet.poses(t_next, phase=ph if self.plan is plan and self.feet.plan is plan else None)
         left, right = poses["left"], poses["right"]
         com_xy = self._whole_com(x_next[0], [[left.x, left.y], [right.x, right.y]])
         zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
-        com_target = np.array([com_xy[0], com_xy[1], self.com_z])
+        com_ref_x, com_ref_y = com_xy.tolist()
+        com_target = np.array([com_ref_x, com_ref_y, self.com_z])
         if cfg.com_feedforward:
             com_target[:2] += cfg.com_feedforward * x_next[1]
         target = IKTarget(com=com_target, left_sole=self._sole_target(0, left), right_sole=self._sole_target(1, right))
@@ -444,43 +507,48 @@ class WalkingController:
             ref_now = self.ref[min(k, len(self.ref) - 1)]
         else:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
-        zmp_meas = (np.nan, np.nan) if zmp_measured is None else zmp_measured
+        ref_x, ref_y = float(ref_now[0]), float(ref_now[1])
+        zmp_x, zmp_y = (np.nan, np.nan) if zmp_measured is None else zmp_measured[:2].tolist()
         odo = est.com if est.com_odometry is None else est.com_odometry
         com_x, com_y, com_z = est.com.tolist()
+        odo_x, odo_y = odo[:2].tolist()
         (_, _), (vel_x, vel_y), (_, _) = x_next.tolist()
+        obs_zmp_x, obs_zmp_y = zmp_next.tolist()
+        e_com_x, e_com_y = e[0].tolist()
+        mod_x, mod_y = self.step_shift.tolist()
         info = {
             "frame": float(k),
             "sensor_t": record.t,
-            "zmp_ref_x": ref_now[0],
-            "zmp_ref_y": ref_now[1],
-            "zmp_x": float(zmp_meas[0]),
-            "zmp_y": float(zmp_meas[1]),
+            "zmp_ref_x": ref_x,
+            "zmp_ref_y": ref_y,
+            "zmp_x": zmp_x,
+            "zmp_y": zmp_y,
             "com_x": com_x,
             "com_y": com_y,
             "com_z": com_z,
             # the same estimate in the world frame by leg odometry (com_x/y are in the plan's frame, see
             # WalkerConfig.plan_anchors): what compares with a simulator's true CoM
-            "com_odo_x": float(odo[0]),
-            "com_odo_y": float(odo[1]),
-            "com_ref_x": float(com_xy[0]),
-            "com_ref_y": float(com_xy[1]),
-            "obs_zmp_x": float(zmp_next[0]),
-            "obs_zmp_y": float(zmp_next[1]),
+            "com_odo_x": odo_x,
+            "com_odo_y": odo_y,
+            "com_ref_x": com_ref_x,
+            "com_ref_y": com_ref_y,
+            "obs_zmp_x": obs_zmp_x,
+            "obs_zmp_y": obs_zmp_y,
             "obs_com_vel_x": vel_x,
             "obs_com_vel_y": vel_y,
-            "e_com_x": float(e[0, 0]),
-            "e_com_y": float(e[0, 1]),
+            "e_com_x": e_com_x,
+            "e_com_y": e_com_y,
             "step_index": float(ph.index),
             "support": float(SUPPORT_CODES[support]),
-            "step_mod_x": float(self.step_shift[0]),
-            "step_mod_y": float(self.step_shift[1]),
+            "step_mod_x": mod_x,
+            "step_mod_y": mod_y,
             "ik_iterations": float(result.iterations),
             "ik_com_error": result.com_error,
         }
         # the pattern is ``lead`` frames ahead: log its columns at the robot's time, those of tick k - lead (the
         # robot's ZMP now should be at the reference of pattern frame k - lead; the first ``lead`` ticks, still
         # standing, log tick 0's)
-        self._pattern_history.append(tuple(info[key] for key in PATTERN_COLUMNS))
+        self._pattern_history.append(_pattern_of(info))
         info.update(zip(PATTERN_COLUMNS, self._pattern_history[0], strict=True))
         self.k += 1
         return JointCommand(self.joint_names, q_target, info)

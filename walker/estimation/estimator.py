@@ -22,7 +22,7 @@ no load on the feet there is no ZMP and the measurement is ``None``: the observe
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,7 +31,7 @@ from walker.errors import ConfigError, check_choice, check_finite, check_range
 from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
-from walker.estimation.zmp import ZMPMeasurement, measure_zmp
+from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
 from walker.gait.footsteps import Side
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics.robot import RobotKinematics
@@ -189,7 +189,7 @@ class StateEstimator:
         self,
         record: SensorRecord,
         p_world_support: Sequence[float] | np.ndarray | None = None,
-        p_world_soles: dict[str, np.ndarray] | None = None,
+        p_world_soles: Mapping[str, np.ndarray] | None = None,
     ) -> Estimate:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
@@ -198,7 +198,8 @@ class StateEstimator:
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
         f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
-        support, changed = self._tracker.update(float(f_l.sum()), float(f_r.sum()))
+        force_l, force_r = float(f_l.sum()), float(f_r.sum())
+        support, changed = self._tracker.update(force_l, force_r)
         if p_world_soles is not None and p_world_support is None:
             p_world_support = p_world_soles[support]
         if changed and p_world_support is None and previous is not None:
@@ -210,8 +211,11 @@ class StateEstimator:
         hold = changed
         if p_world_support is not None:
             p = np.asarray(p_world_support, dtype=float)
-            hold = hold or p.tolist() != self.anchors[support].tolist()  # np.array_equal for (3,) vectors
-            self.set_anchor(support, p)
+            anchor = self.anchors[support]
+            # a stance foot's anchor stays the same for many ticks: bit for bit the same, it is kept as it is
+            if p.shape != (3,) or p.tobytes() != anchor.tobytes():
+                hold = hold or p.tolist() != anchor.tolist()  # np.array_equal for (3,) vectors
+                self.set_anchor(support, p)
         base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
         if changed and previous is not None:
             # odometry: the new support sole sits where this reconstruction puts it relative to the old one
@@ -219,6 +223,9 @@ class StateEstimator:
             p_new[2] = self.config.ground_height
             self.odometry[support] = p_new
         com_odometry = base.com + (self.odometry[support] - self.anchors[support])
-        zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
+        if f_l.shape == f_r.shape == (len(FSR_ORDER),):
+            zmp = measure_zmp_clipped(f_l, f_r, points[:4], points[4:], force_l, force_r, self.config.min_contact_force)
+        else:  # the checks of measure_zmp name the wrong count
+            zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
         return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry)

@@ -17,7 +17,7 @@ import numpy as np
 
 from walker.errors import ConfigError, check_choice, check_range
 from walker.gait.footsteps import FootstepPlan, Side
-from walker.gait.phases import SwingPhase, phase_at
+from walker.gait.phases import GaitPhase, SwingPhase, phase_at
 from walker.gait.swing import FootPose, SwingState, SwingTrajectory
 
 
@@ -34,6 +34,7 @@ class FeetTrajectory:
         self.height = check_range("FeetTrajectory.height", height, 0.0, unit="m")
         self.ground_z = float(ground_z)
         self._plan = plan
+        self._planned: dict[int, FootPose] = {}  # footstep index -> FootPose.of(plan[index]), of self._plan
         self._swings: dict[int, SwingTrajectory] = {}
         self._landed: dict[int, FootPose] = {}  # footstep index -> where the foot really stands
 
@@ -44,7 +45,11 @@ class FeetTrajectory:
     def _stance_pose(self, index: int) -> FootPose:
         if index in self._landed:
             return self._landed[index]
-        return FootPose.of(self._plan[index], self.ground_z)
+        # a footstep's pose is asked for at every tick it stands: built once per plan (poses are immutable)
+        pose = self._planned.get(index)
+        if pose is None or pose.z != self.ground_z:
+            pose = self._planned[index] = FootPose.of(self._plan[index], self.ground_z)
+        return pose
 
     def _swing(self, sw: SwingPhase) -> SwingTrajectory:
         tr = self._swings.get(sw.index)
@@ -87,9 +92,10 @@ class FeetTrajectory:
             return None
         return ph.swing.side, self._swing(ph.swing)
 
-    def poses(self, t: float) -> dict[Side, FootPose]:
-        """The poses of :meth:`states` (without their derivatives)."""
-        ph = phase_at(self._plan, t)
+    def poses(self, t: float, phase: GaitPhase | None = None) -> dict[Side, FootPose]:
+        """The poses of :meth:`states` (without their derivatives); ``phase``: ``phase_at(self.plan, t)`` if the
+        caller has it already."""
+        ph = phase_at(self._plan, t) if phase is None else phase
         out: dict[Side, FootPose] = {}
         sides: tuple[tuple[Side, int], ...] = (("left", ph.left_index), ("right", ph.right_index))
         for side, index in sides:
@@ -100,6 +106,16 @@ class FeetTrajectory:
             else:
                 out[side] = self._stance_pose(index)
         return out
+
+    def pose(self, side: Side, t: float, phase: GaitPhase | None = None) -> FootPose:
+        """``poses(t, phase)[side]`` without the other foot's."""
+        ph = phase_at(self._plan, t) if phase is None else phase
+        if ph.swing is not None and ph.swing.side == side:
+            return self._swing(ph.swing).pose(t)
+        index = ph.left_index if side == "left" else ph.right_index
+        if index in self._swings:
+            return self._swings[index].landing_pose
+        return self._stance_pose(index)
 
     def replan(self, plan: FootstepPlan, t: float) -> None:
         """Switch to ``plan`` at time ``t``; the swing in progress is retargeted to its new footstep.
@@ -121,6 +137,7 @@ class FeetTrajectory:
                 f"may move footsteps, not retime the current step"
             )
         self._plan = plan
+        self._planned = {}
         # swings not started yet are rebuilt from the new plan when they begin
         self._swings = {i: tr for i, tr in self._swings.items() if tr.t_liftoff <= t}
         if ph.swing is not None and ph.swing.index in self._swings:
