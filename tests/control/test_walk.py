@@ -28,7 +28,7 @@ def test_paper_gait_tracks_the_reference_zmp_with_flat_still_feet(paper_walk):
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 0.12  # it walked (5 cm/s; the plan starts at 0.5 s and ends standing)
-    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.1 / 16.3 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.1 / 14.9 mm)
     assert m.tilt_max < 2.0
     assert m.slip_max < 0.002
     assert m.cop_margin_min > -0.001  # contact CoP inside the sole (1 mm: soft-contact penetration)
@@ -63,7 +63,7 @@ def test_turning_walk_keeps_its_feet_flat_and_still():
     m = walk_metrics(res.columns)
     yaw_steps = res.columns["step_index"][-1]
     assert yaw_steps >= 5
-    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.3 / 16.3 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.0 / 15.1 mm)
     assert m.tilt_max < 2.0 and m.slip_max < 0.002
 
 
@@ -82,12 +82,13 @@ def test_standing_walking_standing():
     assert np.ptp(c["com_true_x"][last]) < 0.002 and m.distance > 0.1
 
 
-@pytest.mark.parametrize(("step_duration", "travel", "p99"), [(0.5, 0.15, 0.025), (1.0, 0.1, 0.035)])
+@pytest.mark.parametrize(("step_duration", "travel", "p99"), [(0.5, 0.15, 0.025), (1.0, 0.1, 0.030)])
 def test_sideways_walk_tracks_the_reference_zmp_with_flat_still_feet(step_duration, travel, p99):
     # 1 s steps open the stance by 6 cm: closing it to the step width w = 0.10 m instead of centring it on w
     # (walker.gait.planner.lateral_closed_width) put the swing leg's ankle roll on its limit, tilted the sole
-    # and slipped. Its weight transfers onto the 14 cm stance still spike the ZMP error: p99 30.6 mm over these
-    # 8 s (two of them), 23.8 mm over 60 s (results/bench.md); issue 4: 25 mm. The 0.5 s run: 7.7 / 20.4 mm.
+    # and slipped. The first two steps, where the swing ankle roll still touches its limit, spike the ZMP error:
+    # p99 27.5 mm over these 8 s, 22.0 mm over 60 s (results/bench.md; 30.6 and 23.8 at 2 ms physics); issue 4:
+    # 25 mm. The 0.5 s run: 7.1 / 20.2 mm.
     res, _ = run_walk(WalkCommand(speed_y=0.03, step_duration=step_duration), 8.0)
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
@@ -101,7 +102,7 @@ def test_fast_walk_tracks_the_reference_zmp():
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 0.5
-    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 7.0 / 19.3 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 6.6 / 18.6 mm)
     assert m.tilt_max < 2.0 and m.slip_max < 0.002 and m.cop_margin_min > -0.001
 
 
