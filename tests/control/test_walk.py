@@ -86,9 +86,9 @@ def test_standing_walking_standing():
 def test_sideways_walk_tracks_the_reference_zmp_with_flat_still_feet(step_duration, travel, p99):
     # 1 s steps open the stance by 6 cm: closing it to the step width w = 0.10 m instead of centring it on w
     # (walker.gait.planner.lateral_closed_width) put the swing leg's ankle roll on its limit, tilted the sole
-    # and slipped. The first two steps, where the swing ankle roll still touches its limit, spike the ZMP error:
-    # p99 27.5 mm over these 8 s, 22.0 mm over 60 s (results/bench.md; 30.6 and 23.8 at 2 ms physics); issue 4:
-    # 25 mm. The 0.5 s run: 7.1 / 20.2 mm.
+    # and slipped. The start weighs more in 8 s (the swing ankle roll still touches its limit in the first two
+    # steps): p99 27.5 mm over these 8 s, 22.0 mm over 60 s (results/bench.md; 30.6 and 23.8 at 2 ms physics);
+    # issue 4: 25 mm. The 0.5 s run: 7.1 / 20.2 mm.
     res, _ = run_walk(WalkCommand(speed_y=0.03, step_duration=step_duration), 8.0)
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
