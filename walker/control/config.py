@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walker.errors import ConfigError, check_range
+from walker.errors import ConfigError, check_choice, check_range
 from walker.lipm import ObserverWeights, PreviewWeights
 
 
@@ -63,6 +63,9 @@ class WalkerConfig:
     # swing needs smaller CoM accelerations: at 5 cm/s p99 ZMP error 40 -> 30 mm from 0 to 0.02 m)
     touchdown_force: float = 0.25  # [-] share of the body weight on a descending swing foot that counts as an
     # early touch-down (the swing stops descending, sole parallel: paper section 4)
+    touchdown_pose: str = "command"  # where an early touch-down stops the swing foot: "command", its pose on the
+    # swing trajectory at the tick that sees the contact (sensor delay + servo lead + 1 frames after the foot
+    # touched), or "contact", its pose at the time of the sensor record that shows the contact
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
@@ -105,6 +108,7 @@ class WalkerConfig:
         check_range("walker.zmp_inward", self.zmp_inward, -0.03, 0.03, unit="m")
         check_range("walker.zmp_path_stride", self.zmp_path_stride, 0.0, 0.2, unit="m")
         check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
+        check_choice("walker.touchdown_pose", self.touchdown_pose, ("command", "contact"))
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
         check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)

@@ -478,7 +478,8 @@ class WalkingController:
         if ph.swing is not None and ph.swing.progress(t_next) > 0.5:
             fsr = record.fsr_left if ph.swing.side == "left" else record.fsr_right
             if float(fsr.sum()) > cfg.touchdown_force * self.weight and not self.feet.has_landed(ph.swing.index):
-                landed = self.feet.touch_down(ph.swing.side, t_next)
+                t_contact = t_next if cfg.touchdown_pose == "command" else max(record.t, ph.swing.t_liftoff)
+                landed = self.feet.touch_down(ph.swing.side, t_contact)
                 if landed is not None:
                     self._follow_landing(ph.swing.index, landed, k + 1)
         # the phase just computed serves the feet too, unless a touch-down above changed the plan
