@@ -187,5 +187,25 @@ def test_report_maps_survival_and_finds_the_largest_survived_impulse(tmp_path):
         assert set(got) == {expect}
     assert files.survival_map.stat().st_size > 5000
     assert "| direction | 0.05 | 0.09 |" in files.markdown.read_text()
+    assert "| runs survived | 2 of 10 | 6 of 10 |" in files.markdown.read_text()  # 2 directions x 5 impulses
     assert main(["report", str(tmp_path / "s"), "--x", "impulse", "--y", "direction", "--facet", "limit"]) == 0
     assert main(["report", str(tmp_path / "s"), "--x", "nope"]) == 2
+
+
+def test_variant_labels_name_each_combination_of_the_varying_balance_columns():
+    from walker.sweep.report import variant_labels
+
+    df = pd.DataFrame(
+        {
+            "balance.strategy": ["none", "lunge", "lunge", "lunge", "lunge"],
+            "balance.stance_share": [False, False, True, False, False],
+            "balance.lunge_trigger": ["correction", "correction", "correction", "deviation", "deviation"],
+            "balance.deviation_once": [False, False, False, True, True],  # zipped with the trigger: left out
+            "balance.max_dx": [0.05] * 5,  # does not vary: left out
+        }
+    )
+    labels = variant_labels(df).tolist()
+    assert labels[0] == "none"
+    assert labels[1] == "lunge stance_share=False lunge_trigger=correction"
+    assert labels[2] == "lunge stance_share=True lunge_trigger=correction"
+    assert labels[3] == labels[4] == "lunge stance_share=False lunge_trigger=deviation"

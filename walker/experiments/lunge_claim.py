@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from walker.errors import ConfigError
+from walker.sweep.report import variant_labels
 from walker.sweep.store import read_summary
 
 BASELINE = "none"
@@ -49,24 +50,6 @@ class ClaimCounts:
     @property
     def fewer_steps_smaller_integral(self) -> int:
         return len(self.cells)
-
-
-def variant_labels(df: Any) -> Any:
-    """One label per row from the ``balance.*`` columns that vary in the sweep (``none`` rows: ``none``)."""
-    cols = [c for c in df.columns if c.startswith("balance.") and c != "balance.strategy" and df[c].nunique() > 1]
-    lunge_like = df["balance.strategy"] != BASELINE
-    for c in sorted(cols):  # drop a column the others determine (e.g. zipped together): shorter labels
-        others = [o for o in cols if o != c]
-        if others and (df[lunge_like].groupby(others)[c].nunique() <= 1).all():
-            cols.remove(c)
-
-    def label(row: Any) -> str:
-        if not lunge_like[row.name]:
-            return str(row["balance.strategy"])
-        extra = [f"{c.removeprefix('balance.')}={row[c]}" for c in cols]
-        return " ".join([str(row["balance.strategy"]), *extra])
-
-    return df.apply(label, axis=1)
 
 
 def cell_table(df: Any) -> Any:

@@ -64,6 +64,25 @@ def largest_survived(df: Any, x: str, y: str, facet: str | None) -> Any:
     return pd.DataFrame(rows)
 
 
+def variant_labels(df: Any, baseline: str = "none") -> Any:
+    """One label per row from the ``balance.*`` columns that vary in the sweep (``baseline`` rows: its name): the
+    strategy and ``name=value`` for each varying column not determined by the others (the ``variant`` facet)."""
+    cols = [c for c in df.columns if c.startswith("balance.") and c != "balance.strategy" and df[c].nunique() > 1]
+    lunge_like = df["balance.strategy"] != baseline
+    for c in sorted(cols):  # drop a column the others determine (e.g. zipped together): shorter labels
+        others = [o for o in cols if o != c]
+        if others and (df[lunge_like].groupby(others)[c].nunique() <= 1).all():
+            cols.remove(c)
+
+    def label(row: Any) -> str:
+        if not lunge_like[row.name]:
+            return str(row["balance.strategy"])
+        extra = [f"{c.removeprefix('balance.')}={row[c]}" for c in cols]
+        return " ".join([str(row["balance.strategy"]), *extra])
+
+    return df.apply(label, axis=1)
+
+
 def make_report(
     sweep_dir: str | Path, *, x: str | None = None, y: str | None = None, facet: str | None = None
 ) -> ReportFiles:
@@ -76,6 +95,8 @@ def make_report(
     df = read_summary(sweep_dir)
     x_col = _pick(df, x, ("impulse_Ns", "push.force", "impulse"), "x")
     y_col = _pick(df, y, ("push.direction", "direction"), "y")
+    if facet == "variant" and "variant" not in df.columns and "balance.strategy" in df.columns:
+        df["variant"] = variant_labels(df)
     facet_col = _pick(df, facet, ("balance.strategy",), "facet")
     if x_col is None or y_col is None:
         raise ConfigError(f"cannot tell which columns to map; pass --x and --y (columns: {', '.join(df.columns)})")
@@ -131,6 +152,10 @@ def make_report(
             r = table[(table[y_col] == yv) & ((table["facet"] == fv) if fv is not None else True)]
             cells.append(f"{r['max_survived'].iloc[0]:.3g} / {r['all_survived_up_to'].iloc[0]:.3g}" if len(r) else "-")
         md.append("| " + " | ".join(cells) + " |")
+    if facet_col:
+        recovered = df["status"] == "recovered"
+        counts = [f"{int(recovered[df[facet_col] == fv].sum())} of {int((df[facet_col] == fv).sum())}" for fv in facets]
+        md.append("| runs survived | " + " | ".join(counts) + " |")
     md_path = sweep_dir / "report.md"
     md_path.write_text("\n".join(md) + "\n")
     return ReportFiles(survival_map=map_path, markdown=md_path, table=table)
