@@ -8,6 +8,7 @@ region need not be contiguous: ``max survived`` (the largest impulse any run sur
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -124,7 +125,11 @@ def make_report(
         ax.set_xticks(range(len(x_labels)), x_labels, rotation=90, fontsize=7)
         ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys], fontsize=8)
         ax.set_xlabel(x_col)
-        ax.set_title(f"{facet_col} = {fv}" if fv is not None else "survival")
+        title = f"{facet_col} = {fv}" if fv is not None else "survival"
+        if len(title) > 40:  # a variant's label: wrapped, smaller, so that panels do not overlap
+            ax.set_title(textwrap.fill(title, 36), fontsize=7)
+        else:
+            ax.set_title(title)
     axes[0][0].set_ylabel(y_col)
     fig.colorbar(image, ax=axes[0].tolist(), label="fraction recovered")
     map_path = sweep_dir / "survival_map.png"
