@@ -50,14 +50,12 @@ class ZMPMeasurement:
         return self.zmp is not None
 
 
-def _foot(forces: np.ndarray, points: np.ndarray, min_force: float) -> tuple[FootPressure, np.ndarray]:
+def _clipped(forces: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """FSR readings [N] clipped at zero, one per FSR position."""
     f = np.maximum(np.asarray(forces, dtype=float), 0.0)
     if f.shape != (points.shape[0],):
         raise ConfigError(f"got {f.size} FSR readings for {points.shape[0]} FSR positions")
-    F = float(f.sum())
-    moment = f @ points  # sum_j f_j p_j
-    cop = moment / F if F >= min_force and F > 0.0 else None
-    return FootPressure(F, cop), moment
+    return f
 
 
 def measure_zmp(
@@ -68,14 +66,10 @@ def measure_zmp(
     min_force: float = 1.0,
 ) -> ZMPMeasurement:
     """ZMP from FSR forces [N] and the FSR world positions [m] (rows in the order of the readings)."""
-    left, m_l = _foot(forces_left, np.asarray(p_world_fsr_left, dtype=float).reshape(-1, 3), min_force)
-    right, m_r = _foot(forces_right, np.asarray(p_world_fsr_right, dtype=float).reshape(-1, 3), min_force)
-    F = left.force + right.force
-    zmp = None
-    if F >= min_force and F > 0.0:
-        # F_L CoP_L + F_R CoP_R = sum of f_j p_j over both feet, defined even when one foot is below threshold
-        zmp = ((m_l + m_r) / F)[:2]
-    return ZMPMeasurement(zmp, left, right)
+    points_l = np.asarray(p_world_fsr_left, dtype=float).reshape(-1, 3)
+    points_r = np.asarray(p_world_fsr_right, dtype=float).reshape(-1, 3)
+    f_l, f_r = _clipped(forces_left, points_l), _clipped(forces_right, points_r)
+    return measure_zmp_clipped(f_l, f_r, points_l, points_r, float(f_l.sum()), float(f_r.sum()), min_force)
 
 
 def measure_zmp_clipped(
@@ -89,7 +83,10 @@ def measure_zmp_clipped(
 ) -> ZMPMeasurement:
     """:func:`measure_zmp` for readings already clipped at zero: float arrays (n,) matching the (n, 3) point
     arrays, whose sums ``force_left = float(f_left.sum())`` and ``force_right`` the caller has (the estimator
-    needs them for the support tracker). The same numbers, without repeating the clip, the sums and the checks."""
+    needs them for the support tracker). The same numbers, without repeating the clip, the sums and the checks.
+
+    Each foot's CoP is its moment sum_j f_j p_j over its force; the ZMP is both feet's moments over the total force,
+    defined even when one foot is below ``min_force``."""
     m_l = f_left @ p_world_fsr_left
     m_r = f_right @ p_world_fsr_right
     left = FootPressure(force_left, m_l / force_left if force_left >= min_force and force_left > 0.0 else None)
