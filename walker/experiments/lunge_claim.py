@@ -120,7 +120,7 @@ def write_report(sweep_dir: str | Path) -> Path:
     if missing:
         raise ConfigError(f"{sweep_dir}: the summary has no column(s) {', '.join(missing)}; a push sweep is needed")
     df = df[df["status"] != "error"].copy()
-    df["variant"] = variant_labels(df)
+    df["variant"] = variant_labels(df, BASELINE)
     variants = list(dict.fromkeys(df["variant"]))
     if BASELINE not in variants or len(variants) < 2:
         raise ConfigError(f"{sweep_dir}: needs the variant {BASELINE!r} and at least one other, got {variants}")
