@@ -180,6 +180,50 @@ def test_support_switch_keeps_the_estimate_continuous_and_anchors_the_new_foot(t
     assert np.max(np.abs(e.com - rb.com_at(q))) < 1e-9 and np.array_equal(est.anchors["left"], p_l)
 
 
+def _yawed(rec: SensorRecord, delta: float) -> SensorRecord:
+    """``rec`` with its IMU orientation turned by ``delta`` about the world z axis (an orientation error)."""
+    R = pin.utils.rpyToMatrix(0.0, 0.0, delta) @ quat_wxyz_to_matrix(rec.imu_quat)
+    quat = pin.Quaternion(R)
+    return dataclasses.replace(rec, imu_quat=np.array([quat.w, quat.x, quat.y, quat.z]))
+
+
+def test_leg_odometry_chains_the_mean_offset_of_the_planted_double_support(talos):
+    ex, rb = talos
+    q = ex.q_stand
+    rb.update(q, jacobians=False)
+    p_l, p_r = rb.placement(ex.left_sole).translation.copy(), rb.placement(ex.right_sole).translation.copy()
+    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r, initial_support="left")
+    d = 0.01  # [rad] IMU yaw error of a tick: the reconstruction turns about the support sole by it
+    # (load share of the left foot, IMU yaw error): the right foot touches down with 5 and 15 % of the load (not
+    # planted: left out whatever their error), carries 25-61 % (planted, averaged), and takes the support at 39 %
+    ticks = [(1.0, 0.0), (0.95, 20 * d), (0.85, -20 * d), (0.75, d), (0.6, -d), (0.5, d), (0.45, -d), (0.39, d)]
+    for k, (share, yaw) in enumerate(ticks):
+        rec = record(
+            rb, q, t=0.01 * k, fl=forces_for_cop(800 * share, 0, 0), fr=forces_for_cop(800 * (1 - share), 0, 0)
+        )
+        e = est.update(_yawed(rec, yaw))
+    assert e.support == "right" and e.support_changed
+    # the mean of 3 offsets turned by +d and 2 by -d: cos d v + sin(d) / 5 (z x v)
+    v = p_r - p_l
+    mean = np.cos(d) * v + np.sin(d) / 5 * np.array([-v[1], v[0], 0.0])
+    expected = p_l + mean
+    expected[2] = 0.0
+    assert np.allclose(est.odometry["right"], expected, atol=1e-9)
+    # the switching tick alone (the continuity anchor) is off by the whole turn: 5x more in the plane
+    single = p_l + np.cos(d) * v + np.sin(d) * np.array([-v[1], v[0], 0.0])
+    assert np.allclose(est.anchors["right"][:2], single[:2], atol=1e-9)
+    err_odo = np.hypot(*(est.odometry["right"] - p_r)[:2])
+    err_single = np.hypot(*(single - p_r)[:2])
+    assert err_odo < err_single / 4
+    # a switch onto one foot alone (no planted double support before it) chains that tick's offset
+    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r, initial_support="left")
+    est.update(record(rb, q, t=0.0, fl=forces_for_cop(800, 0, 0)))
+    e = est.update(_yawed(record(rb, q, t=0.01, fr=forces_for_cop(800, 0, 0)), d))
+    assert e.support == "right" and np.allclose(est.odometry["right"][:2], single[:2], atol=1e-9)
+    with pytest.raises(ConfigError, match=r"odometry_min_share = 0.5 is out of range"):
+        EstimatorConfig(frames(ex), odometry_min_share=0.5)
+
+
 def test_com_velocity_is_the_filtered_difference_of_the_measured_com(talos):
     ex, rb = talos
     rb.update(ex.q_stand, jacobians=False)

@@ -15,6 +15,16 @@ height (flat ground): the estimate is then continuous across the switch, and the
 really landed, not where they were planned. A caller that prefers the plan can pass the sole position
 explicitly (``update(record, p_world_support=...)``) or call :meth:`StateEstimator.set_anchor`.
 
+Leg odometry (``Estimate.com_odometry``, the world-frame CoM whatever anchors the caller imposes) chains the
+soles the same way, but it takes the new support sole's offset from the old one as the *mean over the double
+support* before the switch (every tick since each foot carries ``odometry_min_share`` of the load and at least
+``min_contact_force``), not the offset of the switching tick alone: both feet stand still then, so each tick
+measures the same offset with fresh IMU noise and encoder quantisation, and the mean of n ticks has 1/sqrt(n) of
+their error. A single tick's error (0.2-0.4 mm with the Nao's sensors) adds up over the steps of a walk like a
+random walk. The share keeps out the first ticks after a touch-down, when the landing foot, lightly loaded, can
+still slide into place (at 10 cm/s and 0.5 s steps, averaging from the first newton on biases every step by
+0.2 mm the same way).
+
 The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With
 no load on the feet there is no ZMP and the measurement is ``None``: the observer then predicts only.
 """
@@ -81,6 +91,9 @@ class EstimatorConfig:
     support_hysteresis: float = 0.1  # [-] half-width of the load-share band around 1/2
     com_velocity_cutoff: float = 10.0  # [Hz] low-pass of the CoM finite difference
     ground_height: float = 0.0  # [m] z of the anchors taken at support changes (flat ground)
+    # [-] leg odometry averages a double support's ticks in which each foot carries at least this share of the load
+    # (a lightly loaded foot that has just touched down can still slide into place)
+    odometry_min_share: float = 0.25
 
     def __post_init__(self) -> None:
         check_range("EstimatorConfig.min_contact_force", self.min_contact_force, 0.0, lo_open=True, unit="N")
@@ -94,6 +107,7 @@ class EstimatorConfig:
         )
         check_range("EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz")
         check_finite("EstimatorConfig.ground_height", self.ground_height)
+        check_range("EstimatorConfig.odometry_min_share", self.odometry_min_share, 0.0, 0.5, hi_open=True)
 
 
 @dataclass(frozen=True)
@@ -165,6 +179,9 @@ class StateEstimator:
         self.set_anchor("left", left_sole)
         self.set_anchor("right", right_sole)
         self.odometry = {side: p.copy() for side, p in self.anchors.items()}  # world soles by leg odometry
+        # sum and count of the other sole's offset from the support sole over this double support (odometry)
+        self._offset_sum: list[float] = [0.0, 0.0, 0.0]
+        self._offset_n = 0
         self._tracker = SupportTracker(config.support_hysteresis, config.min_contact_force, initial_support)
         self._velocity = FilteredDifference(config.com_velocity_cutoff)
         self._map: RecordJointOrder | None = None
@@ -179,6 +196,32 @@ class StateEstimator:
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             check_finite(f"{side} sole position", p)
         self.anchors[side] = p.copy()
+
+    def _odometry(
+        self, support: Side, previous: Side, changed: bool, soles: dict, force_l: float, force_r: float
+    ) -> None:
+        """Average the other sole's offset from ``previous`` over the double support; chain it at a switch."""
+        other = "right" if previous == "left" else "left"  # == support after a switch
+        cfg = self.config
+        weaker = min(force_l, force_r)
+        planted = weaker >= cfg.min_contact_force and weaker >= cfg.odometry_min_share * (force_l + force_r)
+        if not planted:
+            self._offset_n = 0  # a new double support starts when both feet carry their share again
+            if not changed:
+                return
+        if planted or self._offset_n == 0:  # a switch outside such a double support chains this tick's offset
+            ox, oy, oz = (soles[other][:3, 3] - soles[previous][:3, 3]).tolist()
+            if self._offset_n == 0:
+                self._offset_sum = [ox, oy, oz]
+            else:
+                sx, sy, sz = self._offset_sum
+                self._offset_sum = [sx + ox, sy + oy, sz + oz]
+            self._offset_n += 1
+        if changed:
+            p_new = self.odometry[previous] + np.array(self._offset_sum) / self._offset_n
+            p_new[2] = cfg.ground_height
+            self.odometry[support] = p_new
+            self._offset_n = 0  # the offsets after the switch are of the other sole
 
     def _joints(self, record: SensorRecord) -> np.ndarray:
         if self._map is None or self._map.names != tuple(record.joint_names):
@@ -217,11 +260,8 @@ class StateEstimator:
                 hold = hold or p.tolist() != anchor.tolist()  # np.array_equal for (3,) vectors
                 self.set_anchor(support, p)
         base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
-        if changed and previous is not None:
-            # odometry: the new support sole sits where this reconstruction puts it relative to the old one
-            p_new = self.odometry[previous] + soles[support][:3, 3] - soles[previous][:3, 3]
-            p_new[2] = self.config.ground_height
-            self.odometry[support] = p_new
+        if previous is not None:
+            self._odometry(support, previous, changed, soles, force_l, force_r)
         com_odometry = base.com + (self.odometry[support] - self.anchors[support])
         if f_l.shape == f_r.shape == (len(FSR_ORDER),):
             zmp = measure_zmp_clipped(f_l, f_r, points[:4], points[4:], force_l, force_r, self.config.min_contact_force)
