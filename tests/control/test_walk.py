@@ -45,16 +45,17 @@ def test_estimated_com_stays_within_5_mm_of_the_true_com_while_walking(paper_wal
     assert 0.0 < m.com_rel_error_max < 0.005 and 0.0 < m.anchor_error_max < 0.005
 
 
-def test_the_com_relative_to_the_support_sole_stays_within_5_mm_while_the_odometry_drifts():
-    # 20 s at 10 cm/s: the feet slide a little every step (< 2 mm), the odometry's sole anchors add it up and the
-    # world-frame CoM error grows with the distance walked (29.6 mm after 60 s, results/bench.md); the CoM
-    # relative to the support sole, what the walker balances with, stays as accurate as in a short walk
+def test_the_world_frame_com_estimate_stays_within_5_mm_over_a_longer_faster_walk():
+    # 20 s at 10 cm/s (2 m, 40 steps): the leg odometry chains one sole to the next at every step, so an error per
+    # step would add up; the floor holds the feet (the model's noslip solver: no soft-contact creep) and each link
+    # is the mean over a planted double support, so the world-frame CoM error stays what it is in a short walk
+    # (this run: world 3.4, relative to the support sole 2.1, sole anchor 2.0 mm; 60 s walks: results/bench.md)
     res, _ = run_walk(WalkCommand(speed_x=0.10, step_duration=0.5), 20.0)
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
-    assert m.com_rel_error_max < 0.005 and m.slip_max < 0.002
-    assert m.anchor_error_max > 2 * m.com_rel_error_max  # the drift is the anchors', not the kinematics'
-    assert m.com_error_max > 0.8 * m.anchor_error_max
+    assert m.distance > 1.5
+    assert m.com_error_max < 0.005 and m.com_rel_error_max < 0.005 and m.anchor_error_max < 0.005
+    assert m.slip_max < 0.002
 
 
 def test_turning_walk_keeps_its_feet_flat_and_still():

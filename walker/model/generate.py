@@ -169,7 +169,11 @@ def robot_mjcf() -> ET.Element:
     root = ET.Element("mujoco", {"model": MODEL_NAME})
     root.append(ET.Comment(f" {HEADER} "))
     ET.SubElement(root, "compiler", {"angle": "radian", "autolimits": "true"})
-    ET.SubElement(root, "option", {"timestep": _f(spec.TIMESTEP), "integrator": "implicitfast"})
+    ET.SubElement(
+        root,
+        "option",
+        {"timestep": _f(spec.TIMESTEP), "integrator": "implicitfast", "noslip_iterations": str(spec.NOSLIP_ITERATIONS)},
+    )
     _mjcf_defaults(root)
     world = ET.SubElement(root, "worldbody")
     children: dict[str, list[spec.Link]] = {}

@@ -496,6 +496,10 @@ FSR_SITES: tuple[str, ...] = tuple(s.name for s in SITES if "Fsr" in s.name)
 FRICTION = 0.7  # [-] sole-floor Coulomb friction, BHdim soleFriction (C15)
 
 TIMESTEP = 0.001  # [s] MuJoCo step (implicitfast), the walker's default (walker.experiments.scenario.SimConfig)
+# MuJoCo's soft contacts let a loaded sole creep along the floor under any tangential force, well inside the
+# friction cone (about 0.2 mm per step of walking, summing to centimetres of odometry drift in a minute); rubber
+# soles on a floor do not. The noslip post-solver removes that creep and keeps real slip (beyond the cone).
+NOSLIP_ITERATIONS = 2  # [-] more iterations change the walk by less than its seed-to-seed spread
 # Joint equality RHipYawPitch = LHipYawPitch: time constant twice the largest step the walker allows (2 ms), the
 # stiffest MuJoCo recommends there (it was 2 x TIMESTEP when the step was 2 ms).
 HIP_YAW_PITCH_SOLREF = (0.004, 1.0)  # [s, -] at least two physics steps at 1-2 ms
