@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
-from walker.bench.walk_loop import run_walk, walk_metrics
+from walker.bench.walk_loop import WalkMetrics, run_walk, walk_metrics
 from walker.gait import WalkCommand
 
 TITLE = "Whole-body walker: the issue's gaits, 60 s each"
@@ -41,12 +41,22 @@ def gaits(duration: float = DURATION) -> dict[str, object]:
     }
 
 
-def row(name: str, command: Any, duration: float = DURATION) -> str:
+SEEDS = (0, 1, 2, 3)  # the spread table; the first table is seed 0
+
+
+def _walk(command: Any, seed: int, duration: float) -> tuple[Any, WalkMetrics, float]:
     t0 = time.perf_counter()
-    res, _ = run_walk(command, duration)
+    res, _ = run_walk(command, duration, seed=seed)
     wall = time.perf_counter() - t0
-    c = res.columns
-    m = walk_metrics(c)
+    return res, walk_metrics(res.columns), wall
+
+
+def row(name: str, command: Any, duration: float = DURATION) -> str:
+    """The seed-0 row of one gait."""
+    return _row(name, *_walk(command, 0, duration))
+
+
+def _row(name: str, res: Any, m: WalkMetrics, wall: float) -> str:
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:.1f} s ({res.reason})"
     return (
         f"| {name} | {status} | {1e3 * m.zmp_error_median:.1f} | {1e3 * m.zmp_error_p99:.1f} | "
@@ -56,8 +66,23 @@ def row(name: str, command: Any, duration: float = DURATION) -> str:
     )
 
 
+def _spread_row(name: str, runs: list[tuple[Any, WalkMetrics, float]]) -> str:
+    ok = sum(r.status == "ok" for r, _, _ in runs)
+
+    def span(values: list[float]) -> str:
+        return f"{1e3 * min(values):.1f}-{1e3 * max(values):.1f}"
+
+    ms = [m for _, m, _ in runs]
+    return (
+        f"| {name} | {ok} of {len(runs)} | {span([m.zmp_error_median for m in ms])} | "
+        f"{span([m.zmp_error_p99 for m in ms])} | {max(m.tilt_max for m in ms):.2f} | "
+        f"{1e3 * max(m.slip_max for m in ms):.1f} | {span([m.com_error_max for m in ms])} | "
+        f"{span([m.com_rel_error_max for m in ms])} |"
+    )
+
+
 def run() -> str:
-    rows = [row(name, cmd) for name, cmd in gaits().items()]
+    runs = {name: [_walk(cmd, seed, DURATION) for seed in SEEDS] for name, cmd in gaits().items()}
     return "\n".join(
         [
             DESCRIPTION,
@@ -65,6 +90,14 @@ def run() -> str:
             "| gait | status | ZMP error median [mm] | p99 [mm] | max tilt [deg] | max slip [mm] | min CoP margin [mm] "
             "| CoM error world [mm] | rel. sole [mm] | anchor [mm] | CoM travel [m] | real-time factor |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|",
-            *rows,
+            *(_row(name, *r[0]) for name, r in runs.items()),
+            "",
+            f"The same gaits at seeds {', '.join(map(str, SEEDS))} (sensor noise; ranges over the seeds, tilt and slip "
+            "the largest):",
+            "",
+            "| gait | no fall | ZMP error median [mm] | p99 [mm] | max tilt [deg] | max slip [mm] "
+            "| CoM error world [mm] | rel. sole [mm] |",
+            "|---|---|---|---|---|---|---|---|",
+            *(_spread_row(name, r) for name, r in runs.items()),
         ]
     )
