@@ -66,6 +66,12 @@ class WalkerConfig:
     touchdown_pose: str = "command"  # where an early touch-down stops the swing foot: "command", its pose on the
     # swing trajectory at the tick that sees the contact (sensor delay + servo lead + 1 frames after the foot
     # touched), or "contact", its pose at the time of the sensor record that shows the contact
+    early_transfer: bool = False  # on an early touch-down, the support of the landed foot (the double support,
+    # the reference ZMP's transfer onto it) begins at once, not at the planned landing; the single support starts
+    # when planned, so later timing is unchanged. Why: a push towards the swing side rolls the robot onto the
+    # swing foot ~0.1 s early (0.5 s steps), which then carries the weight while the reference still sits on the
+    # stance sole, and the preview controller shoves the body back over the landed sole's outer edge
+    # (README, "Early weight transfer"). Preview-controller path only: the mpc plans its own transfer
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)

@@ -53,6 +53,7 @@ from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import FeetPositions, foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
+from walker.errors import ConfigError
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootPose, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
@@ -175,6 +176,11 @@ class WalkingController:
         pattern: object | None = None,
     ) -> None:
         config = WalkerConfig() if config is None else config
+        if pattern is not None and config.early_transfer:
+            raise ConfigError(
+                "walker.early_transfer = true applies to the preview controller; a pattern generator (the mpc) "
+                "plans its own weight transfer: set walker.early_transfer = false"
+            )
         self.robot, self.config, self.balance, self.pattern = robot, config, balance, pattern
         cfg = config
         self.lipm = LipmParams(dt=cfg.control_dt, com_height=cfg.com_height, gravity=cfg.gravity)
@@ -413,12 +419,19 @@ class WalkingController:
         and every later footstep with it (their steps relative to the real stance foot stay as planned, so the
         limits the plan respected still hold: a lunge cut short must not leave the next step crossing), and let
         the reference ZMP follow, so that it stays on the real support foot (paper section 4: the swing foot is
-        not moved further once it hit the ground)."""
+        not moved further once it hit the ground). With ``early_transfer`` the landed footstep's support also
+        begins at ``frame`` (:meth:`FootstepPlan.landed_early`): the reference starts its transfer onto the foot
+        that has taken the weight from there, continuously, instead of holding the stance sole until the planned
+        landing."""
         step = self.plan[index]
         dx, dy = float(landed.x) - step.x, float(landed.y) - step.y  # type: ignore[attr-defined]
-        if abs(dx) < 1e-4 and abs(dy) < 1e-4:
+        t_frame = self.time(frame)
+        retime = self.config.early_transfer and self.plan[index - 1].t_single <= t_frame < step.t_begin - 1e-9
+        if abs(dx) < 1e-4 and abs(dy) < 1e-4 and not retime:
             return
         plan = self.plan.shifted(index, dx, dy)
+        if retime:
+            plan = plan.landed_early(index, t_frame)
         new_ref = self._reference(plan)
         frame = min(frame, len(self.ref) - 1)
         self.ref[frame:] = new_ref[frame : len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]

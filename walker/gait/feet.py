@@ -120,17 +120,24 @@ class FeetTrajectory:
     def replan(self, plan: FootstepPlan, t: float) -> None:
         """Switch to ``plan`` at time ``t``; the swing in progress is retargeted to its new footstep.
 
+        A swing that touched down early has ended: the new plan may then retime it (its footstep's support
+        beginning at the touch-down, :meth:`FootstepPlan.landed_early`); the foot stays where it landed.
+
         Raises:
             ConfigError: if the new plan changes the timing of the swing in progress (only positions may
-                change).
+                change) and that swing has not touched down.
         """
         ph = phase_at(plan, t)
         old = phase_at(self._plan, t)
-        if (ph.swing is None) != (old.swing is None) or (
-            ph.swing is not None
-            and old.swing is not None
-            and (ph.swing.index, ph.swing.t_liftoff, ph.swing.t_touchdown)
-            != (old.swing.index, old.swing.t_liftoff, old.swing.t_touchdown)
+        landed = old.swing is not None and old.swing.index in self._landed
+        if not landed and (
+            (ph.swing is None) != (old.swing is None)
+            or (
+                ph.swing is not None
+                and old.swing is not None
+                and (ph.swing.index, ph.swing.t_liftoff, ph.swing.t_touchdown)
+                != (old.swing.index, old.swing.t_liftoff, old.swing.t_touchdown)
+            )
         ):
             raise ConfigError(
                 f"replan at t = {t:g} s changes the timing of the swing in progress; a plan change "

@@ -118,6 +118,27 @@ class FootstepPlan:
         """Index of the support footstep at time ``t`` (clamped to the plan)."""
         return min(bisect.bisect_right(self._ends, t), len(self.steps) - 1)
 
+    def landed_early(self, index: int, t: float) -> FootstepPlan:
+        """The plan with footstep ``index`` landed at ``t``, before its planned ``t_begin``: its support, and the
+        weight transfer onto it, begin at ``t``, and the previous footstep's support ends there. The single support
+        on it starts when planned (``t_single``), so its double support lengthens by ``t_begin - t`` and every
+        later footstep keeps its timing.
+
+        Raises:
+            ConfigError: if ``index`` has no previous footstep, or ``t`` is not in the previous footstep's single
+                support (after its ``t_single``, before ``t_begin`` of footstep ``index``).
+        """
+        if not 1 <= index < len(self.steps):
+            raise ConfigError(f"FootstepPlan.landed_early: index = {index}; valid range is [1, {len(self.steps) - 1}]")
+        prev, step = self.steps[index - 1], self.steps[index]
+        if not prev.t_single <= t < step.t_begin:
+            raise ConfigError(
+                f"FootstepPlan.landed_early: t = {t:g} s; valid range is [{prev.t_single:g}, {step.t_begin:g}) s "
+                f"(the single support before footstep {index} lands)"
+            )
+        landed = replace(step, t_begin=t, double_support=step.t_single - t)
+        return FootstepPlan((*self.steps[: index - 1], replace(prev, t_end=t), landed, *self.steps[index + 1 :]))
+
     def shifted(self, from_index: int, dx: float, dy: float) -> FootstepPlan:
         """The plan with every footstep from ``from_index`` on moved by (dx, dy) (a lunge, paper eqs. 17-19)."""
         if not 0 <= from_index < len(self.steps):
