@@ -118,3 +118,40 @@ def test_stance_poses_built_once_per_plan_equal_fresh_ones(plan):
     assert [feet._stance_pose(i) for i in range(len(moved))] == fresh(moved) != fresh(plan)
     feet.ground_z = 0.01
     assert [feet._stance_pose(i) for i in range(len(moved))] == fresh(moved)
+
+
+def test_a_landed_early_plan_begins_the_support_at_the_touch_down_and_keeps_later_timing(plan):
+    sw = swing_phases(plan)[1]
+    i, t_c = sw.index, sw.t_liftoff + 0.8 * sw.duration
+    early = plan.landed_early(i, t_c)
+    assert early[i - 1].t_end == early[i].t_begin == t_c
+    assert early[i].t_single == pytest.approx(plan[i].t_single, abs=1e-12)
+    assert early[i].double_support == pytest.approx(plan[i].double_support + (plan[i].t_begin - t_c))
+    for j, (a, b) in enumerate(zip(early, plan, strict=True)):
+        assert (a.side, a.x, a.y, a.yaw) == (b.side, b.x, b.y, b.yaw)
+        if j not in (i - 1, i):
+            assert a == b
+    assert phase_at(early, t_c + 1e-3).support is None  # double support from the touch-down on
+    assert phase_at(plan, t_c + 1e-3).swing is not None
+    with pytest.raises(ConfigError, match=r"landed_early: t = .*valid range is \[.*\) s"):
+        plan.landed_early(i, plan[i].t_begin)
+    with pytest.raises(ConfigError, match=r"landed_early: t = .*valid range"):
+        plan.landed_early(i, plan[i - 1].t_single - 0.01)
+    with pytest.raises(ConfigError, match=r"landed_early: index = 0; valid range is \[1, "):
+        plan.landed_early(0, 0.1)
+
+
+def test_replan_retimes_a_swing_only_once_it_has_touched_down(plan):
+    feet = FeetTrajectory(plan, height=0.03)
+    sw = swing_phases(plan)[1]
+    t_c = sw.t_liftoff + 0.8 * sw.duration
+    early = plan.landed_early(sw.index, t_c + 0.01)
+    feet.poses(t_c)  # the swing has started
+    with pytest.raises(ConfigError, match="changes the timing of the swing in progress"):
+        feet.replan(early, t_c)
+    pose = feet.touch_down(sw.side, t_c)
+    feet.replan(early, t_c)
+    assert feet.plan is early
+    for t in (t_c + 0.02, sw.t_touchdown, sw.t_touchdown + 0.1):
+        st = feet.states(t)[sw.side]
+        assert st.pose == pose and np.all(st.velocity == 0)

@@ -18,9 +18,10 @@ One tick at frame k (time ``t0 + k dt``) flows one way:
 3. **balance strategy**: may modify the footsteps and the reference ZMP from the error (lunge, capture point);
 4. **reference ZMP**: the window p_ref(k .. k + 1 + N) of the (modified) plan, converted to the body's;
 5. **preview controller**: u(k) and x_hat(k + 1) for both planes (eq. 6, :class:`ObservedPreviewController`);
-6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down), whole-body CoM target
-   (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus the
-   servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
+6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down: the plan and the reference
+   follow the landed foot, and with ``WalkerConfig.early_transfer`` its support begins at once), whole-body CoM
+   target (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus
+   the servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
 
 The controller keeps the tick count itself (the robot's clock); it never reads MuJoCo.
 
