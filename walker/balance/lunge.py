@@ -39,6 +39,12 @@ its first tick steps the whole of D (eq. 15 for a deferred deviation, with the i
 ``lunge_gain_profile(..., integral=True)``). While engaged, each new correction is stepped as it comes (or, with
 ``once``, accumulates for the next footstep); the lunge ends when its footstep lands. Small corrections of normal
 walking decay in D instead of moving footsteps, so quiet walking is that of the walker without lunges.
+
+**Pushes towards the swing side at 0.5 s steps** fail with any sizing for a reason outside the lunge: the push rolls
+the robot onto its swing foot about 0.1 s before the planned landing, and while the reference ZMP holds the stance
+sole the walker shoves itself back over the landed sole's outer edge (README, "Why the lunge fell at 0.5 s steps
+laterally"). ``walker.early_transfer`` starts the weight transfer at the touch-down; with it and ``trigger_on =
+"deviation"``, ``once``, the lunge is within 10 % of the best strategy in all four cells of the baselines.
 """
 
 from __future__ import annotations
