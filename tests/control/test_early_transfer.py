@@ -7,6 +7,7 @@ planned landing, the walker rocks over the soles' outer edges and falls, with or
 
 import pytest
 
+from walker.control import WalkerConfig
 from walker.errors import ConfigError
 from walker.experiments.run import run_scenario
 from walker.experiments.scenario import load_scenario
@@ -47,3 +48,8 @@ def test_the_lunge_survives_a_lateral_push_with_the_early_transfer_and_falls_wit
 def test_the_early_transfer_is_rejected_for_the_mpc_which_plans_its_own_transfer():
     with pytest.raises(ConfigError, match=r"walker.early_transfer = true applies to the preview controller"):
         run_scenario(_push("mpc", True, duration=3.0))
+
+
+def test_the_early_transfer_must_be_a_boolean():
+    with pytest.raises(ConfigError, match=r"walker.early_transfer = 'yes' must be true or false"):
+        WalkerConfig(early_transfer="yes")

@@ -108,6 +108,8 @@ class WalkerConfig:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"walker.{name} = {value!r} must be an integer number of frames in [0, 50]")
             check_range(f"walker.{name}", value, 0, 50, unit="frames")
+        if not isinstance(self.early_transfer, bool):
+            raise ConfigError(f"walker.early_transfer = {self.early_transfer!r} must be true or false")
         check_range("walker.step_height", self.step_height, 0.0, 0.1, unit="m")
         check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
         check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")
