@@ -66,6 +66,12 @@ class WalkerConfig:
     touchdown_pose: str = "command"  # where an early touch-down stops the swing foot: "command", its pose on the
     # swing trajectory at the tick that sees the contact (sensor delay + servo lead + 1 frames after the foot
     # touched), or "contact", its pose at the time of the sensor record that shows the contact
+    early_transfer: bool = False  # on an early touch-down, the support of the landed foot (the double support,
+    # the reference ZMP's transfer onto it) begins at once, not at the planned landing; the single support starts
+    # when planned, so later timing is unchanged. Why: a push towards the swing side rolls the robot onto the
+    # swing foot ~0.1 s early (0.5 s steps), which then carries the weight while the reference still sits on the
+    # stance sole, and the preview controller shoves the body back over the landed sole's outer edge
+    # (README, "Early weight transfer"). Preview-controller path only: the mpc plans its own transfer
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
@@ -102,6 +108,8 @@ class WalkerConfig:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"walker.{name} = {value!r} must be an integer number of frames in [0, 50]")
             check_range(f"walker.{name}", value, 0, 50, unit="frames")
+        if not isinstance(self.early_transfer, bool):
+            raise ConfigError(f"walker.early_transfer = {self.early_transfer!r} must be true or false")
         check_range("walker.step_height", self.step_height, 0.0, 0.1, unit="m")
         check_range("walker.zmp_heel", self.zmp_heel, -0.05, 0.1, unit="m")
         check_range("walker.zmp_toe", self.zmp_toe, -0.05, 0.1, unit="m")

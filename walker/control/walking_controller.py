@@ -18,9 +18,10 @@ One tick at frame k (time ``t0 + k dt``) flows one way:
 3. **balance strategy**: may modify the footsteps and the reference ZMP from the error (lunge, capture point);
 4. **reference ZMP**: the window p_ref(k .. k + 1 + N) of the (modified) plan, converted to the body's;
 5. **preview controller**: u(k) and x_hat(k + 1) for both planes (eq. 6, :class:`ObservedPreviewController`);
-6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down), whole-body CoM target
-   (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus the
-   servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
+6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down: the plan and the reference
+   follow the landed foot, and with ``WalkerConfig.early_transfer`` its support begins at once), whole-body CoM
+   target (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus
+   the servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
 
 The controller keeps the tick count itself (the robot's clock); it never reads MuJoCo.
 
@@ -53,6 +54,7 @@ from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import FeetPositions, foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
+from walker.errors import ConfigError
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootPose, FootstepPlan, phase_at
 from walker.interfaces import JointCommand, SensorRecord
@@ -175,6 +177,11 @@ class WalkingController:
         pattern: object | None = None,
     ) -> None:
         config = WalkerConfig() if config is None else config
+        if pattern is not None and config.early_transfer:
+            raise ConfigError(
+                "walker.early_transfer = true applies to the preview controller; a pattern generator (the mpc) "
+                "plans its own weight transfer: set walker.early_transfer = false"
+            )
         self.robot, self.config, self.balance, self.pattern = robot, config, balance, pattern
         cfg = config
         self.lipm = LipmParams(dt=cfg.control_dt, com_height=cfg.com_height, gravity=cfg.gravity)
@@ -413,12 +420,19 @@ class WalkingController:
         and every later footstep with it (their steps relative to the real stance foot stay as planned, so the
         limits the plan respected still hold: a lunge cut short must not leave the next step crossing), and let
         the reference ZMP follow, so that it stays on the real support foot (paper section 4: the swing foot is
-        not moved further once it hit the ground)."""
+        not moved further once it hit the ground). With ``early_transfer`` the landed footstep's support also
+        begins at ``frame`` (:meth:`FootstepPlan.landed_early`): the reference starts its transfer onto the foot
+        that has taken the weight from there, continuously, instead of holding the stance sole until the planned
+        landing."""
         step = self.plan[index]
         dx, dy = float(landed.x) - step.x, float(landed.y) - step.y  # type: ignore[attr-defined]
-        if abs(dx) < 1e-4 and abs(dy) < 1e-4:
+        t_frame = self.time(frame)
+        retime = self.config.early_transfer and self.plan[index - 1].t_single <= t_frame < step.t_begin - 1e-9
+        if abs(dx) < 1e-4 and abs(dy) < 1e-4 and not retime:
             return
         plan = self.plan.shifted(index, dx, dy)
+        if retime:
+            plan = plan.landed_early(index, t_frame)
         new_ref = self._reference(plan)
         frame = min(frame, len(self.ref) - 1)
         self.ref[frame:] = new_ref[frame : len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
