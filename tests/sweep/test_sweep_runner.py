@@ -209,3 +209,10 @@ def test_variant_labels_name_each_combination_of_the_varying_balance_columns():
     assert labels[1] == "lunge stance_share=False lunge_trigger=correction"
     assert labels[2] == "lunge stance_share=True lunge_trigger=correction"
     assert labels[3] == labels[4] == "lunge stance_share=False lunge_trigger=deviation"
+    # a walker option that varies names every row it sets, the baseline's too
+    df["walker.early_transfer"] = [False, False, False, False, True]
+    df.loc[5] = ["none", False, "correction", False, 0.05, True]
+    labels = variant_labels(df).tolist()
+    assert labels[0] == "none early_transfer=False" and labels[5] == "none early_transfer=True"
+    assert labels[3] == "lunge stance_share=False lunge_trigger=deviation early_transfer=False"
+    assert labels[4] == "lunge stance_share=False lunge_trigger=deviation early_transfer=True"

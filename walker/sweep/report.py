@@ -66,19 +66,25 @@ def largest_survived(df: Any, x: str, y: str, facet: str | None) -> Any:
 
 
 def variant_labels(df: Any, baseline: str = "none") -> Any:
-    """One label per row from the ``balance.*`` columns that vary in the sweep (``baseline`` rows: its name): the
-    strategy and ``name=value`` for each varying column not determined by the others (the ``variant`` facet)."""
-    cols = [c for c in df.columns if c.startswith("balance.") and c != "balance.strategy" and df[c].nunique() > 1]
+    """One label per row from the ``balance.*`` and ``walker.*`` columns that vary in the sweep (the ``variant``
+    facet): the strategy and ``name=value`` for each varying column not determined by the others; ``baseline``
+    rows (no balance options of their own) get its name and the varying ``walker.*`` columns only."""
+    varying = [
+        c
+        for c in df.columns
+        if c.startswith(("balance.", "walker.")) and c != "balance.strategy" and df[c].nunique() > 1
+    ]
     lunge_like = df["balance.strategy"] != baseline
+    cols = list(varying)
     for c in sorted(cols):  # drop a column the others determine (e.g. zipped together): shorter labels
         others = [o for o in cols if o != c]
         if others and (df[lunge_like].groupby(others)[c].nunique() <= 1).all():
             cols.remove(c)
+    base_cols = [c for c in varying if c.startswith("walker.") and df.loc[~lunge_like, c].nunique() > 1]
 
     def label(row: Any) -> str:
-        if not lunge_like[row.name]:
-            return str(row["balance.strategy"])
-        extra = [f"{c.removeprefix('balance.')}={row[c]}" for c in cols]
+        shown = cols if lunge_like[row.name] else base_cols
+        extra = [f"{c.split('.', 1)[1]}={row[c]}" for c in shown]
         return " ".join([str(row["balance.strategy"]), *extra])
 
     return df.apply(label, axis=1)
