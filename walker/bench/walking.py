@@ -167,11 +167,17 @@ def _bare(targets: list[np.ndarray], substeps: int, joint_names: tuple[str, ...]
     return time.perf_counter() - t0, n
 
 
+REPEATS = 3  # closed loop / bare pairs, one after the other in this process; the table gives their median
+
+
 def run() -> str:
-    res, rec, wall, cfg = _closed_loop()
+    pairs = []
+    for _ in range(REPEATS):  # the first pair also pays the first calls' costs (caches, lazy set-up)
+        res, rec, wall, cfg = _closed_loop()
+        bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
+        pairs.append((wall / bare_wall, wall, bare_wall, rec))
+    ratio, wall, bare_wall, rec = sorted(pairs, key=lambda p: p[0])[REPEATS // 2]
     ticks = len(rec.targets)
-    bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
-    ratio = wall / bare_wall
     ik_us = 1e6 * np.array(rec.ik_seconds)
     with _StageTimer() as stages:
         _, _, staged_wall, _ = _closed_loop()
@@ -179,6 +185,9 @@ def run() -> str:
     return "\n".join(
         [
             DESCRIPTION,
+            "",
+            f"{REPEATS} pairs (closed loop, then bare) in this run; the row is the pair with the median ratio, the "
+            f"ratios of all pairs in run order: {', '.join(f'{p[0]:.2f}' for p in pairs)}.",
             "",
             "| quantity | value |",
             "|---|---|",
