@@ -1,6 +1,7 @@
 """Compare the balance strategies side by side on the MuJoCo walker; writes results/baselines.md.
 
-    python experiments/baselines.py [--step-duration 1.0 0.5] [--workers 2] [--out results/baselines.md]
+    python experiments/baselines.py [--step-duration 1.0 0.5] [--phases 0.3 0.4 0.6] [--workers 2]
+                                    [--out results/baselines.md]
 
 Thin wrapper: the work is in walker.experiments.baselines.
 """
@@ -39,6 +40,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--step-duration", type=float, nargs="+", default=[1.0], help="gait step durations [s]")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tolerance", type=float, default=0.1, help="bisection tolerance [N s]")
+    ap.add_argument(
+        "--phases",
+        type=float,
+        nargs="+",
+        default=[0.3, 0.4, 0.6],
+        help="push phases (push.progress into the left single support) to bisect at; the table gives the medians",
+    )
     ap.add_argument("--out", default="results/baselines.md")
     args = ap.parse_args(argv)
     cmd = "python experiments/baselines.py " + shlex.join(sys.argv[1:] if argv is None else argv)
@@ -59,7 +67,13 @@ def main(argv: list[str] | None = None) -> int:
             "push.at": 2.0,
         }
         results, ref, settings = compare(
-            "paper-push", base, DIRECTIONS, variants=VARIANTS, workers=args.workers, tolerance=args.tolerance
+            "paper-push",
+            base,
+            DIRECTIONS,
+            variants=VARIANTS,
+            workers=args.workers,
+            tolerance=args.tolerance,
+            phases=tuple(args.phases),
         )
         parts += [
             f"## {step:g} s steps",

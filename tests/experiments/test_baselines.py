@@ -121,3 +121,48 @@ def test_goals_state_met_and_missed_with_the_numbers():
     )
     assert "| none | 1.00 (fails 1.10) | recovered | 50.0 | 2 | none (no hook) | 20 / 60 | 500 / 1000 | 0.30 |" in md
     assert "| lunge | 0.95 (fails 1.05) | recovered | 50.0 | 2 | 2 / 4 | 22 / 66 | 510 / 1020 | 0.30 |" in md
+
+
+def test_compare_takes_the_median_over_push_phases_and_keeps_each_phase(monkeypatch):
+    """``phases``: one bisection per (strategy, direction, phase), the table's number is their median."""
+    from types import SimpleNamespace
+
+    import walker.experiments.baselines as baselines
+    import walker.experiments.bisect_push as bisect_push
+
+    seen = []
+    # largest survived impulse by (strategy, phase): the lunge is best at 40 % only
+    table = {("none", 0.3): 1.0, ("none", 0.4): 1.1, ("none", 0.6): 1.3, ("lunge", 0.3): 0.6}
+    table |= {("lunge", 0.4): 2.0, ("lunge", 0.6): 0.9}
+
+    def fake_bisect(name, configs, **kw):
+        seen.extend(configs)
+        return [
+            SimpleNamespace(
+                largest_survived_Ns=table[c["balance.strategy"], c["push.progress"]],
+                smallest_failed_Ns=table[c["balance.strategy"], c["push.progress"]] + 0.1,
+            )
+            for c in configs
+        ]
+
+    def fake_run(scenario):
+        out = SimpleNamespace(status="recovered", metrics={"distance_m": 0.3}, columns={})
+        return out, baselines.TickTimer()
+
+    monkeypatch.setattr(bisect_push, "bisect_many", fake_bisect)
+    monkeypatch.setattr(baselines, "timed_run", fake_run)
+    monkeypatch.setattr(baselines, "push_metrics", lambda *a, **kw: {"steps_to_stabilize": 1.0})
+    base = {"duration": 8.0, "push.progress": 0.4, "push.phase": "left_single", "push.duration": 0.01}
+    results, ref, settings = baselines.compare(
+        "paper-push", base, {"lat": 270.0}, strategies=("none", "lunge"), phases=(0.3, 0.4, 0.6)
+    )
+    assert sorted((c["balance.strategy"], c["push.progress"]) for c in seen) == sorted(table)
+    by = {r.strategy: r for r in results}
+    assert by["none"].largest_Ns["lat"] == 1.1 and by["lunge"].largest_Ns["lat"] == 0.9  # medians, not 40 %'s
+    assert by["lunge"].by_phase["lat"] == (0.6, 2.0, 0.9) and by["none"].failed_Ns["lat"] == 1.1 + 0.1
+    assert ref == 0.9 * 0.9 and settings["phases"] == (0.3, 0.4, 0.6)
+    md = baselines.markdown(results, ref, settings)
+    assert "largest survived lat [N s] median (at 30 / 40 / 60 %)" in md
+    assert "| lunge | 0.90 (0.60 / 2.00 / 0.90) |" in md
+    assert "the median over pushes 30, 40, 60 % into the single support" in md
+    assert "missed: lunge 0.90 N s, best 1.10 N s (none)" in md

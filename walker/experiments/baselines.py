@@ -1,9 +1,11 @@
 """Side-by-side comparison of the balance strategies on the MuJoCo walker (issue 7).
 
-For every strategy in :data:`walker.experiments.scenario.STRATEGIES`, on one gait and push phase:
+For every strategy in :data:`walker.experiments.scenario.STRATEGIES`, on one gait:
 
 * the largest survived impulse per push direction (:func:`walker.experiments.bisect_push.bisect_many`, a 0.01 s
-  push whose force is bisected);
+  push whose force is bisected), at one push phase or, with ``phases``, the median over several (a single
+  bisection moves by 0.2-0.8 N s between pushes 30 and 40 % into a single support: survival near the limit is
+  not smooth in the phase, so one phase can crown any strategy);
 * a *reference push* that every strategy survives (the largest of the shares ``ref_shares`` of the smallest
   lateral limit found for which every strategy recovers: survival is not monotonic in the impulse for every
   strategy): its ZMP error integral after the push and its steps to stabilize (definitions in
@@ -131,6 +133,9 @@ class StrategyResult:
     control_us: tuple[float, float]  # (median, p99) [us] tick steps 3-5: hook, plan change, reference, preview
     tick_us: tuple[float, float]  # (median, p99) [us] the whole controller tick
     distance_m: float  # [m] walked in the reference run
+    # [N s] per direction label, the largest survived impulse at each push phase of ``compare(phases=...)`` (in
+    # that order; largest_Ns and failed_Ns are then the medians over the phases); empty for one phase
+    by_phase: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
 
 def timed_run(scenario: Scenario) -> tuple[Any, TickTimer]:
@@ -151,6 +156,7 @@ def compare(
     workers: int = 2,
     tolerance: float = 0.1,
     hi: float = 2.0,
+    phases: tuple[float, ...] = (),
 ) -> tuple[list[StrategyResult], float, dict[str, Any]]:
     """Bisect every (strategy, direction), then run the reference push per strategy with tick timing.
 
@@ -158,21 +164,29 @@ def compare(
     label to a push direction [deg]. The reference push is the first of ``ref_shares`` x the smallest
     largest-survived impulse over the strategies in the first direction that every strategy survives (the last
     share if none is). ``variants`` adds rows: label -> overrides (with its ``balance.strategy``), e.g. a lunge with
-    other settings. Returns the results, the reference impulse [N s] and the settings used.
+    other settings. ``phases`` (``push.progress`` values): bisect at each and take the medians; the reference push
+    stays at ``base``'s phase. Returns the results, the reference impulse [N s] and the settings used.
     """
     from walker.experiments.bisect_push import bisect_many
     from walker.experiments.scenario import load_scenario
 
     rows = {s: {"balance.strategy": s} for s in strategies} | dict(variants or {})
     labels = list(directions)
-    jobs = [(name, label) for name in rows for label in labels]
-    configs = [{**base, **rows[name], "push.direction": directions[label]} for name, label in jobs]
+    at = tuple(phases) or (None,)  # None: base's phase
+    jobs = [(name, label, ph) for name in rows for label in labels for ph in at]
+    configs = [
+        {**base, **rows[name], "push.direction": directions[label], **({} if ph is None else {"push.progress": ph})}
+        for name, label, ph in jobs
+    ]
     found = bisect_many(scenario_name, configs, workers=workers, tolerance=tolerance, hi=hi)
-    largest: dict[str, dict[str, float]] = {name: {} for name in rows}
-    failed: dict[str, dict[str, float]] = {name: {} for name in rows}
-    for (name, label), res in zip(jobs, found, strict=True):
-        largest[name][label] = res.largest_survived_Ns
-        failed[name][label] = res.smallest_failed_Ns
+    survived: dict[tuple[str, str], list[float]] = {}
+    fails: dict[tuple[str, str], list[float]] = {}
+    for (name, label, _), res in zip(jobs, found, strict=True):
+        survived.setdefault((name, label), []).append(res.largest_survived_Ns)
+        fails.setdefault((name, label), []).append(res.smallest_failed_Ns)
+    largest = {name: {lab: float(np.median(survived[name, lab])) for lab in labels} for name in rows}
+    failed = {name: {lab: float(np.median(fails[name, lab])) for lab in labels} for name in rows}
+    by_phase = {name: {lab: tuple(survived[name, lab]) for lab in labels} if phases else {} for name in rows}
     first = labels[0]
     sc0 = load_scenario(scenario_name).with_params(base)
     limit = min(largest[name][first] for name in rows)
@@ -204,6 +218,7 @@ def compare(
                 TickTimer.stats(timer.control_s),
                 TickTimer.stats(timer.tick_s),
                 float(m.get("distance_m", math.nan)),
+                by_phase[s],
             )
         )
     settings = {
@@ -212,6 +227,7 @@ def compare(
         "directions": directions,
         "ref_share": share,
         "tolerance_Ns": tolerance,
+        "phases": tuple(phases),
         "push_duration_s": sc0.push.duration,
         "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
         f"{sc0.gait.double_support:g} double support share",
@@ -226,9 +242,11 @@ def _fmt(v: float, spec: str = ".2f") -> str:
 def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[str, Any]) -> str:
     """The comparison as a markdown section (table + settings + the issue's goals, met or missed)."""
     labels = list(settings["directions"])
+    phases = tuple(settings.get("phases", ()))
+    at = f" median (at {' / '.join(f'{100 * p:g}' for p in phases)} %)" if phases else ""
     head = (
         ["strategy"]
-        + [f"largest survived {lab} [N s]" for lab in labels]
+        + [f"largest survived {lab} [N s]{at}" for lab in labels]
         + [
             f"ref. push {ref_impulse:.2f} N s",
             "ZMP err. integral [mm s]",
@@ -241,7 +259,12 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
     )
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in results:
-        lim = [f"{r.largest_Ns[lab]:.2f} (fails {_fmt(r.failed_Ns[lab])})" for lab in labels]
+        lim = [
+            f"{r.largest_Ns[lab]:.2f} ({' / '.join(f'{v:.2f}' for v in r.by_phase[lab])})"
+            if r.by_phase
+            else f"{r.largest_Ns[lab]:.2f} (fails {_fmt(r.failed_Ns[lab])})"
+            for lab in labels
+        ]
         bal = "none (no hook)" if math.isnan(r.balance_us[0]) else f"{r.balance_us[0]:.0f} / {r.balance_us[1]:.0f}"
         rows.append(
             "| "
@@ -265,7 +288,14 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
         + ", ".join(f"`{k} = {v}`" for k, v in settings["base"].items())
         + f"; push {settings['push_duration_s']:g} s long, directions "
         + ", ".join(f"{k} = {v:g} deg" for k, v in settings["directions"].items())
-        + f"; bisection tolerance {settings['tolerance_Ns']:g} N s. Reference push: "
+        + f"; bisection tolerance {settings['tolerance_Ns']:g} N s"
+        + (
+            f"; largest survived impulse: the median over pushes {', '.join(f'{100 * p:g}' for p in phases)} % "
+            "into the single support (each phase's in brackets), which the goals below are judged on"
+            if phases
+            else ""
+        )
+        + ". Reference push: "
         f"{settings['ref_share']:g} x the smallest lateral limit = {ref_impulse:.2f} N s in the "
         f"{labels[0]} direction; steps to stabilize with ZMP error <= "
         f"RMS {WALKER_STABILITY.zmp_error * 100:g} cm and RMS CoM velocity error <= "
