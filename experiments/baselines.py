@@ -1,7 +1,7 @@
 """Compare the balance strategies side by side on the MuJoCo walker; writes results/baselines.md.
 
-    python experiments/baselines.py [--step-duration 1.0 0.5] [--phases 0.3 0.4 0.6] [--workers 2]
-                                    [--out results/baselines.md]
+    python experiments/baselines.py [--step-duration 1.0 0.5] [--phases 0.3 0.4 0.6] [--timing-runs 3]
+                                    [--workers 2] [--out results/baselines.md]
 
 Thin wrapper: the work is in walker.experiments.baselines.
 """
@@ -41,6 +41,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tolerance", type=float, default=0.1, help="bisection tolerance [N s]")
     ap.add_argument(
+        "--timing-runs", type=int, default=3, help="runs of the reference push per strategy for the tick costs"
+    )
+    ap.add_argument(
         "--phases",
         type=float,
         nargs="+",
@@ -74,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
             workers=args.workers,
             tolerance=args.tolerance,
             phases=tuple(args.phases),
+            timing_runs=args.timing_runs,
         )
         parts += [
             f"## {step:g} s steps",

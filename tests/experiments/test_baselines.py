@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 
 from walker.experiments.baselines import StrategyResult, TickTimer, goals, markdown
 
@@ -145,22 +146,27 @@ def test_compare_takes_the_median_over_push_phases_and_keeps_each_phase(monkeypa
             for c in configs
         ]
 
+    hook_us = iter([1.0, 9.0, 5.0, 2.0, 3.0, 40.0])  # per run of the reference push: none, lunge, none, ...
+
     def fake_run(scenario):
         out = SimpleNamespace(status="recovered", metrics={"distance_m": 0.3}, columns={})
-        return out, baselines.TickTimer()
+        us = next(hook_us)
+        return out, baselines.TickTimer(balance_s=[1e-6 * us], tick_s=[1e-6 * us], control_s=[1e-6 * us])
 
     monkeypatch.setattr(bisect_push, "bisect_many", fake_bisect)
     monkeypatch.setattr(baselines, "timed_run", fake_run)
     monkeypatch.setattr(baselines, "push_metrics", lambda *a, **kw: {"steps_to_stabilize": 1.0})
     base = {"duration": 8.0, "push.progress": 0.4, "push.phase": "left_single", "push.duration": 0.01}
     results, ref, settings = baselines.compare(
-        "paper-push", base, {"lat": 270.0}, strategies=("none", "lunge"), phases=(0.3, 0.4, 0.6)
+        "paper-push", base, {"lat": 270.0}, strategies=("none", "lunge"), phases=(0.3, 0.4, 0.6), timing_runs=3
     )
     assert sorted((c["balance.strategy"], c["push.progress"]) for c in seen) == sorted(table)
     by = {r.strategy: r for r in results}
     assert by["none"].largest_Ns["lat"] == 1.1 and by["lunge"].largest_Ns["lat"] == 0.9  # medians, not 40 %'s
     assert by["lunge"].by_phase["lat"] == (0.6, 2.0, 0.9) and by["none"].failed_Ns["lat"] == 1.1 + 0.1
     assert ref == 0.9 * 0.9 and settings["phases"] == (0.3, 0.4, 0.6)
+    # three interleaved timing runs per strategy, each cost their median (none: 1, 5, 3 us; lunge: 9, 2, 40 us)
+    assert by["none"].balance_us == pytest.approx((3.0, 3.0)) and by["lunge"].tick_us == pytest.approx((9.0, 9.0))
     md = baselines.markdown(results, ref, settings)
     assert "largest survived lat [N s] median (at 30 / 40 / 60 %)" in md
     assert "| lunge | 0.90 (0.60 / 2.00 / 0.90) |" in md

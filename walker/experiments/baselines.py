@@ -157,6 +157,7 @@ def compare(
     tolerance: float = 0.1,
     hi: float = 2.0,
     phases: tuple[float, ...] = (),
+    timing_runs: int = 1,
 ) -> tuple[list[StrategyResult], float, dict[str, Any]]:
     """Bisect every (strategy, direction), then run the reference push per strategy with tick timing.
 
@@ -165,7 +166,9 @@ def compare(
     largest-survived impulse over the strategies in the first direction that every strategy survives (the last
     share if none is). ``variants`` adds rows: label -> overrides (with its ``balance.strategy``), e.g. a lunge with
     other settings. ``phases`` (``push.progress`` values): bisect at each and take the medians; the reference push
-    stays at ``base``'s phase. Returns the results, the reference impulse [N s] and the settings used.
+    stays at ``base``'s phase. ``timing_runs``: the reference push is run that many times per strategy (the
+    strategies interleaved, so a busy spell of the machine hits them alike) and each cost is the median over the
+    runs of each run's median (p99). Returns the results, the reference impulse [N s] and the settings used.
     """
     from walker.experiments.bisect_push import bisect_many
     from walker.experiments.scenario import load_scenario
@@ -200,8 +203,20 @@ def compare(
             runs[name] = timed_run(sc)
         if all(out.status == "recovered" for out, _ in runs.values()):
             break
+    timers: dict[str, list[TickTimer]] = {name: [timer] for name, (_, timer) in runs.items()}
+    for _ in range(timing_runs - 1):  # the same runs again (deterministic), for their timings only
+        for name, overrides in rows.items():
+            sc = sc0.with_params(
+                {**overrides, "push.direction": directions[first], "push.force": ref_impulse / sc0.push.duration}
+            )
+            timers[name].append(timed_run(sc)[1])
+
+    def cost(name: str, part: str) -> tuple[float, float]:
+        stats = np.array([TickTimer.stats(getattr(t, part)) for t in timers[name]])
+        return float(np.median(stats[:, 0])), float(np.median(stats[:, 1]))
+
     results = []
-    for s, (out, timer) in runs.items():
+    for s, (out, _) in runs.items():
         m = out.metrics
         steps = push_metrics(
             out.columns, fell=out.status != "recovered", impulse_Ns=ref_impulse, criteria=WALKER_STABILITY
@@ -214,9 +229,9 @@ def compare(
                 out.status,
                 float(m.get("zmp_error_integral_after_push", math.nan)),
                 float(steps),
-                TickTimer.stats(timer.balance_s),
-                TickTimer.stats(timer.control_s),
-                TickTimer.stats(timer.tick_s),
+                cost(s, "balance_s"),
+                cost(s, "control_s"),
+                cost(s, "tick_s"),
                 float(m.get("distance_m", math.nan)),
                 by_phase[s],
             )
@@ -228,6 +243,7 @@ def compare(
         "ref_share": share,
         "tolerance_Ns": tolerance,
         "phases": tuple(phases),
+        "timing_runs": timing_runs,
         "push_duration_s": sc0.push.duration,
         "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
         f"{sc0.gait.double_support:g} double support share",
@@ -301,7 +317,12 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
         f"RMS {WALKER_STABILITY.zmp_error * 100:g} cm and RMS CoM velocity error <= "
         f"{WALKER_STABILITY.com_velocity_error * 100:g} cm/s over a whole step. Machine: "
         f"{platform.processor() or platform.machine()}, "
-        "2 cores shared with other jobs (timings are wall clock).",
+        "2 cores shared with other jobs (timings are wall clock"
+        + (
+            f"; each the median over {settings['timing_runs']} runs of the reference push, the strategies interleaved)."
+            if settings.get("timing_runs", 1) > 1
+            else ")."
+        ),
         "",
         *rows,
         "",
