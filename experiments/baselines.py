@@ -22,10 +22,17 @@ from walker.provenance import provenance
 DIRECTIONS = {"lateral (270 deg, toward the swing side)": 270.0, "sagittal (0 deg, forward)": 0.0}
 # beside the four strategies: the lunge stepping only what the stance foot cannot absorb (walker.balance.lunge);
 # the lunge with the walker's early weight transfer on an early touch-down (walker.early_transfer), with the
-# paper's sizing and with the accumulated deviation stepped once per footstep (balance.lunge_trigger = deviation)
+# paper's sizing, with the stance share on the sole's long axis only and with the accumulated deviation stepped
+# once per footstep (balance.lunge_trigger = deviation)
 VARIANTS = {
     "lunge (stance share)": {"balance.strategy": "lunge", "balance.stance_share": True},
     "lunge (early transfer)": {"balance.strategy": "lunge", "walker.early_transfer": True},
+    "lunge (sagittal stance share, early transfer)": {
+        "balance.strategy": "lunge",
+        "balance.stance_share": True,
+        "balance.stance_share_axes": "sagittal",
+        "walker.early_transfer": True,
+    },
     "lunge (deviation once, early transfer)": {
         "balance.strategy": "lunge",
         "balance.lunge_trigger": "deviation",

@@ -88,6 +88,32 @@ def test_corrections_within_the_dead_zone_move_no_footstep():
         assert not np.any(strategy._stance_part(controller, sign * e))
 
 
+@pytest.mark.parametrize("axes", ["both", "sagittal"])
+def test_a_sagittal_stance_share_leaves_the_lateral_step_the_papers(axes):
+    """``stance_share_axes = "sagittal"``: the dead zone on the sole's x axis only, the lateral DCM stepped whole."""
+    stance = SimpleNamespace(side="left", x=0.0, y=0.05, yaw=0.0)
+    landing = SimpleNamespace(t_begin=0.3)
+    controller = SimpleNamespace(
+        plan=[stance, landing],
+        ref=np.tile([0.01, 0.03], (40, 1)),  # 1 cm ahead of the ankle, 2 cm inward
+        k=10,
+        time=lambda k: 0.01 * k,
+        gains=SimpleNamespace(lipm=SimpleNamespace(omega=OMEGA)),
+    )
+    strategy = LungeStrategy(LungeParams(stance_share=True, stance_share_axes=axes))
+    strategy._start_stance_share(controller, 1)
+    both = stance_absorbable(SoleRectangle(), "left", np.array([0.01, -0.02]), OMEGA, 0.2)
+    assert strategy._absorb[:, 0] == pytest.approx(both[:, 0], abs=1e-15)
+    assert strategy._absorb[:, 1] == pytest.approx(both[:, 1] if axes == "both" else 0.0, abs=1e-15)
+    e = np.zeros((3, 2))
+    e[0] = (0.003, -0.004)  # 3 mm forward, 4 mm sideways of DCM: within both dead zones
+    part = strategy._stance_part(controller, e)
+    assert part[0, 0] == 0.0  # forward: absorbed by the sole either way
+    assert part[0, 1] == (0.0 if axes == "both" else pytest.approx(-0.004, abs=1e-15))
+    with pytest.raises(ConfigError, match="stance_share_axes = 'lateral' is not a valid choice"):
+        LungeParams(stance_share_axes="lateral")
+
+
 def _paper_push(**params):
     from walker.experiments.scenario import load_scenario
 

@@ -97,6 +97,9 @@ class LungeParams:
     # cannot absorb before the lunge footstep lands (:func:`stance_absorbable`); False steps all of it, the
     # paper's LIPM, whose ZMP has no sole edge
     sole: SoleRectangle = field(default_factory=SoleRectangle)  # the stance sole the ZMP may use (its margin too)
+    stance_share_axes: str = "both"  # the stance sole's axes the dead zone applies to: "both", or "sagittal" (its
+    # x axis only; the lateral step is then the paper's): the sole is 3x longer than wide, so the ankle has
+    # centimetres to work with forward and backward but little sideways, where a step is the answer
 
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
@@ -109,6 +112,7 @@ class LungeParams:
         check_range("lunge fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("lunge freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
         check_choice("lunge trigger_on", self.trigger_on, ("deviation", "correction"))
+        check_choice("lunge stance_share_axes", self.stance_share_axes, ("both", "sagittal"))
 
 
 class LungeStrategy:
@@ -338,6 +342,8 @@ class LungeStrategy:
         t_left = controller.plan[index].t_begin - controller.time(controller.k)
         omega = controller.gains.lipm.omega
         self._absorb = stance_absorbable(self.params.sole, stance.side, p_ref, omega, max(t_left, 0.0))
+        if self.params.stance_share_axes == "sagittal":
+            self._absorb[:, 1] = 0.0  # no dead zone sideways: the whole lateral DCM is stepped, as in the paper
         self._engaged_dcm = np.zeros(2)
 
     def _stance_part(self, controller: Any, e_now: np.ndarray) -> np.ndarray:

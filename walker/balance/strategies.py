@@ -85,6 +85,7 @@ def make_strategy(scenario: Any) -> Any:
             deviation_trigger=TriggerThreshold(on=b.deviation_threshold),
             once=b.deviation_once,
             stance_share=b.stance_share,
+            stance_share_axes=b.stance_share_axes,
             sole=SoleRectangle(margin=b.stance_sole_margin),
         )
     )

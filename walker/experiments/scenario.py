@@ -136,6 +136,8 @@ class BalanceConfig:
     stance_share: bool = False  # lunge: true steps only the DCM the stance foot's ZMP cannot absorb before the
     # landing (walker.balance.lunge.stance_absorbable); false: the paper, all of it
     stance_sole_margin: float = 0.01  # [m] lunge, stance_share: the sole's edges the ZMP may reach, shrunk by this
+    stance_share_axes: str = "both"  # lunge, stance_share: the stance sole's axes it applies to, "both" or
+    # "sagittal" (the lateral step then sized as in the paper: a sole is long but narrow)
     dcm_threshold: float = 0.025  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
     # that one is on the observer's CoM correction (lunge); the measured DCM error of the unpushed paper walk
     # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
@@ -169,6 +171,7 @@ class BalanceConfig:
         check_range("balance.freeze_before_touchdown", self.freeze_before_touchdown, 0.0, 1.0, unit="s")
         check_range("balance.lookahead", self.lookahead, 3, 1000, unit="frames")
         check_choice("balance.shape", self.shape, ("ramp", "step"))
+        check_choice("balance.stance_share_axes", self.stance_share_axes, ("both", "sagittal"))
         check_range("balance.fraction", self.fraction, 0.0, 1.0, lo_open=True)
         check_range("balance.carry_steps", self.carry_steps, 0, 10)
         check_range("balance.bias_time_constant", self.bias_time_constant, 0.0, 100.0, unit="s")
