@@ -29,7 +29,9 @@ where the walker froze its target, the estimate anchored on that target was off 
 the 4 mm trigger, which fires on walking noise at 0.5 s steps, moved footsteps by up to 3 cm without a push; that
 noise stays inside b). Why not the default: at 0.5 s steps it also lost survived impulse to the paper's sizing
 towards the stance side and backwards, and the section-4 demo then needs two steps, as the walker alone (README,
-"Balance strategies"); ``stance_share = False`` is the paper's sizing.
+"Balance strategies"); ``stance_share = False`` is the paper's sizing. ``stance_share_axes = "sagittal"`` keeps
+the dead zone on the sole's long axis only and steps the whole lateral DCM, as the paper does: towards the swing
+side the sole has 1-2 cm to offer, and there a step is the answer.
 
 ``trigger_on = "deviation"`` reads the same corrections differently. The bias-free corrections accumulate into
 the deviation D = (dI, dc, dc/dt, dp) that the preview controller carries but has not been compensated by a lunge,
