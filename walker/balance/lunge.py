@@ -100,8 +100,8 @@ class LungeParams:
     # paper's LIPM, whose ZMP has no sole edge
     sole: SoleRectangle = field(default_factory=SoleRectangle)  # the stance sole the ZMP may use (its margin too)
     stance_share_axes: str = "both"  # the stance sole's axes the dead zone applies to: "both", or "sagittal" (its
-    # x axis only; the lateral step is then the paper's): the sole is 3x longer than wide, so the ankle has
-    # centimetres to work with forward and backward but little sideways, where a step is the answer
+    # x axis only; the lateral step is then the paper's): from the reference the sole reaches about 8 cm forward but
+    # only 1-2 cm towards the swing side, so the ankle has centimetres to work with sagittally, little sideways
 
     def __post_init__(self) -> None:
         check_range("lunge max_lookahead", self.max_lookahead, T_MIN, 1000, unit="frames")
