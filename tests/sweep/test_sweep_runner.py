@@ -216,3 +216,11 @@ def test_variant_labels_name_each_combination_of_the_varying_balance_columns():
     assert labels[0] == "none early_transfer=False" and labels[5] == "none early_transfer=True"
     assert labels[3] == "lunge stance_share=False lunge_trigger=deviation early_transfer=False"
     assert labels[4] == "lunge stance_share=False lunge_trigger=deviation early_transfer=True"
+    # a column that only two others together determine still names its variant (here: the sole's axes)
+    df["balance.stance_share_axes"] = "both"
+    df.loc[6] = ["lunge", True, "correction", False, 0.05, True, "sagittal"]
+    labels = variant_labels(df).tolist()
+    assert labels[2] == "lunge stance_share=True lunge_trigger=correction early_transfer=False stance_share_axes=both"
+    assert labels[6] == (
+        "lunge stance_share=True lunge_trigger=correction early_transfer=True stance_share_axes=sagittal"
+    )

@@ -67,7 +67,7 @@ def largest_survived(df: Any, x: str, y: str, facet: str | None) -> Any:
 
 def variant_labels(df: Any, baseline: str = "none") -> Any:
     """One label per row from the ``balance.*`` and ``walker.*`` columns that vary in the sweep (the ``variant``
-    facet): the strategy and ``name=value`` for each varying column not determined by the others; ``baseline``
+    facet): the strategy and ``name=value`` for each varying column that no other one determines; ``baseline``
     rows (no balance options of their own) get its name and the varying ``walker.*`` columns only."""
     varying = [
         c
@@ -76,10 +76,10 @@ def variant_labels(df: Any, baseline: str = "none") -> Any:
     ]
     lunge_like = df["balance.strategy"] != baseline
     cols = list(varying)
-    for c in sorted(cols):  # drop a column the others determine (e.g. zipped together): shorter labels
+    for c in sorted(cols):  # drop a column that one other column determines (zipped together): shorter labels
         others = [o for o in cols if o != c]
-        if others and (df[lunge_like].groupby(others)[c].nunique() <= 1).all():
-            cols.remove(c)
+        if any((df[lunge_like].groupby(o)[c].nunique() <= 1).all() for o in others):
+            cols.remove(c)  # (a column only a combination of others determines stays: it names a variant)
     base_cols = [c for c in varying if c.startswith("walker.") and df.loc[~lunge_like, c].nunique() > 1]
 
     def label(row: Any) -> str:
