@@ -89,7 +89,7 @@ def test_goals_state_met_and_missed_with_the_numbers():
     ]
     lines = goals(rows, ["lat"])
     assert "missed: lunge 0.95 N s, best 1.20 N s (mpc)" in lines[0]  # 0.95 < 0.9 x 1.2
-    assert "own hook" in lines[1] and "met: 150x median (2.0 vs 300 us), 150.0x p99 (4 vs 600 us" in lines[1]
+    assert "own hook" in lines[1] and "met: 150.0x median (2.0 vs 300 us), 150.0x p99 (4 vs 600 us" in lines[1]
     assert "tick steps 3-5" in lines[2] and "lunge 22 vs MPC 300 us median (lunge 13.6x cheaper)" in lines[2]
     assert (
         "66 vs 900 us p99 (lunge 13.6x cheaper;" in lines[2] and "510 vs 900 us median (lunge 1.8x cheaper)" in lines[2]
@@ -98,14 +98,14 @@ def test_goals_state_met_and_missed_with_the_numbers():
     assert "lunge 400 vs MPC 300 us median (lunge 1.3x dearer)" in goals(dear, ["lat"])[2]
     rows[2] = _result("mpc", 1.0, 150.0, 900.0, control_us=150.0)
     lines = goals(rows, ["lat"])
-    assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75x median" in lines[1]
+    assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75.0x median" in lines[1]
     # a lunge variant gets both goals too (impulse lines first, then the cost lines), the like-for-like line once
     variant = [*rows, _result("lunge (stance share)", 1.1, 1.0, 505.0)]
     lines = goals(variant, ["lat"])
     assert "missed: lunge 0.95 N s, best 1.10 N s (lunge (stance share))" in lines[0]
     assert "lunge (stance share) within 10 %" in lines[1] and "met: lunge (stance share) 1.10 N s" in lines[1]
-    assert "lunge tick cost" in lines[2] and "missed: 75x" in lines[2] and "tick steps 3-5" in lines[3]
-    assert "lunge (stance share) tick cost" in lines[4] and "met: 150x median (1.0 vs 150 us)" in lines[4]
+    assert "lunge tick cost" in lines[2] and "missed: 75.0x" in lines[2] and "tick steps 3-5" in lines[3]
+    assert "lunge (stance share) tick cost" in lines[4] and "met: 150.0x median (1.0 vs 150 us)" in lines[4]
     assert len(lines) == 5
     md = markdown(
         rows,

@@ -363,7 +363,7 @@ def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
         (lb, lb99), (lc, lc99), lt = lunge.balance_us, lunge.control_us, lunge.tick_us[0]
         out.append(
             f"- Goal, {name} tick cost >= 100x below the MPC's, on the strategy's own hook (the lunge's `update` vs "
-            f"the MPC's `control`): {'met' if mb >= 100 * lb else 'missed'}: {mb / lb:.0f}x median "
+            f"the MPC's `control`): {'met' if mb >= 100 * lb else 'missed'}: {mb / lb:.1f}x median "
             f"({lb:.1f} vs {mb:.0f} us), {mb99 / lb99:.1f}x p99 ({lb99:.0f} vs {mb99:.0f} us; the lunge's p99 is a "
             "tick that moves footsteps)."
         )
