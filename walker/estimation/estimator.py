@@ -206,17 +206,18 @@ class StateEstimator:
         weaker = min(force_l, force_r)
         planted = weaker >= cfg.min_contact_force and weaker >= cfg.odometry_min_share * (force_l + force_r)
         if not planted:
-            self._offset_n = 0  # a new double support starts when both feet carry their share again
+            # a new double support starts when both feet carry their share again; a switch outside one chains
+            # this tick's offset alone
+            self._offset_n = 0
             if not changed:
                 return
-        if planted or self._offset_n == 0:  # a switch outside such a double support chains this tick's offset
-            ox, oy, oz = (soles[other][:3, 3] - soles[previous][:3, 3]).tolist()
-            if self._offset_n == 0:
-                self._offset_sum = [ox, oy, oz]
-            else:
-                sx, sy, sz = self._offset_sum
-                self._offset_sum = [sx + ox, sy + oy, sz + oz]
-            self._offset_n += 1
+        ox, oy, oz = (soles[other][:3, 3] - soles[previous][:3, 3]).tolist()
+        if self._offset_n == 0:
+            self._offset_sum = [ox, oy, oz]
+        else:
+            sx, sy, sz = self._offset_sum
+            self._offset_sum = [sx + ox, sy + oy, sz + oz]
+        self._offset_n += 1
         if changed:
             p_new = self.odometry[previous] + np.array(self._offset_sum) / self._offset_n
             p_new[2] = cfg.ground_height
