@@ -51,11 +51,6 @@ def _walk(command: Any, seed: int, duration: float) -> tuple[Any, WalkMetrics, f
     return res, walk_metrics(res.columns), wall
 
 
-def row(name: str, command: Any, duration: float = DURATION) -> str:
-    """The seed-0 row of one gait."""
-    return _row(name, *_walk(command, 0, duration))
-
-
 def _row(name: str, res: Any, m: WalkMetrics, wall: float) -> str:
     status = res.status if res.status == "ok" else f"{res.status} at {res.t_end:.1f} s ({res.reason})"
     return (

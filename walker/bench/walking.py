@@ -175,8 +175,8 @@ def run() -> str:
     for _ in range(REPEATS):  # the first pair also pays the first calls' costs (caches, lazy set-up)
         res, rec, wall, cfg = _closed_loop()
         bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
-        pairs.append((wall / bare_wall, wall, bare_wall, rec))
-    ratio, wall, bare_wall, rec = sorted(pairs, key=lambda p: p[0])[REPEATS // 2]
+        pairs.append((wall / bare_wall, wall, bare_wall, rec, res))
+    ratio, wall, bare_wall, rec, res = sorted(pairs, key=lambda p: p[0])[REPEATS // 2]
     ticks = len(rec.targets)
     ik_us = 1e6 * np.array(rec.ik_seconds)
     with _StageTimer() as stages:

@@ -193,23 +193,21 @@ def compare(
     first = labels[0]
     sc0 = load_scenario(scenario_name).with_params(base)
     limit = min(largest[name][first] for name in rows)
+
+    def reference_push(overrides: dict[str, Any], impulse: float) -> Scenario:
+        return sc0.with_params(
+            {**overrides, "push.direction": directions[first], "push.force": impulse / sc0.push.duration}
+        )
+
     for share in ref_shares:
         ref_impulse = share * limit
-        runs = {}
-        for name, overrides in rows.items():
-            sc = sc0.with_params(
-                {**overrides, "push.direction": directions[first], "push.force": ref_impulse / sc0.push.duration}
-            )
-            runs[name] = timed_run(sc)
+        runs = {name: timed_run(reference_push(overrides, ref_impulse)) for name, overrides in rows.items()}
         if all(out.status == "recovered" for out, _ in runs.values()):
             break
     timers: dict[str, list[TickTimer]] = {name: [timer] for name, (_, timer) in runs.items()}
     for _ in range(timing_runs - 1):  # the same runs again (deterministic), for their timings only
         for name, overrides in rows.items():
-            sc = sc0.with_params(
-                {**overrides, "push.direction": directions[first], "push.force": ref_impulse / sc0.push.duration}
-            )
-            timers[name].append(timed_run(sc)[1])
+            timers[name].append(timed_run(reference_push(overrides, ref_impulse))[1])
 
     def cost(name: str, part: str) -> tuple[float, float]:
         stats = np.array([TickTimer.stats(getattr(t, part)) for t in timers[name]])
