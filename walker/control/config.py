@@ -71,7 +71,8 @@ class WalkerConfig:
     # when planned, so later timing is unchanged. Why: a push towards the swing side rolls the robot onto the
     # swing foot ~0.1 s early (0.5 s steps), which then carries the weight while the reference still sits on the
     # stance sole, and the preview controller shoves the body back over the landed sole's outer edge
-    # (README, "Early weight transfer"). Preview-controller path only: the mpc plans its own transfer
+    # (README, "Why the lunge fell at 0.5 s steps laterally"). Preview-controller path only: the mpc plans its
+    # own transfer
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)

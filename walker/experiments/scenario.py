@@ -137,7 +137,8 @@ class BalanceConfig:
     # landing (walker.balance.lunge.stance_absorbable); false: the paper, all of it
     stance_sole_margin: float = 0.01  # [m] lunge, stance_share: the sole's edges the ZMP may reach, shrunk by this
     stance_share_axes: str = "both"  # lunge, stance_share: the stance sole's axes it applies to, "both" or
-    # "sagittal" (the lateral step then sized as in the paper: a sole is long but narrow)
+    # "sagittal" (the lateral step then sized as in the paper: from the reference the sole reaches about 8 cm
+    # forward but only 1-2 cm towards the swing side)
     dcm_threshold: float = 0.025  # [m] capture_point trigger on the DCM error |xi - xi_ref|. Why not `threshold`:
     # that one is on the observer's CoM correction (lunge); the measured DCM error of the unpushed paper walk
     # already reaches 2.0 cm (see walker.balance.capture_point_strategy)
