@@ -123,3 +123,36 @@ def test_the_lunges_incremental_reference_equals_the_full_recompute_of_the_moved
         assert np.abs(ctrl.ref - full).max() < 1e-12
         changed = np.flatnonzero(np.abs(ctrl.ref - before).max(axis=1) > 1e-12)
         assert changed[0] == frame + 1 and np.allclose(ctrl.ref[-1] - before[-1], applied)  # ramp, then all of it
+
+
+@pytest.mark.parametrize("carry_steps", [0, 1])
+def test_what_the_step_limits_clip_goes_to_the_next_footstep_only_with_carry_steps(carry_steps):
+    """``carry_steps = 0`` drops the clipped part of a lunge (kept in ``unapplied``) instead of moving the next
+    footstep by it: the footstep after the lunge step stays where the plan had it."""
+    from walker.control import WalkerConfig, WalkingController, nao_like_setup
+    from walker.experiments.scenario import Scenario
+
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    plan = Scenario(duration=9.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig())
+    strategy = LungeStrategy(LungeParams(carry_steps=carry_steps))
+    strategy._first_tick(ctrl)
+    target = 4
+    ctrl.k = round((plan[target].t_begin - ctrl.t0) / ctrl.dt) - 20  # 0.2 s before footstep 4 lands
+    e = np.array([[0.03, 0.0], [0.0, 0.0], [0.0, 0.0]])  # 3 cm of CoM error forward: far beyond max_dx
+    assert strategy._lunge(ctrl, ctrl.k, e)
+    limit = strategy.params.limits.max_dx
+    moved = [ctrl.plan[i].x - plan[i].x for i in range(len(plan))]
+    rec = strategy.steps[target]
+    assert moved[target] == pytest.approx(limit) and rec["applied"][0] == pytest.approx(limit)
+    assert rec["requested"][0] > 1.5 * limit  # G_e(t) of a footstep 0.2 s away: about 3x the CoM error
+    assert rec["clipped"][0] == pytest.approx(rec["requested"][0] - limit)
+    after = rec["requested"][0] - limit  # what footstep 5 is asked to take on top
+    if carry_steps == 0:
+        assert moved[target + 1] == pytest.approx(limit)  # shifted with footstep 4, nothing more
+        assert strategy.unapplied[0] == pytest.approx(after)
+    else:
+        assert moved[target + 1] == pytest.approx(limit + min(after, limit))
+        assert strategy.unapplied[0] == pytest.approx(max(after - limit, 0.0))
+    assert all(m == 0.0 for m in moved[:target])
