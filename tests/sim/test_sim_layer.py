@@ -255,6 +255,55 @@ def test_nan_command_ends_the_run_as_diverged(tiny_model):
     assert res.status == "diverged" and "['LAnkleRoll']" in res.reason
 
 
+def test_physics_divergence_mid_tick_ends_the_run_at_that_tick(tiny_model):
+    # The loop checks once per tick, after its steps: a reset in the tick's second step must still end the run
+    # there, with the warning's name, the rows up to that tick and t_end at the tick's start.
+    data = mujoco.MjData(tiny_model)
+
+    class Blowup(Hold):
+        def step(self, record):
+            if abs(record.t - 0.1) < 1e-9:
+                data.qvel[:] = 1e12  # after mj_step1 of the tick: the step integrates it, the next one resets
+            return super().step(record)
+
+    res = run_closed_loop(
+        tiny_model,
+        data,
+        Blowup(),
+        config=LoopConfig(physics_dt=0.002, duration=1.0),
+        sensor_model=SensorModel.ideal(),
+        seed=0,
+        fall=TINY_FALL,
+    )
+    assert res.status == "diverged"
+    assert res.reason.startswith("MuJoCo warning BADQ") and res.reason.endswith("(state reset by the simulator)")
+    assert len(res.columns["t"]) == 11 and res.columns["t"][-1] == pytest.approx(0.1)
+    assert res.t_end == pytest.approx(0.1)
+
+
+def test_divergence_checked_once_per_tick_sees_a_reset_by_the_time_it_left(tiny_model):
+    # The first tick of a run, with a counter already at 1 (a reset leaves it at 1 again): time after the tick
+    # is still above the last check's, 0, but short of the tick's ten steps.
+    dt = tiny_model.opt.timestep
+    w = int(mujoco.mjtWarning.mjWARN_BADQVEL)
+    for blowup in (None, 2):
+        data = mujoco.MjData(tiny_model)
+        data.warning.number[w] = 1
+        forwards, per_tick = DivergenceMonitor(data), DivergenceMonitor(data)
+        for i in range(10):
+            if i == blowup:
+                data.qvel[:] = 1e12  # this step resets (time 0), then integrates once from qpos0
+            mujoco.mj_step(tiny_model, data)
+        assert data.warning.number[w] == 1
+        assert forwards.check(data) is None  # time only has to move forwards: blind to this reset
+        reason = per_tick.check(data, 9.5 * dt)
+        if blowup is None:
+            assert reason is None
+        else:
+            assert data.time == pytest.approx(8 * dt)
+            assert reason == f"simulation time ran backwards or stalled (0.0000 s -> {8 * dt:.4f} s)"
+
+
 def test_loop_config_validation():
     with pytest.raises(ConfigError, match="whole multiple"):
         LoopConfig(physics_dt=0.003, control_dt=0.01)
@@ -272,14 +321,18 @@ def test_targets_are_ramped_over_the_control_period(tiny_model):
     for interp in (True, False):
         data = mujoco.MjData(tiny_model)
         seen: list[tuple[float, float]] = []
-        # record every physics step through the push injector's hook: MuJoCo calls nothing else per substep
-        original = PushInjector.apply
+        # record every physics step where it integrates (mj_step, or the mj_step2 of a split step): ctrl then holds
+        # what the step applies
+        originals = (mujoco.mj_step, mujoco.mj_step2)
 
-        def spy(self, d, seen=seen, original=original):
-            seen.append((float(d.ctrl[0]), abs(float(d.qvel[6]))))
-            return original(self, d)
+        def spy(original, seen=seen):
+            def stepped(m, d):
+                seen.append((float(d.ctrl[0]), abs(float(d.qvel[6]))))
+                return original(m, d)
 
-        PushInjector.apply = spy  # type: ignore[method-assign]
+            return stepped
+
+        mujoco.mj_step, mujoco.mj_step2 = (spy(f) for f in originals)
         try:
             run_closed_loop(
                 tiny_model,
@@ -291,7 +344,8 @@ def test_targets_are_ramped_over_the_control_period(tiny_model):
                 fall=TINY_FALL,
             )
         finally:
-            PushInjector.apply = original  # type: ignore[method-assign]
+            mujoco.mj_step, mujoco.mj_step2 = originals
+        assert len(seen) == 50  # 0.1 s at 2 ms
         ctrl[interp] = np.array([c for c, _ in seen])
         speed[interp] = max(v for _, v in seen)
     stepped, ramped = ctrl[False], ctrl[True]

@@ -48,7 +48,7 @@ _STAGES: tuple[tuple[str, str, str], ...] = (
     ("`MujocoSensors.read` + `truth_values`", "walker.sim.mujoco_sensors:MujocoSensors", "read truth_values"),
     ("`DelayedNoisySensors.push`", "walker.sim.sensor_model:DelayedNoisySensors", "push"),
     (
-        "`DivergenceMonitor.check` (every physics step) + `FallDetector.check`",
+        "`DivergenceMonitor.check` + `FallDetector.check` (once per tick)",
         "walker.sim.monitors:DivergenceMonitor",
         "check",
     ),

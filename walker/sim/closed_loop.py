@@ -1,9 +1,11 @@
 """The closed loop: MuJoCo physics at ``physics_dt``, a controller at ``control_dt``, sensors in, servo targets out.
 
-Each physics step is split into ``mj_step1`` (positions, velocities, sensors at ``data.time``) and ``mj_step2``
-(forces, integration), so on a control tick the controller sees sensors that describe the current time and its
-targets act from this very step on. The controller only ever sees :class:`~walker.interfaces.SensorRecord` values
-passed through a :class:`~walker.sim.sensor_model.DelayedNoisySensors`; ground truth goes to the log.
+The physics step of a control tick is split into ``mj_step1`` (positions, velocities, sensors at ``data.time``) and
+``mj_step2`` (forces, integration), so the controller sees sensors that describe the current time and its targets
+act from this very step on; so is a step that places a push (the push's point needs the step's positions). The
+tick's other steps are one ``mj_step`` each. The controller only ever sees
+:class:`~walker.interfaces.SensorRecord` values passed through a
+:class:`~walker.sim.sensor_model.DelayedNoisySensors`; ground truth goes to the log.
 """
 
 from __future__ import annotations
@@ -145,7 +147,10 @@ def run_closed_loop(
     """Run ``controller`` on the model from the state in ``data`` for ``config.duration`` seconds.
 
     The run ends early, with status ``fell`` or ``diverged`` and a reason, instead of raising: a sweep must record
-    the outcome and go on. ``on_tick(data)`` is called after every control tick (e.g. a video recorder).
+    the outcome and go on. Falls and divergence are checked once per control tick, after its physics steps (a
+    divergence in any of them still shows then, :class:`~walker.sim.monitors.DivergenceMonitor`); a diverged run's
+    ``t_end`` is the end of the last tick that passed. ``on_tick(data)`` is called after every control tick (e.g. a
+    video recorder).
     """
     if abs(model.opt.timestep - config.physics_dt) > 1e-12:
         model.opt.timestep = config.physics_dt
@@ -169,73 +174,78 @@ def run_closed_loop(
     substeps = config.substeps
     # ctrl fraction of each substep: (sub + 1) / substeps of the way from the last target to this one
     fractions = (np.arange(1, substeps + 1) / substeps)[:, None]
+    min_advance = (substeps - 0.5) * config.physics_dt  # a tick's steps move time on by substeps * physics_dt
     status, reason = "ok", ""
     t_good = float(data.time)
-    # per-substep work in locals: views into data are fixed for its life, bound methods looked up once
+    # per-tick work in locals: views into data are fixed for its life, bound methods looked up once
     ctrl, interpolate, no_pushes = data.ctrl, config.interpolate_targets, not pushes
-    push_active, apply_pushes, check_divergence = injector.active, injector.apply, divergence.check
+    push_active, apply_pushes = injector.active, injector.apply
     mj_step = mujoco.mj_step
     site_xpos = data.site_xpos
     for tick in range(config.ticks):
-        for sub in range(substeps):
-            if sub and (no_pushes or not push_active(data.time)):
-                # Between control ticks with no push to place: ctrl and xfrc_applied only enter the second
-                # half of a step, so one mj_step equals mj_step1, setting them, mj_step2 (bit for bit) and
-                # saves a call.
-                if interpolate:
-                    ctrl[act_ids] = ramp[sub]
-                apply_pushes(data)
-                mj_step(model, data)
-            else:
-                mujoco.mj_step1(model, data)
-                if sub == 0:
-                    exact = sensors.read(data)
-                    command = controller.step(delayed.push(exact))
-                    q_target = command.q_target
-                    if not np.isfinite(q_target).all():
-                        bad = [n for n, v in zip(command.joint_names, q_target, strict=True) if not np.isfinite(v)]
-                        status = "diverged"
-                        reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
-                        break
-                    if act_map is None:
-                        act_map = _actuator_map(model, command.joint_names)
-                        ids = act_map[0]
-                        act_ids = slice(None) if np.array_equal(ids, np.arange(model.nu)) else ids
-                        previous = q_target[act_map[1]].copy()
-                    target = q_target[act_map[1]]
-                    ramp = previous + fractions * (target - previous)
-                    previous = target.copy()
-                    (com_x, com_y, com_z), (zmp_x, zmp_y), (f_left, f_right) = sensors.truth_values(data)
-                    row = {
-                        "t": float(data.time),
-                        "com_true_x": com_x,
-                        "com_true_y": com_y,
-                        "com_true_z": com_z,
-                        "zmp_true_x": zmp_x,
-                        "zmp_true_y": zmp_y,
-                        "force_left": f_left,
-                        "force_right": f_right,
-                    }
-                    for (kx, ky, kz), sid in foot_keys:
-                        row[kx], row[ky], row[kz] = site_xpos[sid].tolist()
-                assert act_map is not None  # set on the first tick, before any substep
-                if interpolate:
-                    ctrl[act_ids] = ramp[sub]
-                elif sub == 0:
-                    ctrl[act_ids] = target
-                push_f = apply_pushes(data)
-                if sub == 0:
-                    row["push_fx"], row["push_fy"] = push_f[0], push_f[1]
-                    row.update(command.info)
-                    rec.add(row)
-                mujoco.mj_step2(model, data)
-            problem = check_divergence(data)
-            if problem:
-                status, reason = "diverged", problem
-                break
-            t_good = float(data.time)
-        if status != "ok":
+        # The control tick's step: sensors of data.time (mj_step1), the controller, its targets into this step.
+        mujoco.mj_step1(model, data)
+        exact = sensors.read(data)
+        command = controller.step(delayed.push(exact))
+        q_target = command.q_target
+        if not np.isfinite(q_target).all():
+            bad = [n for n, v in zip(command.joint_names, q_target, strict=True) if not np.isfinite(v)]
+            status = "diverged"
+            reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
             break
+        if act_map is None:
+            act_map = _actuator_map(model, command.joint_names)
+            ids = act_map[0]
+            act_ids = slice(None) if np.array_equal(ids, np.arange(model.nu)) else ids
+            previous = q_target[act_map[1]].copy()
+        target = q_target[act_map[1]]
+        ramp = previous + fractions * (target - previous)
+        previous = target.copy()
+        (com_x, com_y, com_z), (zmp_x, zmp_y), (f_left, f_right) = sensors.truth_values(data)
+        row = {
+            "t": float(data.time),
+            "com_true_x": com_x,
+            "com_true_y": com_y,
+            "com_true_z": com_z,
+            "zmp_true_x": zmp_x,
+            "zmp_true_y": zmp_y,
+            "force_left": f_left,
+            "force_right": f_right,
+        }
+        for (kx, ky, kz), sid in foot_keys:
+            row[kx], row[ky], row[kz] = site_xpos[sid].tolist()
+        ctrl[act_ids] = ramp[0] if interpolate else target
+        # without pushes the injector would return (0, 0): not called
+        row["push_fx"], row["push_fy"] = (0.0, 0.0) if no_pushes else apply_pushes(data).tolist()
+        row.update(command.info)
+        rec.add(row)
+        mujoco.mj_step2(model, data)
+        # The tick's other steps. ctrl and xfrc_applied only enter the second half of a step, so without a push to
+        # place one mj_step equals mj_step1, setting them, mj_step2 (bit for bit) and saves a call.
+        if no_pushes:
+            for sub in range(1, substeps):
+                if interpolate:
+                    ctrl[act_ids] = ramp[sub]
+                mj_step(model, data)
+        else:
+            for sub in range(1, substeps):
+                active = push_active(data.time)
+                if active:
+                    mujoco.mj_step1(model, data)  # the push's point needs this step's positions
+                if interpolate:
+                    ctrl[act_ids] = ramp[sub]
+                apply_pushes(data)  # also clears a push that has just ended
+                if active:
+                    mujoco.mj_step2(model, data)
+                else:
+                    mj_step(model, data)
+        # Once per tick: MuJoCo's divergence counters are sticky and its reset moves time back, so a divergence in
+        # any step of the tick still shows at its end (DivergenceMonitor).
+        problem = divergence.check(data, min_advance)
+        if problem:
+            status, reason = "diverged", problem
+            break
+        t_good = float(data.time)
         problem = falls.check(data)
         if problem:
             status, reason = "fell", problem

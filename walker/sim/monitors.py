@@ -23,7 +23,17 @@ _BAD_WARNINGS = {
 
 
 class DivergenceMonitor:
-    """Reports the first sign that the simulation diverged, as a short reason string."""
+    """Reports the first sign that the simulation diverged, as a short reason string.
+
+    It need not run after every physics step. A MuJoCo reset zeroes every warning counter, then counts the warning
+    that fired, and sets ``time`` to zero, so a divergence in any step since the last check still shows at the next
+    one: as a counter above its value at construction (0 for a fresh MjData), or as ``time`` that has not moved on
+    by the steps taken. Checked once every n steps of dt, pass ``min_advance`` = (n - 1/2) dt: a reset among them
+    leaves ``time`` short of that (unless it struck the first step from t = 0, which a check after every step
+    misses too). The time in a reason is the simulator's at the check (after a reset: counted from it), the end
+    of the n steps rather than the step that diverged; a NaN or inf that the last step left in the state (MuJoCo
+    would reset it at the next step) is reported as such.
+    """
 
     def __init__(self, data: mujoco.MjData) -> None:
         self._data = data
@@ -33,7 +43,9 @@ class DivergenceMonitor:
         self._last_time = float(data.time)
         self._ones_q, self._ones_v = np.ones(len(data.qpos)), np.ones(len(data.qvel))
 
-    def check(self, data: mujoco.MjData) -> str | None:
+    def check(self, data: mujoco.MjData, min_advance: float = 0.0) -> str | None:
+        """The reason the state diverged since the last check, or None. ``min_advance`` [s]: how far ``time``
+        must have moved on since then (0: only forwards)."""
         if data is self._data:
             number, qpos, qvel, ones_q, ones_v = self._number, self._qpos, self._qvel, self._ones_q, self._ones_v
         else:
@@ -45,7 +57,7 @@ class DivergenceMonitor:
                 if number[w] > count:
                     return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
         t = data.time
-        if t <= self._last_time:
+        if t <= self._last_time + min_advance:
             return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {t:.4f} s)"
         self._last_time = float(t)
         # a sum is finite when every entry is (NaN and inf propagate), unless it overflows: then look entry by entry
@@ -102,7 +114,9 @@ class FallDetector:
         self._model = model
         self._cos_tilt = math.cos(criteria.max_tilt)
 
-    def check(self, data: mujoco.MjData) -> str | None:
+    def check(self, data: mujoco.MjData, min_advance: float = 0.0) -> str | None:
+        """The reason the state diverged since the last check, or None. ``min_advance`` [s]: how far ``time``
+        must have moved on since then (0: only forwards)."""
         c = self.criteria
         height = float(data.xpos[self._torso, 2])
         if height < c.min_torso_height:
