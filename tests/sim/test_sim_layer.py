@@ -130,6 +130,30 @@ def test_push_delivers_exactly_its_impulse_and_torque():
     assert np.all(data.xfrc_applied == 0.0)
 
 
+def test_push_injector_windows_equal_each_push_and_clear_equals_an_idle_apply(tiny_model):
+    pushes = [
+        Push(force=10, direction=0, duration=0.01, t_start=0.004),
+        Push(force=5, direction=90, duration=0.003, t_start=0.1, body="l_foot"),
+    ]
+    inj = PushInjector(tiny_model, pushes)
+    edges = [t + d for p in pushes for t in (p.t_start, p.t_end) for d in (-2e-12, -1e-12, 0.0, 1e-12)]
+    for t in [*np.arange(0.0, 0.12, 0.001).tolist(), *edges]:
+        assert inj.active(t) == any(p.active(t) for p in pushes), t
+    # stepping with clear() whenever no push acts leaves xfrc_applied as apply() every step does
+    a, b = mujoco.MjData(tiny_model), mujoco.MjData(tiny_model)
+    inj_a, inj_b = PushInjector(tiny_model, pushes), PushInjector(tiny_model, pushes)
+    for _ in range(60):
+        inj_a.apply(a)
+        if inj_b.active(b.time):
+            inj_b.apply(b)
+        else:
+            inj_b.clear(b)
+        assert np.array_equal(a.xfrc_applied, b.xfrc_applied)
+        mujoco.mj_step(tiny_model, a)
+        mujoco.mj_step(tiny_model, b)
+    assert np.array_equal(a.qpos, b.qpos) and np.all(b.xfrc_applied == 0.0)
+
+
 def test_push_validation_and_unknown_body(tiny_model):
     with pytest.raises(ConfigError, match=r"push.duration = -0.1 s is out of range; valid range is \(0, 10\] s"):
         Push(force=10, direction=0, duration=-0.1, t_start=1)

@@ -179,7 +179,7 @@ def run_closed_loop(
     t_good = float(data.time)
     # per-tick work in locals: views into data are fixed for its life, bound methods looked up once
     ctrl, interpolate, no_pushes = data.ctrl, config.interpolate_targets, not pushes
-    push_active, apply_pushes = injector.active, injector.apply
+    push_active, apply_pushes, clear_pushes = injector.active, injector.apply, injector.clear
     mj_step = mujoco.mj_step
     site_xpos = data.site_xpos
     for tick in range(config.ticks):
@@ -229,15 +229,16 @@ def run_closed_loop(
                 mj_step(model, data)
         else:
             for sub in range(1, substeps):
-                active = push_active(data.time)
-                if active:
+                if push_active(data.time):
                     mujoco.mj_step1(model, data)  # the push's point needs this step's positions
-                if interpolate:
-                    ctrl[act_ids] = ramp[sub]
-                apply_pushes(data)  # also clears a push that has just ended
-                if active:
+                    if interpolate:
+                        ctrl[act_ids] = ramp[sub]
+                    apply_pushes(data)
                     mujoco.mj_step2(model, data)
                 else:
+                    if interpolate:
+                        ctrl[act_ids] = ramp[sub]
+                    clear_pushes(data)  # a push that has just ended
                     mj_step(model, data)
         # Once per tick: MuJoCo's divergence counters are sticky and its reset moves time back, so a divergence in
         # any step of the tick still shows at its end (DivergenceMonitor).

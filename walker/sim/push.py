@@ -71,10 +71,22 @@ class PushInjector:
                 raise ModelError(f"push.body = {p.body!r} is not a body of the model; valid bodies: {', '.join(names)}")
             self._bodies.append(bid)
         self._touched: set[int] = set()
+        # each push's window as Push.active compares with it (the same subtractions): asked every physics step
+        self._windows = tuple((p.t_start - 1e-12, p.t_end - 1e-12) for p in self.pushes)
 
     def active(self, t: float) -> bool:
         """Whether a push acts at time ``t`` (then :meth:`apply` needs the positions of this step)."""
-        return any(p.active(t) for p in self.pushes)
+        for lo, hi in self._windows:
+            if lo <= t < hi:  # Push.active
+                return True
+        return False
+
+    def clear(self, data: mujoco.MjData) -> None:
+        """:meth:`apply` for a step at which no push acts (see :meth:`active`): clear the wrenches of pushes that
+        have ended, if any."""
+        for b in self._touched:
+            data.xfrc_applied[b] = 0.0
+        self._touched.clear()
 
     def apply(self, data: mujoco.MjData) -> np.ndarray:
         """Set the wrenches for ``data.time``; returns the total applied horizontal force (fx, fy) [N]."""
