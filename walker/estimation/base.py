@@ -25,18 +25,22 @@ import pinocchio as pin
 from walker.errors import ConfigError
 from walker.gait.footsteps import Side
 from walker.kinematics.robot import RobotKinematics
-from walker.model.joint_map import quat_wxyz_to_matrix as model_quat_wxyz_to_matrix
+from walker.model.joint_map import unit_quat_matrix
 
 
 def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
     """Rotation matrix of a (w, x, y, z) quaternion (:class:`walker.interfaces.SensorRecord` convention)."""
     if len(quat_wxyz) != 4:
         raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got {len(quat_wxyz)}")
-    q = quat_wxyz if isinstance(quat_wxyz, np.ndarray) and quat_wxyz.dtype == np.float64 else None
-    w, x, y, z = q.tolist() if q is not None and q.ndim == 1 else (float(v) for v in quat_wxyz)
+    if isinstance(quat_wxyz, np.ndarray) and quat_wxyz.dtype == np.float64 and quat_wxyz.ndim == 1:  # a record's
+        a = quat_wxyz
+        w, x, y, z = a.tolist()
+    else:
+        w, x, y, z = (float(v) for v in quat_wxyz)
+        a = np.array([w, x, y, z])
     if not w * w + x * x + y * y + z * z > 1e-18:  # also false for NaN
         raise ConfigError(f"quaternion {[w, x, y, z]} cannot be normalised")
-    return model_quat_wxyz_to_matrix(q if q is not None and q.ndim == 1 else np.array([w, x, y, z]))
+    return unit_quat_matrix(a, w, x, y, z)
 
 
 def _as_slice(rows: slice | np.ndarray) -> slice | np.ndarray:

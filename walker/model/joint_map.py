@@ -37,17 +37,31 @@ def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) (normalised first)."""
     a = np.asarray(q, dtype=float)
+    w, x, y, z = a.tolist()
+    return unit_quat_matrix(a, w, x, y, z)
+
+
+def unit_quat_matrix(a: np.ndarray, w: float, x: float, y: float, z: float) -> np.ndarray:
+    """:func:`quat_wxyz_to_matrix` of the float64 (4,) array ``a`` whose entries are ``w, x, y, z`` (a caller that
+    has them as floats already)."""
     # np.linalg.norm of a vector is sqrt(a.dot(a)); the entries as floats make the division and the nine
     # products cheap (each the number numpy's elementwise operation gives)
     n = math.sqrt(float(a.dot(a)))
-    w, x, y, z = (v / n for v in a.tolist())
+    w, x, y, z = w / n, x / n, y / n, z / n
+    # one flat list reshaped: the same C-ordered (3, 3) array as from nested rows, built faster
     return np.array(
         [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            1 - 2 * (y * y + z * z),
+            2 * (x * y - w * z),
+            2 * (x * z + w * y),
+            2 * (x * y + w * z),
+            1 - 2 * (x * x + z * z),
+            2 * (y * z - w * x),
+            2 * (x * z - w * y),
+            2 * (y * z + w * x),
+            1 - 2 * (x * x + y * y),
         ]
-    )
+    ).reshape(3, 3)
 
 
 @dataclass(frozen=True)
