@@ -240,8 +240,8 @@ def run_closed_loop(
                         ctrl[act_ids] = ramp[sub]
                     clear_pushes(data)  # a push that has just ended
                     mj_step(model, data)
-        # Once per tick: MuJoCo's divergence counters are sticky and its reset moves time back, so a divergence in
-        # any step of the tick still shows at its end (DivergenceMonitor).
+        # Once per tick: a MuJoCo reset leaves its warning counted and time set back to zero, so a divergence in any
+        # step of the tick still shows at its end (DivergenceMonitor); the steps after it ran from the reset state.
         problem = divergence.check(data, min_advance)
         if problem:
             status, reason = "diverged", problem
