@@ -100,3 +100,36 @@ def test_generalized_forces_equal_rnea_with_the_plain_wrenches(setup, support):
             fext[joint] = d.oMi[joint].actInv(pin.Force(f, np.cross(r, f)))
         plain = pin.rnea(m, d, q, np.zeros(m.nv), np.zeros(m.nv), fext)
         assert np.array_equal(ff.generalized(q, support, zmp, com, G, ZC), plain)
+
+
+def test_feedforward_from_the_ik_data_equals_its_own_forward_pass(setup):
+    # The walking controller hands the IK's Pinocchio data to the feedforward (WholeBodyIK.solve leaves it at its
+    # result): the torques must be those of the feedforward's own forward pass, bit for bit, whether the last
+    # evaluation computed Jacobians (converged early) or only the kinematics (the iteration limit), and with
+    # the joint placements the IK's data holds after a robot.update of its own at another configuration.
+    from walker.kinematics import IKTarget, WholeBodyIK, sole_placement
+
+    kin = setup.kinematics
+    ik = WholeBodyIK(kin, setup.ik_config(2), setup.q_stand.copy())
+    soles = setup.sole_positions()
+    com0 = setup.com(setup.q_stand)
+    ff, plain = _ff(setup), _ff(setup)
+    rng = np.random.default_rng(0)
+    iterations = set()
+    for i in range(40):
+        d = rng.normal(scale=0.004 if i % 2 else 1e-5, size=3)  # small ones converge in one step
+        target = IKTarget(
+            com=com0 + np.array([d[0], d[1], 0.0]),
+            left_sole=sole_placement(soles["left"][0] + d[2], soles["left"][1], 0.01 * (i % 3 == 0)),
+            right_sole=sole_placement(*soles["right"][:2]),
+        )
+        kin.update(setup.q_stand)  # someone else's update of the shared data before the solve (the estimator)
+        limit = (0, 1, 2, 5)[i % 4]
+        result = ik.solve(target, max_iterations=limit)
+        iterations.add((result.iterations < limit, result.converged))
+        support = (None, "left", "right")[i % 3]
+        zmp, com = com0[:2] + d[:2], com0[:2]
+        fast = ff.generalized(result.q, support, zmp, com, G, ZC, placed=kin.data)
+        assert np.array_equal(fast, plain.generalized(result.q, support, zmp, com, G, ZC))
+    # both endings: the limit reached (kinematics evaluated last), converged before it (Jacobians evaluated last)
+    assert {(False, False), (True, True)} <= iterations

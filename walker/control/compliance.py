@@ -36,7 +36,8 @@ class ComplianceFeedforward:
     """Joint-target offsets tau / kp for a configuration and the expected ground reaction (module docstring).
 
     Args:
-        robot: the robot's kinematics (a private Pinocchio data is used, the robot's own is left untouched).
+        robot: the robot's kinematics (a private Pinocchio data is used; the robot's own is at most read, see
+            ``placed`` of :meth:`generalized`).
         stiffness: [N m/rad] (n_joints,) servo stiffness per joint in ``robot.joint_names`` order; 0 for a joint
             without its own motor (driven through ``coupled_joints``).
         left_sole, right_sole: sole frame names.
@@ -109,13 +110,27 @@ class ComplianceFeedforward:
         return out
 
     def torques(
-        self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
+        self,
+        q: np.ndarray,
+        support: str | None,
+        zmp: np.ndarray,
+        com: np.ndarray,
+        gravity: float,
+        com_height: float,
+        placed: pin.Data | None = None,
     ) -> np.ndarray:
         """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`."""
-        return self.generalized(q, support, zmp, com, gravity, com_height)[6:]
+        return self.generalized(q, support, zmp, com, gravity, com_height, placed)[6:]
 
     def generalized(
-        self, q: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
+        self,
+        q: np.ndarray,
+        support: str | None,
+        zmp: np.ndarray,
+        com: np.ndarray,
+        gravity: float,
+        com_height: float,
+        placed: pin.Data | None = None,
     ) -> np.ndarray:
         """Generalised forces (nv,) g(q) - sum J_i^T w_i holding ``q`` against gravity and the ground reaction.
 
@@ -128,27 +143,33 @@ class ComplianceFeedforward:
             zmp: [m] (2,) LIPM ZMP (where the total ground force acts).
             com: [m] (2,) LIPM CoM, for the horizontal force m omega^2 (c - p).
             gravity: [m/s^2]; com_height: [m] LIPM height.
+            placed: optional Pinocchio data of the robot's model whose joint and frame placements are those of
+                ``q`` already (the IK's right after it solved for ``q``): only read, instead of a forward pass
+                of this object's own (the same placements: Pinocchio computes them by the same products).
         """
         m, d = self.model, self.data
         # One recursive Newton-Euler pass with the ground wrenches as external forces (Pinocchio subtracts
         # J^T f_ext): the same torques as g(q) - sum J_i^T w_i without building any Jacobian.
-        pin.forwardKinematics(m, d, q)
+        if placed is None:
+            pin.forwardKinematics(m, d, q)
+            placed = d
         w2 = gravity / com_height
         mass = self.mass
         zx, zy = float(zmp[0]), float(zmp[1])
         force = [mass * (w2 * (float(com[0]) - zx)), mass * (w2 * (float(com[1]) - zy)), mass * gravity]
         # oMf = oMi[parent] * placement, the same SE3 product as oMi[parent].act(placement)
         # the sole origins and joint placements as live views into d (Pinocchio's bindings share its memory)
-        if self._views_of is not d:
-            oMf, oMi = d.oMf, d.oMi
+        if self._views_of is not placed:
+            oMf, oMi = placed.oMf, placed.oMi
             self._live = tuple(
                 (fid, oMf[fid].translation, oMi[self._sole_frames[side][0]])
                 for side, fid in (("left", self.sole["left"]), ("right", self.sole["right"]))
             )
-            self._views_of = d
+            self._views_of = placed
         (fid_l, o_l, oMi_l), (fid_r, o_r, oMi_r) = self._live
-        pin.updateFramePlacement(m, d, fid_l)
-        pin.updateFramePlacement(m, d, fid_r)
+        if placed is d:
+            pin.updateFramePlacement(m, d, fid_l)
+            pin.updateFramePlacement(m, d, fid_r)
         fext = self._fext
         for joint in self._loaded:
             fext[joint].setZero()

@@ -515,7 +515,10 @@ class WalkingController:
                 q_target = q_target + cfg.velocity_feedforward * self._lag * rate
             self._q_ik_prev = result.joint_targets.copy()
         if self.compliance is not None:
-            tau = self.compliance.torques(result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height)
+            # the IK's last kinematics update was at its result: its placements serve the feedforward too
+            tau = self.compliance.torques(
+                result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height, placed=self.ik.robot.data
+            )
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         if self.pattern is None:

@@ -500,7 +500,11 @@ class WholeBodyIK:
         return np.clip(u, lb, ub)
 
     def solve(self, target: IKTarget, max_iterations: int | None = None) -> IKResult:
-        """Up to ``max_iterations`` (default ``config.max_iterations``) steps from the warm start."""
+        """Up to ``max_iterations`` (default ``config.max_iterations``) steps from the warm start.
+
+        On return the robot's Pinocchio data holds the kinematics of the result's ``q`` (the errors are evaluated
+        there last): joint and frame placements a caller may read instead of a forward pass of its own.
+        """
         iters = self.config.max_iterations if max_iterations is None else max_iterations
         if isinstance(iters, bool) or not isinstance(iters, int) or iters < 0:
             raise ConfigError(f"max_iterations = {iters!r}; valid range is integers >= 0")
