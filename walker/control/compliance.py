@@ -158,7 +158,7 @@ class ComplianceFeedforward:
         zx, zy = float(zmp[0]), float(zmp[1])
         force = [mass * (w2 * (float(com[0]) - zx)), mass * (w2 * (float(com[1]) - zy)), mass * gravity]
         # oMf = oMi[parent] * placement, the same SE3 product as oMi[parent].act(placement)
-        # the sole origins and joint placements as live views into d (Pinocchio's bindings share its memory)
+        # the sole origins and joint placements as live views into `placed` (Pinocchio's bindings share its memory)
         if self._views_of is not placed:
             oMf, oMi = placed.oMf, placed.oMi
             self._live = tuple(
