@@ -114,9 +114,8 @@ class FallDetector:
         self._model = model
         self._cos_tilt = math.cos(criteria.max_tilt)
 
-    def check(self, data: mujoco.MjData, min_advance: float = 0.0) -> str | None:
-        """The reason the state diverged since the last check, or None. ``min_advance`` [s]: how far ``time``
-        must have moved on since then (0: only forwards)."""
+    def check(self, data: mujoco.MjData) -> str | None:
+        """The fall criterion that holds in ``data``'s state, as a reason string, or None."""
         c = self.criteria
         height = float(data.xpos[self._torso, 2])
         if height < c.min_torso_height:
