@@ -192,6 +192,27 @@ def test_report_maps_survival_and_finds_the_largest_survived_impulse(tmp_path):
     assert main(["report", str(tmp_path / "s"), "--x", "nope"]) == 2
 
 
+def test_report_puts_many_facets_in_rows_of_four(tmp_path):
+    """Six facets: two rows of four panels (the last two places empty), not one row six panels wide."""
+    import struct
+
+    from walker.sweep.report import MAP_COLUMNS, make_report
+
+    spec = spec_from_table(
+        {
+            "sweep": {"name": "r6", "target": "synthetic", "scenario": "oscillator", "seeds": [0]},
+            "fixed": {"work": 400, "noise": 0.0},
+            "grid": {"impulse": [0.2, 0.6], "direction": [0.0, 90.0], "limit": [0.03, 0.05, 0.07, 0.09, 0.11, 0.13]},
+        }
+    )
+    run_sweep(spec, tmp_path / "s", workers=2, progress=False)
+    files = make_report(tmp_path / "s", x="impulse", y="direction", facet="limit")
+    width, height = struct.unpack(">II", files.survival_map.read_bytes()[16:24])  # the PNG header's IHDR
+    assert MAP_COLUMNS == 4
+    # rows of 4 panels 4.2 in wide by 3.9 in high: about 2.3 : 1 for two rows (one row of six: about 7 : 1)
+    assert 1.8 < width / height < 3.0
+
+
 def test_variant_labels_name_each_combination_of_the_varying_balance_columns():
     from walker.sweep.report import variant_labels
 

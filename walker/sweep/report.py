@@ -18,6 +18,7 @@ import numpy as np
 from walker.errors import ConfigError
 from walker.sweep.store import read_summary
 
+MAP_COLUMNS = 4  # panels per row of the survival map
 MAX_CATEGORIES = 40  # more distinct x values than this are binned
 
 
@@ -120,9 +121,15 @@ def make_report(
         x_labels = [f"{v:g}" for v in xs]
     ys = np.sort(df[y_col].unique())
     facets = list(dict.fromkeys(df[facet_col])) if facet_col else [None]
-    fig, axes = plt.subplots(1, len(facets), figsize=(4.2 * len(facets) + 1, 3.6), squeeze=False, sharey=True)
+    # panels in rows of at most MAP_COLUMNS: a dozen variants in one row would make a figure too wide to read
+    ncols = min(len(facets), MAP_COLUMNS)
+    nrows = -(-len(facets) // ncols)
+    fig, axes = plt.subplots(
+        nrows, ncols, figsize=(4.2 * ncols + 1, 3.9 * nrows), squeeze=False, sharey=True, layout="constrained"
+    )
+    flat = axes.ravel().tolist()
     image: Any = None
-    for ax, fv in zip(axes[0], facets, strict=True):
+    for i, (ax, fv) in enumerate(zip(flat, facets, strict=False)):
         sub = df if fv is None else df[df[facet_col] == fv]
         grid = np.full((len(ys), len(x_labels)), np.nan)
         for (xi, yv), g in sub.groupby(["_x", y_col]):
@@ -131,13 +138,16 @@ def make_report(
         ax.set_xticks(range(len(x_labels)), x_labels, rotation=90, fontsize=7)
         ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys], fontsize=8)
         ax.set_xlabel(x_col)
+        if i % ncols == 0:
+            ax.set_ylabel(y_col)
         title = f"{facet_col} = {fv}" if fv is not None else "survival"
         if len(title) > 40:  # a variant's label: wrapped, smaller, so that panels do not overlap
             ax.set_title(textwrap.fill(title, 36), fontsize=7)
         else:
             ax.set_title(title)
-    axes[0][0].set_ylabel(y_col)
-    fig.colorbar(image, ax=axes[0].tolist(), label="fraction recovered")
+    for ax in flat[len(facets) :]:
+        ax.set_visible(False)  # the last row's empty places
+    fig.colorbar(image, ax=flat, label="fraction recovered", shrink=0.6 if nrows > 1 else 1.0)
     map_path = sweep_dir / "survival_map.png"
     fig.savefig(map_path, dpi=130, bbox_inches="tight")
     plt.close(fig)
