@@ -25,6 +25,8 @@ simulator.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -109,18 +111,9 @@ class ComplianceFeedforward:
                 out[side] = (share * force, np.array([o[0] + off_x, o[1] + off_y, o[2]]))
         return out
 
-    def torques(
-        self,
-        q: np.ndarray,
-        support: str | None,
-        zmp: np.ndarray,
-        com: np.ndarray,
-        gravity: float,
-        com_height: float,
-        placed: pin.Data | None = None,
-    ) -> np.ndarray:
-        """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`."""
-        return self.generalized(q, support, zmp, com, gravity, com_height, placed)[6:]
+    def torques(self, *args: Any, **kwargs: Any) -> np.ndarray:
+        """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`, which takes the same arguments."""
+        return self.generalized(*args, **kwargs)[6:]
 
     def generalized(
         self,
