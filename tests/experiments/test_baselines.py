@@ -96,6 +96,12 @@ def test_goals_state_met_and_missed_with_the_numbers():
     )
     dear = [rows[0], _result("lunge", 0.95, 2.0, 510.0, control_us=400.0), rows[2]]
     assert "lunge 400 vs MPC 300 us median (lunge 1.3x dearer)" in goals(dear, ["lat"])[2]
+    # net of the timer's own cost: 2.0 - 0.5 us vs 300 - 0.5 us; the ratio as timed beside it
+    net = goals(rows, ["lat"], timer_overhead_us=0.5)[1]
+    assert "met: 199.7x median net of the timer's 0.5 us (1.5 vs 300 us; as timed 150.0x, 2.0 vs 300 us)" in net
+    slow = [rows[0], rows[1], _result("mpc", 1.2, 180.0, 900.0, control_us=180.0)]
+    assert "met: 119.7x median net" in goals(slow, ["lat"], timer_overhead_us=0.5)[1]
+    assert "missed: 90.0x median (2.0 vs 180 us)" in goals(slow, ["lat"])[1]  # as timed, without calibration
     rows[2] = _result("mpc", 1.0, 150.0, 900.0, control_us=150.0)
     lines = goals(rows, ["lat"])
     assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75.0x median" in lines[1]
@@ -147,9 +153,15 @@ def test_compare_takes_the_median_over_push_phases_and_keeps_each_phase(monkeypa
         ]
 
     hook_us = iter([1.0, 9.0, 5.0, 2.0, 3.0, 40.0])  # per run of the reference push: none, lunge, none, ...
+    no_op_us = iter([0.7, 0.4, 0.5])  # the timer's own cost, once per round
+    order = []
 
-    def fake_run(scenario):
+    def fake_run(scenario, no_op_hook=False):
         out = SimpleNamespace(status="recovered", metrics={"distance_m": 0.3}, columns={})
+        order.append("no-op" if no_op_hook else scenario.balance.strategy)
+        if no_op_hook:  # calibrated on the walker alone
+            assert scenario.balance.strategy == "none" and scenario.push.force > 0
+            return out, baselines.TickTimer(balance_s=[1e-6 * next(no_op_us)])
         us = next(hook_us)
         return out, baselines.TickTimer(balance_s=[1e-6 * us], tick_s=[1e-6 * us], control_s=[1e-6 * us])
 
@@ -167,8 +179,25 @@ def test_compare_takes_the_median_over_push_phases_and_keeps_each_phase(monkeypa
     assert ref == 0.9 * 0.9 and settings["phases"] == (0.3, 0.4, 0.6)
     # three interleaved timing runs per strategy, each cost their median (none: 1, 5, 3 us; lunge: 9, 2, 40 us)
     assert by["none"].balance_us == pytest.approx((3.0, 3.0)) and by["lunge"].tick_us == pytest.approx((9.0, 9.0))
+    # the timer's own cost: one no-op run after each round of the strategies, their median
+    assert order == ["none", "lunge", "no-op"] * 3 and settings["timer_overhead_us"] == pytest.approx(0.5)
     md = baselines.markdown(results, ref, settings)
     assert "largest survived lat [N s] median (at 30 / 40 / 60 %)" in md
     assert "| lunge | 0.90 (0.60 / 2.00 / 0.90) |" in md
     assert "the median over pushes 30, 40, 60 % into the single support" in md
     assert "missed: lunge 0.90 N s, best 1.10 N s (none)" in md
+    assert "Timer's own cost: 0.5 us per hook call" in md
+
+
+def test_tick_timer_gives_a_controller_without_a_strategy_a_timed_no_op_hook():
+    c = _Controller()
+    c.balance = None
+    c.step = lambda record: (c.balance.update(c, 0, None, None), record)[1]
+    timer = TickTimer(no_op_hook=True)
+    stepper = timer(c)
+    assert [stepper.step(i) for i in range(4)] == [0, 1, 2, 3] and len(timer.balance_s) == 4
+    assert max(timer.balance_s) < 0.001  # a call that does nothing: the timer's own cost only
+    own = _Controller()
+    hook = own.balance
+    TickTimer(no_op_hook=True)(own).step(1)
+    assert hook.calls == 1  # a strategy's hook is timed, never replaced

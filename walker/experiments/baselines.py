@@ -95,15 +95,32 @@ class _Span:
         return self._inner.advance(*args, **kw)
 
 
+class _NoHook:
+    """A balance hook that does nothing: timed like a strategy's, it measures the timer's own cost per call."""
+
+    name = "no-op hook"
+
+    def update(self, controller: Any, T: int, e_now: Any, delta: Any) -> None:
+        return None
+
+
 @dataclass
 class TickTimer:
-    """``run_scenario(..., instrument=timer)``: times every controller tick, its balance hook and its steps 3-5."""
+    """``run_scenario(..., instrument=timer)``: times every controller tick, its balance hook and its steps 3-5.
+
+    ``no_op_hook``: a controller without a strategy gets :class:`_NoHook` as its hook, timed the same way, so that
+    ``balance_s`` holds the timer's own cost per hook call (the two clock reads and the call through the wrapper,
+    with the caches a physics step leaves) rather than any strategy's.
+    """
 
     tick_s: list[float] = field(default_factory=list)
     balance_s: list[float] = field(default_factory=list)  # the strategy's hook: update, or control
     control_s: list[float] = field(default_factory=list)  # steps 3-5 (_Span)
+    no_op_hook: bool = False
 
     def __call__(self, controller: Any) -> Any:
+        if self.no_op_hook and controller.balance is None and controller.pattern is None:
+            controller.balance = _NoHook()
         if controller.pattern is not None:
             controller.pattern = _Timed(controller.pattern, "control", self.balance_s)
         if controller.balance is not None:
@@ -138,10 +155,10 @@ class StrategyResult:
     by_phase: dict[str, tuple[float, ...]] = field(default_factory=dict)
 
 
-def timed_run(scenario: Scenario) -> tuple[Any, TickTimer]:
+def timed_run(scenario: Scenario, no_op_hook: bool = False) -> tuple[Any, TickTimer]:
     from walker.experiments.run import run_scenario
 
-    timer = TickTimer()
+    timer = TickTimer(no_op_hook=no_op_hook)
     return run_scenario(scenario, instrument=timer), timer
 
 
@@ -205,9 +222,13 @@ def compare(
         if all(out.status == "recovered" for out, _ in runs.values()):
             break
     timers: dict[str, list[TickTimer]] = {name: [timer] for name, (_, timer) in runs.items()}
+    # the timer's own cost per hook call: the walker alone with a no-op hook, once per round of timing runs
+    no_op = reference_push({"balance.strategy": "none"}, ref_impulse)
+    overhead = [TickTimer.stats(timed_run(no_op, no_op_hook=True)[1].balance_s)[0]]
     for _ in range(timing_runs - 1):  # the same runs again (deterministic), for their timings only
         for name, overrides in rows.items():
             timers[name].append(timed_run(reference_push(overrides, ref_impulse))[1])
+        overhead.append(TickTimer.stats(timed_run(no_op, no_op_hook=True)[1].balance_s)[0])
 
     def cost(name: str, part: str) -> tuple[float, float]:
         stats = np.array([TickTimer.stats(getattr(t, part)) for t in timers[name]])
@@ -242,6 +263,7 @@ def compare(
         "tolerance_Ns": tolerance,
         "phases": tuple(phases),
         "timing_runs": timing_runs,
+        "timer_overhead_us": float(np.median(overhead)),
         "push_duration_s": sc0.push.duration,
         "gait": f"{sc0.gait.speed_x:g} m/s, {sc0.gait.step_duration:g} s steps, "
         f"{sc0.gait.double_support:g} double support share",
@@ -325,7 +347,16 @@ def markdown(results: list[StrategyResult], ref_impulse: float, settings: dict[s
         *rows,
         "",
     ]
-    lines += goals(results, labels)
+    overhead = settings.get("timer_overhead_us")
+    if overhead is not None:
+        lines += [
+            f"Timer's own cost: {overhead:.1f} us per hook call (median; a hook that returns at once, timed the same "
+            "way on the walker alone's reference push, once per round of timing runs). The table gives the hook "
+            "costs as timed; the cost goals below are judged net of it (the strategy's own code), with the ratio "
+            "as timed beside.",
+            "",
+        ]
+    lines += goals(results, labels, timer_overhead_us=overhead or 0.0)
     return "\n".join(lines) + "\n"
 
 
@@ -336,9 +367,14 @@ def _times(mpc: float, lunge: float) -> str:
     return f"lunge {lunge / mpc:.1f}x dearer"
 
 
-def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
+def goals(results: list[StrategyResult], labels: list[str], *, timer_overhead_us: float = 0.0) -> list[str]:
     """The issue's two goals, each stated as met or missed with the numbers, for the lunge and each lunge variant
-    (a row whose label starts with ``lunge``)."""
+    (a row whose label starts with ``lunge``).
+
+    The cost goal compares the hooks' medians net of ``timer_overhead_us`` (the timer's own cost per call, which
+    is a fifth of a quiet lunge tick as timed and a thousandth of the MPC's), the ratio as timed beside it; with 0
+    (no calibration) the two are the same and the line gives one.
+    """
     by = {r.strategy: r for r in results}
     out = []
     lunges = [r.strategy for r in results if r.strategy.startswith("lunge")]
@@ -359,11 +395,20 @@ def goals(results: list[StrategyResult], labels: list[str]) -> list[str]:
     for name in lunges:
         lunge = by[name]
         (lb, lb99), (lc, lc99), lt = lunge.balance_us, lunge.control_us, lunge.tick_us[0]
+        o = timer_overhead_us
+        net_l, net_m = lb - o, mb - o
+        ratio = net_m / net_l if net_l > 0 else math.inf
+        timed = f"; as timed {mb / lb:.1f}x, {lb:.1f} vs {mb:.0f} us" if o else ""
         out.append(
             f"- Goal, {name} tick cost >= 100x below the MPC's, on the strategy's own hook (the lunge's `update` vs "
-            f"the MPC's `control`): {'met' if mb >= 100 * lb else 'missed'}: {mb / lb:.1f}x median "
-            f"({lb:.1f} vs {mb:.0f} us), {mb99 / lb99:.1f}x p99 ({lb99:.0f} vs {mb99:.0f} us; the lunge's p99 is a "
-            "tick that moves footsteps)."
+            f"the MPC's `control`): {'met' if ratio >= 100 else 'missed'}: {ratio:.1f}x median "
+            + (
+                f"net of the timer's {o:.1f} us ({net_l:.1f} vs {net_m:.0f} us{timed})"
+                if o
+                else f"({lb:.1f} vs {mb:.0f} us)"
+            )
+            + f", {mb99 / lb99:.1f}x p99 ({lb99:.0f} vs {mb99:.0f} us as timed; the lunge's p99 is a tick that moves "
+            "footsteps)."
         )
         if name != "lunge":
             continue
