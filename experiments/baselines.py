@@ -1,7 +1,7 @@
 """Compare the balance strategies side by side on the MuJoCo walker; writes results/baselines.md.
 
     python experiments/baselines.py [--step-duration 1.0 0.5] [--phases 0.3 0.4 0.6] [--timing-runs 3]
-                                    [--workers 2] [--out results/baselines.md]
+                                    [--seed 0] [--workers 2] [--out results/baselines.md]
 
 Thin wrapper: the work is in walker.experiments.baselines.
 """
@@ -64,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--step-duration", type=float, nargs="+", default=[1.0], help="gait step durations [s]")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--tolerance", type=float, default=0.1, help="bisection tolerance [N s]")
+    ap.add_argument("--seed", type=int, default=0, help="scenario seed (sensor noise) of every run")
     ap.add_argument(
         "--timing-runs", type=int, default=3, help="runs of the reference push per strategy for the tick costs"
     )
@@ -92,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
             "push.phase": "left_single",
             "push.progress": 0.4,
             "push.at": 2.0,
+            **({"seed": args.seed} if args.seed else {}),  # the scenario's own seed is 0
         }
         results, ref, settings = compare(
             "paper-push",
