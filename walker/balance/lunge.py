@@ -10,8 +10,11 @@ split over the next ``len(ratios)`` footsteps still reachable (landing at least 
 by :class:`walker.lipm.LungePlanner`. A share m for a lunge at frame F shifts the reference ZMP by m from F on (eqs.
 17-19) and moves the footstep landing at F, and all later ones, by m. The kinematic limits of the legs
 (:func:`walker.balance.limits.distribute`: largest change per step, reach, no crossing of the feet) clip what a
-footstep can take and carry the remainder to the next footstep (objective 6); the reference shift follows what
-the footsteps really took, so reference and feet stay together. The swing foot in the air is retargeted
+footstep can take and carry the remainder to the next ``carry_steps`` footsteps (objective 6; 0 drops it, which
+with ``walker.early_transfer`` survives a few more pushes: the remainder was sized by G_e(t) for the lunge
+footstep's landing, not the next one's, and a correction still needed then re-engages the lunge; README, "Which
+sizing survives most"); the reference shift follows what the footsteps really took, so reference and feet stay
+together. The swing foot in the air is retargeted
 smoothly by the walker (:meth:`walker.gait.FeetTrajectory.replan`).
 
 **What the stance foot absorbs** (``stance_share``, opt-in; the default is the paper's sizing). The LIPM of eq. 31
