@@ -102,6 +102,8 @@ def test_goals_state_met_and_missed_with_the_numbers():
     slow = [rows[0], rows[1], _result("mpc", 1.2, 180.0, 900.0, control_us=180.0)]
     assert "met: 119.7x median net" in goals(slow, ["lat"], timer_overhead_us=0.5)[1]
     assert "missed: 90.0x median (2.0 vs 180 us)" in goals(slow, ["lat"])[1]  # as timed, without calibration
+    # a hook no dearer than the timer cannot be resolved net of it: judged as timed
+    assert "missed: 90.0x median (2.0 vs 180 us)" in goals(slow, ["lat"], timer_overhead_us=2.5)[1]
     rows[2] = _result("mpc", 1.0, 150.0, 900.0, control_us=150.0)
     lines = goals(rows, ["lat"])
     assert "met: lunge 0.95 N s, best 1.00 N s" in lines[0] and "missed: 75.0x median" in lines[1]

@@ -372,8 +372,9 @@ def goals(results: list[StrategyResult], labels: list[str], *, timer_overhead_us
     (a row whose label starts with ``lunge``).
 
     The cost goal compares the hooks' medians net of ``timer_overhead_us`` (the timer's own cost per call, which
-    is a fifth of a quiet lunge tick as timed and a thousandth of the MPC's), the ratio as timed beside it; with 0
-    (no calibration) the two are the same and the line gives one.
+    is a fifth of a quiet lunge tick as timed and about a five-hundredth of the MPC's), the ratio as timed beside
+    it; with 0 (no calibration) the two are the same and the line gives one. A hook no dearer than the timer
+    itself cannot be resolved net of it: it is judged as timed.
     """
     by = {r.strategy: r for r in results}
     out = []
@@ -395,9 +396,9 @@ def goals(results: list[StrategyResult], labels: list[str], *, timer_overhead_us
     for name in lunges:
         lunge = by[name]
         (lb, lb99), (lc, lc99), lt = lunge.balance_us, lunge.control_us, lunge.tick_us[0]
-        o = timer_overhead_us
+        o = timer_overhead_us if lb > timer_overhead_us else 0.0
         net_l, net_m = lb - o, mb - o
-        ratio = net_m / net_l if net_l > 0 else math.inf
+        ratio = net_m / net_l
         timed = f"; as timed {mb / lb:.1f}x, {lb:.1f} vs {mb:.0f} us" if o else ""
         out.append(
             f"- Goal, {name} tick cost >= 100x below the MPC's, on the strategy's own hook (the lunge's `update` vs "
