@@ -48,8 +48,9 @@ walking decay in D instead of moving footsteps, so quiet walking is that of the 
 **Pushes towards the swing side at 0.5 s steps** fail with any sizing for a reason outside the lunge: the push rolls
 the robot onto its swing foot about 0.1 s before the planned landing, and while the reference ZMP holds the stance
 sole the walker shoves itself back over the landed sole's outer edge (README, "Why the lunge fell at 0.5 s steps
-laterally"). ``walker.early_transfer`` starts the weight transfer at the touch-down; with it the lunge is the best
-strategy laterally at both step durations of the baselines (results/baselines.md).
+laterally"). ``walker.early_transfer`` starts the weight transfer at the touch-down; with it a lunge is the best
+strategy laterally at both step durations of the baselines (tied with the capture point on the same walker at 1 s
+steps; results/baselines.md).
 """
 
 from __future__ import annotations
