@@ -245,3 +245,11 @@ def test_variant_labels_name_each_combination_of_the_varying_balance_columns():
     assert labels[6] == (
         "lunge stance_share=True lunge_trigger=correction early_transfer=True stance_share_axes=sagittal"
     )
+    # another strategy's rows are named only by what varies among them: the lunge's options, fixed there, do not
+    df.loc[7] = ["capture_point", False, "correction", False, 0.05, False, "both"]
+    df.loc[8] = ["capture_point", False, "correction", False, 0.05, True, "both"]
+    labels = variant_labels(df).tolist()
+    assert labels[7] == "capture_point early_transfer=False" and labels[8] == "capture_point early_transfer=True"
+    assert labels[6] == (
+        "lunge stance_share=True lunge_trigger=correction early_transfer=True stance_share_axes=sagittal"
+    )

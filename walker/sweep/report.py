@@ -68,8 +68,9 @@ def largest_survived(df: Any, x: str, y: str, facet: str | None) -> Any:
 
 def variant_labels(df: Any, baseline: str = "none") -> Any:
     """One label per row from the ``balance.*`` and ``walker.*`` columns that vary in the sweep (the ``variant``
-    facet): the strategy and ``name=value`` for each varying column that no other one determines; ``baseline``
-    rows (no balance options of their own) get its name and the varying ``walker.*`` columns only."""
+    facet): the strategy and ``name=value`` for each varying column that no other one determines and that varies
+    among that strategy's rows (a lunge option held fixed for the capture point's rows does not name them);
+    ``baseline`` rows (no balance options of their own) get its name and the varying ``walker.*`` columns only."""
     varying = [
         c
         for c in df.columns
@@ -82,9 +83,11 @@ def variant_labels(df: Any, baseline: str = "none") -> Any:
         if any((df[lunge_like].groupby(o)[c].nunique() <= 1).all() for o in others):
             cols.remove(c)  # (a column only a combination of others determines stays: it names a variant)
     base_cols = [c for c in varying if c.startswith("walker.") and df.loc[~lunge_like, c].nunique() > 1]
+    strategy = df["balance.strategy"]
+    shown_by = {s: [c for c in cols if df.loc[strategy == s, c].nunique() > 1] for s in strategy[lunge_like].unique()}
 
     def label(row: Any) -> str:
-        shown = cols if lunge_like[row.name] else base_cols
+        shown = shown_by[row["balance.strategy"]] if lunge_like[row.name] else base_cols
         extra = [f"{c.split('.', 1)[1]}={row[c]}" for c in shown]
         return " ".join([str(row["balance.strategy"]), *extra])
 
