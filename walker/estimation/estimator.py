@@ -42,7 +42,7 @@ from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJo
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
 from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
-from walker.gait.footsteps import Side
+from walker.gait.footsteps import Side, other_side
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics.robot import RobotKinematics
 
@@ -201,7 +201,7 @@ class StateEstimator:
         self, support: Side, previous: Side, changed: bool, soles: dict, force_l: float, force_r: float
     ) -> None:
         """Average the other sole's offset from ``previous`` over the double support; chain it at a switch."""
-        other = "right" if previous == "left" else "left"  # == support after a switch
+        other = other_side(previous)  # == support after a switch
         cfg = self.config
         weaker = min(force_l, force_r)
         planted = weaker >= cfg.min_contact_force and weaker >= cfg.odometry_min_share * (force_l + force_r)

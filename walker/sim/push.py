@@ -53,9 +53,15 @@ class Push:
         a = math.radians(self.direction)
         return np.array([self.force * math.cos(a), self.force * math.sin(a), 0.0])
 
+    @property
+    def window(self) -> tuple[float, float]:
+        """[s] (lo, hi): the push acts at times lo <= t < hi, the half-open [t_start, t_end) less 1e-12 s for the
+        rounding of a sum of time steps (a 0.01 s push at 1 ms physics is exactly ten steps)."""
+        return self.t_start - 1e-12, self.t_end - 1e-12
+
     def active(self, t: float) -> bool:
-        # half-open window [t_start, t_end): a 0.01 s push at 1 ms physics is exactly ten steps
-        return self.t_start - 1e-12 <= t < self.t_end - 1e-12
+        lo, hi = self.window
+        return lo <= t < hi
 
 
 class PushInjector:
@@ -71,8 +77,7 @@ class PushInjector:
                 raise ModelError(f"push.body = {p.body!r} is not a body of the model; valid bodies: {', '.join(names)}")
             self._bodies.append(bid)
         self._touched: set[int] = set()
-        # each push's window as Push.active compares with it (the same subtractions): asked every physics step
-        self._windows = tuple((p.t_start - 1e-12, p.t_end - 1e-12) for p in self.pushes)
+        self._windows = tuple(p.window for p in self.pushes)  # asked every physics step: taken once
 
     def active(self, t: float) -> bool:
         """Whether a push acts at time ``t`` (then :meth:`apply` needs the positions of this step)."""
@@ -92,9 +97,7 @@ class PushInjector:
         """Set the wrenches for ``data.time``; returns the total applied horizontal force (fx, fy) [N]."""
         if not self.pushes:
             return np.zeros(2)
-        for b in self._touched:
-            data.xfrc_applied[b] = 0.0
-        self._touched.clear()
+        self.clear(data)
         total = np.zeros(2)
         for p, b in zip(self.pushes, self._bodies, strict=True):
             if not p.active(data.time):
