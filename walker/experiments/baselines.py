@@ -224,11 +224,15 @@ def compare(
     timers: dict[str, list[TickTimer]] = {name: [timer] for name, (_, timer) in runs.items()}
     # the timer's own cost per hook call: the walker alone with a no-op hook, once per round of timing runs
     no_op = reference_push({"balance.strategy": "none"}, ref_impulse)
-    overhead = [TickTimer.stats(timed_run(no_op, no_op_hook=True)[1].balance_s)[0]]
+
+    def timer_cost() -> float:
+        return TickTimer.stats(timed_run(no_op, no_op_hook=True)[1].balance_s)[0]
+
+    overhead = [timer_cost()]
     for _ in range(timing_runs - 1):  # the same runs again (deterministic), for their timings only
         for name, overrides in rows.items():
             timers[name].append(timed_run(reference_push(overrides, ref_impulse))[1])
-        overhead.append(TickTimer.stats(timed_run(no_op, no_op_hook=True)[1].balance_s)[0])
+        overhead.append(timer_cost())
 
     def cost(name: str, part: str) -> tuple[float, float]:
         stats = np.array([TickTimer.stats(getattr(t, part)) for t in timers[name]])
