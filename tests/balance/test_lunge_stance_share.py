@@ -128,13 +128,22 @@ def _paper_push(**params):
     return load_scenario("paper-push").with_params({**base, **params})
 
 
-@pytest.mark.parametrize(("stance_share", "moves"), [(True, False), (False, True)])
-def test_quiet_walking_at_half_second_steps_moves_no_footstep(stance_share, moves):
-    """Unpushed, the 4 mm trigger fires on walking noise at 0.5 s steps (8 s: 29 plan changes on 10 footsteps with
-    the paper's sizing, up to 3 cm on one footstep); the noise's DCM stays within what the stance foot absorbs."""
+@pytest.mark.parametrize(
+    ("stance_share", "orientation_filter", "moves"), [(True, 0.0, False), (False, 0.0, True), (False, 0.1, False)]
+)
+def test_quiet_walking_at_half_second_steps_moves_no_footstep(stance_share, orientation_filter, moves):
+    """Unpushed, with the IMU's orientation as reported (``walker.orientation_time_constant = 0``), the 4 mm trigger
+    fires on walking noise at 0.5 s steps (8 s: 29 plan changes on 10 footsteps with the paper's sizing, up to 3 cm
+    on one footstep); the noise's DCM stays within what the stance foot absorbs. With the orientation filtered (the
+    default) the CoM estimate's noise stays below the trigger and the paper's sizing moves no footstep either."""
     from walker.experiments.run import run_scenario
 
-    out = run_scenario(_paper_push(duration=2.7, **{"push.force": 0.0, "balance.stance_share": stance_share}))
+    params = {
+        "push.force": 0.0,
+        "balance.stance_share": stance_share,
+        "walker.orientation_time_constant": orientation_filter,
+    }
+    out = run_scenario(_paper_push(duration=2.7, **params))
     assert out.status == "recovered"
     shifted = max((max(abs(a) for a in e["applied"]) for e in out.events), default=0.0)
     if moves:

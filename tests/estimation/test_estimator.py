@@ -192,7 +192,9 @@ def test_leg_odometry_chains_the_mean_offset_of_the_planted_double_support(talos
     q = ex.q_stand
     rb.update(q, jacobians=False)
     p_l, p_r = rb.placement(ex.left_sole).translation.copy(), rb.placement(ex.right_sole).translation.copy()
-    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r, initial_support="left")
+    # the reported orientation as it is (no filter): each tick's yaw error reaches the offset it measures
+    config = EstimatorConfig(frames(ex), orientation_time_constant=0.0)
+    est = StateEstimator(rb, config, p_l, p_r, initial_support="left")
     d = 0.01  # [rad] IMU yaw error of a tick: the reconstruction turns about the support sole by it
     # (load share of the left foot, IMU yaw error): the right foot touches down with 5 and 15 % of the load (not
     # planted: left out whatever their error), carries 25-61 % (planted, averaged), and takes the support at 39 %
@@ -216,7 +218,7 @@ def test_leg_odometry_chains_the_mean_offset_of_the_planted_double_support(talos
     err_single = np.hypot(*(single - p_r)[:2])
     assert err_odo < err_single / 4
     # a switch onto one foot alone (no planted double support before it) chains that tick's offset
-    est = StateEstimator(rb, EstimatorConfig(frames(ex)), p_l, p_r, initial_support="left")
+    est = StateEstimator(rb, config, p_l, p_r, initial_support="left")
     est.update(record(rb, q, t=0.0, fl=forces_for_cop(800, 0, 0)))
     e = est.update(_yawed(record(rb, q, t=0.01, fr=forces_for_cop(800, 0, 0)), d))
     assert e.support == "right" and np.allclose(est.odometry["right"][:2], single[:2], atol=1e-9)
@@ -230,7 +232,8 @@ def test_com_velocity_is_the_filtered_difference_of_the_measured_com(talos):
     M_l = rb.placement(ex.left_sole)
     est = StateEstimator(
         rb,
-        EstimatorConfig(frames(ex), com_velocity_cutoff=8.0),
+        # the record's gyro is zero while the body turns: the exact orientation, unfiltered
+        EstimatorConfig(frames(ex), com_velocity_cutoff=8.0, orientation_time_constant=0.0),
         M_l.translation,
         rb.placement(ex.right_sole).translation,
         initial_support="left",

@@ -74,7 +74,9 @@ def test_estimated_com_and_feet_follow_a_kinematic_walk_through_every_support_sw
         tuple(f"left_{n}" for n in FSR_ORDER),
         tuple(f"right_{n}" for n in FSR_ORDER),
     )
-    est = StateEstimator(rb_est, EstimatorConfig(frames, support_hysteresis=0.2), pl, pr, initial_support="left")
+    # exact synthetic orientation with no gyro: unfiltered (walker.estimation.orientation has its own tests)
+    config = EstimatorConfig(frames, support_hysteresis=0.2, orientation_time_constant=0.0)
+    est = StateEstimator(rb_est, config, pl, pr, initial_support="left")
     weight = 900.0
     worst_com, worst_sole, switches, seen = 0.0, 0.0, 0, []
     for t in np.arange(0.0, plan.t_final + 0.3, 0.01):

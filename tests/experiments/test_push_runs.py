@@ -186,8 +186,10 @@ def test_the_papers_section4_result_on_a_lateral_push_both_survive():
     """lateral-single-support (make demo): both recover, the lunge stabilizes in no more steps than the walker alone
     and its ZMP error integral after the push is smaller (README, paper section 4)."""
     # the paper's sizing (all of the error stepped); with stance_share the stance foot's outer edge takes part of
-    # this push towards the stance side. Seed 0: 2 steps each, integral 39 vs 48 mm s; the step counts are a
-    # threshold on the error RMS per step, over seeds 0-2 the lunge needs 1-2 steps and the walker alone 2
+    # this push towards the stance side. Seed 0: 2 steps each, integral 52 vs 64 mm s (seeds 0-2: 0.81-0.82 of
+    # it); the step counts are a threshold on the error RMS per step. 1.6 N s was the push before the estimator
+    # filtered the IMU orientation: the walker alone now recovers it nearly as well (0.89-0.99 of it), and from
+    # 1.75 N s it needs 3 steps or falls
     base = load_scenario("lateral-single-support").with_params({"duration": 5.0, "balance.stance_share": False})
     lunge, none = run_scenario(base), run_scenario(base.with_params({"balance.strategy": "none"}))
     assert lunge.status == none.status == "recovered"

@@ -73,6 +73,11 @@ class WalkerConfig:
     # stance sole, and the preview controller shoves the body back over the landed sole's outer edge
     # (README, "Why the lunge fell at 0.5 s steps laterally"). Preview-controller path only: the mpc plans its
     # own transfer
+    orientation_time_constant: float = 0.1  # [s] the estimator's complementary filter of the IMU's orientation
+    # and gyro (walker.estimation.orientation; 0 = the reported orientation as it is). Why: the orientation's
+    # noise (2 mrad per record) times the CoM height was the CoM estimate's largest error, and the observers
+    # passed it on to the ZMP. 60 s walks at seeds 0-3, 0 -> 0.1 s: median ZMP error at the paper's gait
+    # 5.7 -> 3.8 mm, p99 at 10 cm/s 18.9 -> 15.3 mm, CoM error relative to the support sole 2.1-2.4 -> 0.7-1.7 mm
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
@@ -119,6 +124,7 @@ class WalkerConfig:
         check_range("walker.touchdown_force", self.touchdown_force, 0.0, 1.0, lo_open=True)
         check_choice("walker.touchdown_pose", self.touchdown_pose, ("command", "contact"))
         check_range("walker.ik_iterations", self.ik_iterations, 1, 20)
+        check_range("walker.orientation_time_constant", self.orientation_time_constant, 0.0, 10.0, unit="s")
         check_range("walker.com_feedforward", self.com_feedforward, 0.0, 0.2, unit="s")
         check_range("walker.servo_feedforward", self.servo_feedforward, 0.0, 2.0)
         check_range("walker.velocity_feedforward", self.velocity_feedforward, 0.0, 2.0)

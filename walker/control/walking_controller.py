@@ -200,7 +200,8 @@ class WalkingController:
         kin = robot.kinematics
         self.ik = WholeBodyIK(kin, robot.ik_config(cfg.ik_iterations), robot.q_stand.copy())
         soles = robot.sole_positions()
-        self.estimator = StateEstimator(kin, EstimatorConfig(robot.frames), soles["left"], soles["right"])
+        estimator_config = EstimatorConfig(robot.frames, orientation_time_constant=cfg.orientation_time_constant)
+        self.estimator = StateEstimator(kin, estimator_config, soles["left"], soles["right"])
         com0 = robot.com()
         self.com_z = float(com0[2])
         self.mass = kin.mass

@@ -3,10 +3,11 @@
 Per control tick, from one :class:`walker.interfaces.SensorRecord`:
 
 1. the support foot, from the FSR load share with hysteresis (:mod:`walker.estimation.support`);
-2. the floating base from encoders, IMU orientation and the support sole's world position, then the CoM
+2. the torso orientation, the IMU's orientation complemented by its gyro (:mod:`walker.estimation.orientation`);
+3. the floating base from encoders, that orientation and the support sole's world position, then the CoM
    (:mod:`walker.estimation.base`);
-3. the ZMP from the FSRs at their world positions (:mod:`walker.estimation.zmp`);
-4. the CoM velocity by a filtered finite difference (:mod:`walker.estimation.velocity`).
+4. the ZMP from the FSRs at their world positions (:mod:`walker.estimation.zmp`);
+5. the CoM velocity by a filtered finite difference (:mod:`walker.estimation.velocity`).
 
 Where the support sole is. Each sole has an *anchor*, its world position while it supports. At start the
 anchors are the standing feet. When the support passes to the other foot, that foot's anchor is taken where
@@ -39,6 +40,7 @@ import numpy as np
 
 from walker.errors import ConfigError, check_choice, check_finite, check_range
 from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder
+from walker.estimation.orientation import OrientationFilter
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
 from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
@@ -94,6 +96,9 @@ class EstimatorConfig:
     # [-] leg odometry averages a double support's ticks in which each foot carries at least this share of the load
     # (a lightly loaded foot that has just touched down can still slide into place)
     odometry_min_share: float = 0.25
+    # [s] time constant of the complementary filter of the IMU's orientation and gyro (0 = the reported
+    # orientation as it is; walker.estimation.orientation)
+    orientation_time_constant: float = 0.1
 
     def __post_init__(self) -> None:
         check_range("EstimatorConfig.min_contact_force", self.min_contact_force, 0.0, lo_open=True, unit="N")
@@ -108,6 +113,7 @@ class EstimatorConfig:
         check_range("EstimatorConfig.com_velocity_cutoff", self.com_velocity_cutoff, 0.0, lo_open=True, unit="Hz")
         check_finite("EstimatorConfig.ground_height", self.ground_height)
         check_range("EstimatorConfig.odometry_min_share", self.odometry_min_share, 0.0, 0.5, hi_open=True)
+        check_range("EstimatorConfig.orientation_time_constant", self.orientation_time_constant, 0.0, 10.0, unit="s")
 
 
 @dataclass(frozen=True)
@@ -184,6 +190,8 @@ class StateEstimator:
         self._offset_n = 0
         self._tracker = SupportTracker(config.support_hysteresis, config.min_contact_force, initial_support)
         self._velocity = FilteredDifference(config.com_velocity_cutoff)
+        tau = config.orientation_time_constant
+        self._orientation = OrientationFilter(tau, "EstimatorConfig.orientation_time_constant")
         self._map: RecordJointOrder | None = None
 
     def set_anchor(self, side: Side, p_world_sole: Sequence[float] | np.ndarray) -> None:
@@ -239,6 +247,7 @@ class StateEstimator:
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
         walker that references everything to its footstep plan)."""
         joints = self._joints(record)
+        imu_quat = self._orientation.update(record.t, record.imu_quat, record.imu_gyro)
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
         f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
@@ -248,7 +257,7 @@ class StateEstimator:
             p_world_support = p_world_soles[support]
         if changed and p_world_support is None and previous is not None:
             # Continuity across the switch: place the new support sole where the old reference puts it now.
-            _, soles, _ = self._base.update(joints, record.imu_quat, previous, self.anchors[previous])
+            _, soles, _ = self._base.update(joints, imu_quat, previous, self.anchors[previous])
             p_new = soles[support][:3, 3].copy()
             p_new[2] = self.config.ground_height
             self.anchors[support] = p_new
@@ -260,7 +269,7 @@ class StateEstimator:
             if p.shape != (3,) or p.tobytes() != anchor.tobytes():
                 hold = hold or p.tolist() != anchor.tolist()  # np.array_equal for (3,) vectors
                 self.set_anchor(support, p)
-        base, soles, points = self._base.update(joints, record.imu_quat, support, self.anchors[support])
+        base, soles, points = self._base.update(joints, imu_quat, support, self.anchors[support])
         if previous is not None:
             self._odometry(support, previous, changed, soles, force_l, force_r)
         com_odometry = base.com + (self.odometry[support] - self.anchors[support])

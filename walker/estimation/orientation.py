@@ -1,0 +1,122 @@
+"""The torso orientation from the IMU: a complementary filter of its orientation and its gyro.
+
+The IMU reports an orientation (the Nao's inertial board fuses its accelerometer and gyro into roll and pitch;
+the simulated one adds a small random rotation per record, ``sensors.orientation_noise``, 2 mrad by default) and
+an angular rate. The orientation enters the CoM estimate times the CoM height above the support sole: 2 mrad of
+tilt noise is 0.5 mm of CoM noise per tick, up to 2.4 mm over a 60 s walk, which the observers pass on to the
+preview controller's CoM target and so to the ZMP.
+
+:class:`OrientationFilter` integrates the gyro between records and pulls the result towards the reported
+orientation with time constant ``tau``: per record, with ``dt`` since the last one,
+
+    q <- q * exp(dt * (w_prev + w) / 2)          (body-frame rate, the mean of the two records)
+    q <- q * exp(alpha * log(q^-1 * q_imu))      alpha = dt / (tau + dt)
+
+so the reported orientation's noise is averaged over about ``tau`` while the gyro carries the fast motion
+without lag. During the first ``(tau + dt) / dt`` records alpha is ``1 / n`` instead (the n-th record): the
+estimate starts as the running mean of the reports rather than trusting the first one alone. A gyro bias b
+would leave a steady error of about b * tau (the simulated gyro has none). ``tau = 0`` passes the reported
+orientation through unchanged.
+
+Quaternions are (w, x, y, z), the orientation of the IMU frame in the world (MuJoCo's ``framequat``), and the
+rate is in the IMU frame (MuJoCo's ``gyro``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from walker.errors import SimulationError, check_range
+
+
+def _mul(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
+    """Hamilton product of two (w, x, y, z) quaternions."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+def _exp(x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    """The unit quaternion of the rotation vector (x, y, z)."""
+    angle = math.sqrt(x * x + y * y + z * z)
+    if angle == 0.0:
+        return (1.0, 0.0, 0.0, 0.0)
+    s = math.sin(angle / 2) / angle
+    return (math.cos(angle / 2), s * x, s * y, s * z)
+
+
+def _log(q: Sequence[float]) -> tuple[float, float, float]:
+    """The rotation vector of the unit quaternion ``q``, the shorter way round (angle <= pi)."""
+    w, x, y, z = q
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = math.sqrt(x * x + y * y + z * z)
+    if s == 0.0:
+        return (0.0, 0.0, 0.0)
+    k = 2.0 * math.atan2(s, w) / s
+    return (k * x, k * y, k * z)
+
+
+class OrientationFilter:
+    """Complementary filter of an IMU's orientation and rate (module docstring).
+
+    Args:
+        time_constant: [s] ``tau``, how long the reported orientation is averaged; 0 passes it through.
+        name: the setting's name in error messages.
+    """
+
+    def __init__(self, time_constant: float, name: str = "time_constant") -> None:
+        check_range(name, time_constant, 0.0, 10.0, unit="s")
+        self.tau = float(time_constant)
+        self.name = name
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the estimate: the next record starts it anew."""
+        self._q: tuple[float, float, float, float] | None = None
+        self._t = 0.0
+        self._rate = (0.0, 0.0, 0.0)
+        self._n = 0
+
+    def update(self, t: float, quat: np.ndarray, gyro: np.ndarray) -> np.ndarray:
+        """The filtered orientation at time ``t`` [s] from the reported ``quat`` (4,) and ``gyro`` (3,) [rad/s].
+
+        A record no later than the last one restarts the filter (a simulator reset); one at the same time
+        returns the current estimate unchanged.
+        """
+        if self.tau == 0.0:
+            return quat
+        qw, qx, qy, qz = (float(v) for v in quat)
+        gx, gy, gz = (float(v) for v in gyro)
+        rate = (gx, gy, gz)
+        norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        if not (math.isfinite(norm) and norm > 0.0 and all(math.isfinite(v) for v in rate)):
+            raise SimulationError(
+                f"IMU record at t = {t!r} s: the orientation {np.asarray(quat).tolist()} and the rate "
+                f"{np.asarray(gyro).tolist()} must be finite, with a non-zero quaternion"
+            )
+        measured = (qw / norm, qx / norm, qy / norm, qz / norm)
+        if self._q is not None and t == self._t:
+            return np.array(self._q)
+        if self._q is None or t < self._t:
+            self._q, self._t, self._rate, self._n = measured, t, rate, 1
+            return np.array(measured)
+        dt = t - self._t
+        self._n += 1
+        half = 0.5 * dt
+        q = _mul(self._q, _exp(*(half * (a + b) for a, b in zip(self._rate, rate, strict=True))))
+        alpha = max(dt / (self.tau + dt), 1.0 / self._n)
+        inverse = (q[0], -q[1], -q[2], -q[3])
+        q = _mul(q, _exp(*(alpha * e for e in _log(_mul(inverse, measured)))))
+        norm = math.sqrt(sum(v * v for v in q))
+        self._q = (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+        self._t, self._rate = t, rate
+        return np.array(self._q)
