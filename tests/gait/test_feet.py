@@ -139,6 +139,12 @@ def test_a_landed_early_plan_begins_the_support_at_the_touch_down_and_keeps_late
         plan.landed_early(i, plan[i - 1].t_single - 0.01)
     with pytest.raises(ConfigError, match=r"landed_early: index = 0; valid range is \[1, "):
         plan.landed_early(0, 0.1)
+    # the window landed_early accepts, and the margin before the planned landing that a caller may leave out
+    assert plan.can_land_early(i, t_c) and plan.can_land_early(i, plan[i - 1].t_single)
+    assert not plan.can_land_early(i, plan[i].t_begin) and not plan.can_land_early(i, plan[i - 1].t_single - 0.01)
+    assert plan.can_land_early(i, plan[i].t_begin - 2e-9, margin=1e-9)
+    assert not plan.can_land_early(i, plan[i].t_begin - 0.5e-9, margin=1e-9)
+    assert not plan.can_land_early(0, 0.1) and not plan.can_land_early(len(plan), t_c)
 
 
 def test_replan_retimes_a_swing_only_once_it_has_touched_down(plan):

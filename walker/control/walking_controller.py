@@ -428,7 +428,9 @@ class WalkingController:
         step = self.plan[index]
         dx, dy = float(landed.x) - step.x, float(landed.y) - step.y  # type: ignore[attr-defined]
         t_frame = self.time(frame)
-        retime = self.config.early_transfer and self.plan[index - 1].t_single <= t_frame < step.t_begin - 1e-9
+        # a touch-down seen within a nanosecond of the planned landing is that landing (frame times are sums of
+        # floats): nothing to retime
+        retime = self.config.early_transfer and self.plan.can_land_early(index, t_frame, margin=1e-9)
         if abs(dx) < 1e-4 and abs(dy) < 1e-4 and not retime:
             return
         plan = self.plan.shifted(index, dx, dy)

@@ -94,11 +94,11 @@ class OrientationFilter:
         """
         if self.tau == 0.0:
             return quat
-        qw, qx, qy, qz = (float(v) for v in quat)
-        gx, gy, gz = (float(v) for v in gyro)
+        qw, qx, qy, qz = _floats(quat)
+        gx, gy, gz = _floats(gyro)
         rate = (gx, gy, gz)
         norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-        if not (math.isfinite(norm) and norm > 0.0 and all(math.isfinite(v) for v in rate)):
+        if not (math.isfinite(norm) and norm > 0.0 and math.isfinite(gx) and math.isfinite(gy) and math.isfinite(gz)):
             raise SimulationError(
                 f"IMU record at t = {t!r} s: the orientation {np.asarray(quat).tolist()} and the rate "
                 f"{np.asarray(gyro).tolist()} must be finite, with a non-zero quaternion"
@@ -112,11 +112,17 @@ class OrientationFilter:
         dt = t - self._t
         self._n += 1
         half = 0.5 * dt
-        q = _mul(self._q, _exp(*(half * (a + b) for a, b in zip(self._rate, rate, strict=True))))
+        r0, r1, r2 = self._rate
+        q = _mul(self._q, _exp(half * (r0 + gx), half * (r1 + gy), half * (r2 + gz)))
         alpha = max(dt / (self.tau + dt), 1.0 / self._n)
-        inverse = (q[0], -q[1], -q[2], -q[3])
-        q = _mul(q, _exp(*(alpha * e for e in _log(_mul(inverse, measured)))))
-        norm = math.sqrt(sum(v * v for v in q))
-        self._q = (q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+        ex, ey, ez = _log(_mul((q[0], -q[1], -q[2], -q[3]), measured))
+        w, x, y, z = _mul(q, _exp(alpha * ex, alpha * ey, alpha * ez))
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        self._q = (w / norm, x / norm, y / norm, z / norm)
         self._t, self._rate = t, rate
         return np.array(self._q)
+
+
+def _floats(v: np.ndarray | Sequence[float]) -> list[float]:
+    """The entries of ``v`` as Python floats (``tolist`` for an array: the same values, fewer calls)."""
+    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]

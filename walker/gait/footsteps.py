@@ -118,6 +118,13 @@ class FootstepPlan:
         """Index of the support footstep at time ``t`` (clamped to the plan)."""
         return min(bisect.bisect_right(self._ends, t), len(self.steps) - 1)
 
+    def can_land_early(self, index: int, t: float, margin: float = 0.0) -> bool:
+        """Whether footstep ``index`` can land at ``t`` [s] ahead of plan (:meth:`landed_early`): ``t`` lies in the
+        previous footstep's single support, from its ``t_single`` to ``margin`` before the planned ``t_begin``."""
+        if not 1 <= index < len(self.steps):
+            return False
+        return self.steps[index - 1].t_single <= t < self.steps[index].t_begin - margin
+
     def landed_early(self, index: int, t: float) -> FootstepPlan:
         """The plan with footstep ``index`` landed at ``t``, before its planned ``t_begin``: its support, and the
         weight transfer onto it, begin at ``t``, and the previous footstep's support ends there. The single support
@@ -131,7 +138,7 @@ class FootstepPlan:
         if not 1 <= index < len(self.steps):
             raise ConfigError(f"FootstepPlan.landed_early: index = {index}; valid range is [1, {len(self.steps) - 1}]")
         prev, step = self.steps[index - 1], self.steps[index]
-        if not prev.t_single <= t < step.t_begin:
+        if not self.can_land_early(index, t):
             raise ConfigError(
                 f"FootstepPlan.landed_early: t = {t:g} s; valid range is [{prev.t_single:g}, {step.t_begin:g}) s "
                 f"(the single support before footstep {index} lands)"
