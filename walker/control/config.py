@@ -77,7 +77,8 @@ class WalkerConfig:
     # and gyro (walker.estimation.orientation; 0 = the reported orientation as it is). Why: the orientation's
     # noise (2 mrad per record) times the CoM height was the CoM estimate's largest error, and the observers
     # passed it on to the ZMP. 60 s walks at seeds 0-3, 0 -> 0.1 s: median ZMP error at the paper's gait
-    # 5.7 -> 3.8 mm, p99 at 10 cm/s 18.9 -> 15.3 mm, CoM error relative to the support sole 2.1-2.4 -> 0.7-1.7 mm
+    # 5.7 -> 3.8 mm, p99 at 10 cm/s 18.9-19.3 -> 16.0-16.3 mm; CoM error relative to the support sole 2.1-2.4 ->
+    # 0.6-1.7 mm, in the world (leg odometry) 2.6-8.6 -> 0.9-3.7 mm
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
