@@ -475,3 +475,31 @@ def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_va
     for k, col in cols.items():
         expected = plain[k][: len(rows)]
         assert np.array_equal(col, expected, equal_nan=True) and np.array_equal(np.signbit(col), np.signbit(expected))
+
+
+def test_the_orientation_filter_reads_mujocos_gyro_in_the_imu_frame(tiny_model):
+    """The estimator's complementary filter predicts with the gyro as a rate in the IMU frame; MuJoCo's ``gyro``
+    and ``framequat`` sensors must agree with that: a body tumbling in the air at about 1 rad/s, read every 10 ms,
+    is followed to within 0.2 mrad of the reported orientation, while the rate taken in the world frame lags by
+    tens of milliradians."""
+    from walker.estimation.orientation import OrientationFilter
+
+    tiny_model.opt.gravity[:] = 0.0
+    data = mujoco.MjData(tiny_model)
+    data.qpos[2] = 1.0  # clear of the floor
+    data.qvel[3:6] = [1.0, -0.6, 0.8]  # [rad/s] the free joint's angular velocity
+    sensors = MujocoSensors(tiny_model)
+    imu = mujoco.mj_name2id(tiny_model, mujoco.mjtObj.mjOBJ_SITE, "imu")
+    filters = {"imu frame": OrientationFilter(0.1), "world frame": OrientationFilter(0.1)}
+    worst = dict.fromkeys(filters, 0.0)
+    for _ in range(100):
+        mujoco.mj_forward(tiny_model, data)
+        rec = sensors.read(data)
+        rates = {"imu frame": rec.imu_gyro, "world frame": data.site_xmat[imu].reshape(3, 3) @ rec.imu_gyro}
+        for name, f in filters.items():
+            d = quat_mul(rec.imu_quat * [1, -1, -1, -1], f.update(rec.t, rec.imu_quat, rates[name]))
+            worst[name] = max(worst[name], 2 * np.arctan2(np.linalg.norm(d[1:]), abs(d[0])))
+        for _ in range(5):  # 10 ms at the tiny model's 2 ms step
+            mujoco.mj_step(tiny_model, data)
+    assert worst["imu frame"] < 2e-4  # 0.04 mrad here: the trapezoid on a rate that changes as the body tumbles
+    assert worst["world frame"] > 1e-2
