@@ -155,7 +155,8 @@ def test_quiet_walking_at_half_second_steps_moves_no_footstep(stance_share, orie
 def test_a_forward_push_the_ankle_absorbs_is_survived_with_stance_share_and_not_with_the_papers_sizing():
     """2.06 N s forward, 40 % into a left single support at 0.5 s steps: without a lunge the toe absorbs it; the
     paper's sizing retargets the swing foot 7 cm forward in its last 0.15 s, the foot lands 5 cm short of the
-    target it was frozen at and the walker falls (results/baselines.md: lunge 2.00 N s, none 2.06 N s)."""
+    target it was frozen at and the walker falls (results/baselines.md, 40 % into the single support: lunge 1.94
+    N s, none 2.06 N s)."""
     from walker.experiments.run import run_scenario
 
     outcomes = {}

@@ -28,7 +28,7 @@ def test_paper_gait_tracks_the_reference_zmp_with_flat_still_feet(paper_walk):
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 0.12  # it walked (5 cm/s; the plan starts at 0.5 s and ends standing)
-    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.1 / 14.9 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 2.4 / 14.2 mm)
     assert m.tilt_max < 2.0
     assert m.slip_max < 0.002
     assert m.cop_margin_min > -0.001  # contact CoP inside the sole (1 mm: soft-contact penetration)
@@ -49,12 +49,15 @@ def test_the_world_frame_com_estimate_stays_within_5_mm_over_a_longer_faster_wal
     # 20 s at 10 cm/s (2 m, 40 steps): the leg odometry chains one sole to the next at every step, so an error per
     # step would add up; the floor holds the feet (the model's noslip solver: no soft-contact creep) and each link
     # is the mean over a planted double support, so the world-frame CoM error stays what it is in a short walk
-    # (this run: world 3.4, relative to the support sole 2.1, sole anchor 2.0 mm; 60 s walks: results/bench.md)
+    # (this run: world 1.9, relative to the support sole 0.7, sole anchor 1.5 mm; 60 s walks: results/bench.md)
     res, _ = run_walk(WalkCommand(speed_x=0.10, step_duration=0.5), 20.0)
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 1.5
     assert m.com_error_max < 0.005 and m.com_rel_error_max < 0.005 and m.anchor_error_max < 0.005
+    # the estimator's filter of the IMU orientation: with the orientation as reported (2 mrad of noise per record
+    # times the CoM height) the CoM relative to the support sole was 2.1 mm off at worst in this walk
+    assert m.com_rel_error_max < 0.0015
     assert m.slip_max < 0.002
 
 
@@ -64,7 +67,7 @@ def test_turning_walk_keeps_its_feet_flat_and_still():
     m = walk_metrics(res.columns)
     yaw_steps = res.columns["step_index"][-1]
     assert yaw_steps >= 5
-    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 5.0 / 15.1 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 2.5 / 11.6 mm)
     assert m.tilt_max < 2.0 and m.slip_max < 0.002
 
 
@@ -88,8 +91,8 @@ def test_sideways_walk_tracks_the_reference_zmp_with_flat_still_feet(step_durati
     # 1 s steps open the stance by 6 cm: closing it to the step width w = 0.10 m instead of centring it on w
     # (walker.gait.planner.lateral_closed_width) put the swing leg's ankle roll on its limit, tilted the sole
     # and slipped. The start weighs more in 8 s (the swing ankle roll still touches its limit in the first two
-    # steps): p99 27.5 mm over these 8 s, 22.0 mm over 60 s (results/bench.md; 30.6 and 23.8 at 2 ms physics);
-    # issue 4: 25 mm. The 0.5 s run: 7.1 / 20.2 mm.
+    # steps): p99 26.1 mm over these 8 s, 19.7 mm over 60 s (results/bench.md; before the estimator's orientation
+    # filter 27.5 and 22.0, at 2 ms physics 30.6 and 23.8); issue 4: 25 mm. The 0.5 s run: 5.7 / 16.1 mm.
     res, _ = run_walk(WalkCommand(speed_y=0.03, step_duration=step_duration), 8.0)
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
@@ -103,7 +106,7 @@ def test_fast_walk_tracks_the_reference_zmp():
     assert res.status == "ok", res.reason
     m = walk_metrics(res.columns)
     assert m.distance > 0.5
-    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 6.6 / 18.6 mm)
+    assert m.zmp_error_median <= 0.010 and m.zmp_error_p99 <= 0.025  # issue 4 (this run: 4.6 / 15.9 mm)
     assert m.tilt_max < 2.0 and m.slip_max < 0.002 and m.cop_margin_min > -0.001
 
 
