@@ -10,6 +10,7 @@ import pytest
 
 from walker.errors import ConfigError, SimulationError
 from walker.estimation.orientation import OrientationFilter
+from walker.model.joint_map import quat_wxyz_to_matrix
 from walker.sim.sensor_model import quat_mul
 
 DT = 0.01
@@ -51,23 +52,12 @@ def test_a_turn_at_a_constant_body_rate_is_followed_from_the_gyro_without_lag():
     # the same turn with the gyro in the world frame's reading (the wrong frame) is followed only by the pull
     # towards the report, lagging by a few milliradians: the frame convention matters
     f = OrientationFilter(0.2)
-    w_world = quat_to_matrix(q0) @ w
+    w_world = quat_wxyz_to_matrix(q0) @ w
     lag = 0.0
     for k in range(200):
         true = quat_mul(q0, rotation(w * DT * k))
         lag = max(lag, angle_between(f.update(DT * k, true, w_world), true))
     assert lag > 1e-3
-
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 @pytest.mark.parametrize("tau", [0.05, 0.2])

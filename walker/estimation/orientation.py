@@ -30,18 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from walker.errors import SimulationError, check_range
-
-
-def _mul(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
-    """Hamilton product of two (w, x, y, z) quaternions."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (
-        aw * bw - ax * bx - ay * by - az * bz,
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-    )
+from walker.model.joint_map import quat_product
 
 
 def _exp(x: float, y: float, z: float) -> tuple[float, float, float, float]:
@@ -113,10 +102,10 @@ class OrientationFilter:
         self._n += 1
         half = 0.5 * dt
         r0, r1, r2 = self._rate
-        q = _mul(self._q, _exp(half * (r0 + gx), half * (r1 + gy), half * (r2 + gz)))
+        q = quat_product(self._q, _exp(half * (r0 + gx), half * (r1 + gy), half * (r2 + gz)))
         alpha = max(dt / (self.tau + dt), 1.0 / self._n)
-        ex, ey, ez = _log(_mul((q[0], -q[1], -q[2], -q[3]), measured))
-        w, x, y, z = _mul(q, _exp(alpha * ex, alpha * ey, alpha * ez))
+        ex, ey, ez = _log(quat_product((q[0], -q[1], -q[2], -q[3]), measured))
+        w, x, y, z = quat_product(q, _exp(alpha * ex, alpha * ey, alpha * ez))
         norm = math.sqrt(w * w + x * x + y * y + z * z)
         self._q = (w / norm, x / norm, y / norm, z / norm)
         self._t, self._rate = t, rate

@@ -34,6 +34,18 @@ def quat_xyzw_to_wxyz(q: np.ndarray) -> np.ndarray:
     return np.asarray(q, dtype=float)[[3, 0, 1, 2]]
 
 
+def quat_product(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
+    """Hamilton product of two (w, x, y, z) quaternions given as floats."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
 def quat_wxyz_to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrix of a unit quaternion (w, x, y, z) (normalised first)."""
     a = np.asarray(q, dtype=float)

@@ -17,6 +17,7 @@ import numpy as np
 
 from walker.errors import ConfigError, check_range
 from walker.interfaces import SensorRecord
+from walker.model.joint_map import quat_product
 
 
 @dataclass(frozen=True)
@@ -76,16 +77,9 @@ def _rotated(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def quat_mul(a: np.ndarray | Sequence[float], b: np.ndarray | Sequence[float]) -> np.ndarray:
-    """Hamilton product of (w, x, y, z) quaternions."""
-    aw, ax, ay, az = a.tolist() if isinstance(a, np.ndarray) else a
-    bw, bx, by, bz = b.tolist() if isinstance(b, np.ndarray) else b
+    """Hamilton product of (w, x, y, z) quaternions (:func:`walker.model.joint_map.quat_product` on arrays)."""
     return np.array(
-        [
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ]
+        quat_product(a.tolist() if isinstance(a, np.ndarray) else a, b.tolist() if isinstance(b, np.ndarray) else b)
     )
 
 
