@@ -29,8 +29,8 @@ predicts the walker's own limits without a lunge (about 6 cm of DCM, 2.0 N s, fo
 swing side: measured 2.06 and 0.50 N s). Sized by the LIPM alone, the lunge moved the swinging foot 7 cm forward in
 the last 0.15 s of its swing for a 2.06 N s push the toe absorbs; the foot hit the ground early, 5 cm short of
 where the walker froze its target, the estimate anchored on that target was off by 2-5 cm and the walker fell (and
-the 4 mm trigger, which fires on walking noise at 0.5 s steps, moved footsteps by up to 3 cm without a push; that
-noise stays inside b). Why not the default: at 0.5 s steps it also lost survived impulse to the paper's sizing
+the 4 mm trigger, which fired on walking noise at 0.5 s steps before the estimator filtered the IMU's orientation,
+moved footsteps by up to 3 cm without a push; that noise stays inside b). Why not the default: at 0.5 s steps it also lost survived impulse to the paper's sizing
 towards the stance side and backwards, and the section-4 demo then needs two steps, as the walker alone (README,
 "Balance strategies"); ``stance_share = False`` is the paper's sizing. ``stance_share_axes = "sagittal"`` keeps
 the dead zone on the sole's long axis only and steps the whole lateral DCM, as the paper does: towards the swing
@@ -49,8 +49,8 @@ walking decay in D instead of moving footsteps, so quiet walking is that of the 
 the robot onto its swing foot about 0.1 s before the planned landing, and while the reference ZMP holds the stance
 sole the walker shoves itself back over the landed sole's outer edge (README, "Why the lunge fell at 0.5 s steps
 laterally"). ``walker.early_transfer`` starts the weight transfer at the touch-down; with it a lunge is the best
-strategy laterally at both step durations of the baselines (tied with the capture point on the same walker at 1 s
-steps; results/baselines.md).
+strategy laterally at 0.5 s steps in the baselines and within 4 % of the capture point on the same walker at 1 s
+steps (results/baselines.md).
 """
 
 from __future__ import annotations
