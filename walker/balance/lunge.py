@@ -30,9 +30,9 @@ swing side: measured 2.06 and 0.50 N s). Sized by the LIPM alone, the lunge move
 the last 0.15 s of its swing for a 2.06 N s push the toe absorbs; the foot hit the ground early, 5 cm short of
 where the walker froze its target, the estimate anchored on that target was off by 2-5 cm and the walker fell (and
 the 4 mm trigger, which fired on walking noise at 0.5 s steps before the estimator filtered the IMU's orientation,
-moved footsteps by up to 3 cm without a push; that noise stays inside b). Why not the default: at 0.5 s steps it also lost survived impulse to the paper's sizing
-towards the stance side and backwards, and the section-4 demo then needs two steps, as the walker alone (README,
-"Balance strategies"); ``stance_share = False`` is the paper's sizing. ``stance_share_axes = "sagittal"`` keeps
+moved footsteps by up to 3 cm without a push; that noise stays inside b). Why not the default: at 0.5 s steps it
+also lost survived impulse to the paper's sizing towards the stance side and backwards, and the section-4 demo
+then needs two steps, as the walker alone (README, "Balance strategies"); ``stance_share = False`` is the paper's sizing. ``stance_share_axes = "sagittal"`` keeps
 the dead zone on the sole's long axis only and steps the whole lateral DCM, as the paper does: towards the swing
 side the sole has 1-2 cm to offer, and there a step is the answer.
 
