@@ -27,14 +27,14 @@ add up to S(X) (by linearity, eqs. 24-25). Why: sagittally a Nao sole reaches 8 
 front of the ankle, laterally towards the swing foot only 1-2 cm; at 0.5 s steps, 40 % into a single support, b
 predicts the walker's own limits without a lunge (about 6 cm of DCM, 2.0 N s, forward; 1 cm, 0.5 N s, towards the
 swing side: measured 2.06 and 0.50 N s). Sized by the LIPM alone, the lunge moved the swinging foot 7 cm forward in
-the last 0.15 s of its swing for a 2.06 N s push the toe absorbs; the foot hit the ground early, 5 cm short of
-where the walker froze its target, the estimate anchored on that target was off by 2-5 cm and the walker fell (and
-the 4 mm trigger, which fired on walking noise at 0.5 s steps before the estimator filtered the IMU's orientation,
-moved footsteps by up to 3 cm without a push; that noise stays inside b). Why not the default: at 0.5 s steps it
-also lost survived impulse to the paper's sizing towards the stance side and backwards, and the section-4 demo
-then needs two steps, as the walker alone (README, "Balance strategies"); ``stance_share = False`` is the paper's sizing. ``stance_share_axes = "sagittal"`` keeps
-the dead zone on the sole's long axis only and steps the whole lateral DCM, as the paper does: towards the swing
-side the sole has 1-2 cm to offer, and there a step is the answer.
+the last 0.15 s of its swing for a 2.06 N s push the toe absorbs; the foot hit the ground early, 5 cm short of where
+the walker froze its target, the estimate anchored on that target was off by 2-5 cm and the walker fell (and the 4
+mm trigger, which fired on walking noise at 0.5 s steps before the estimator filtered the IMU's orientation, moved
+footsteps by up to 3 cm without a push; that noise stays inside b). Why not the default: at 0.5 s steps it also lost
+survived impulse to the paper's sizing towards the stance side and backwards, and the section-4 demo then needs two
+steps, as the walker alone (README, "Balance strategies"); ``stance_share = False`` is the paper's sizing.
+``stance_share_axes = "sagittal"`` keeps the dead zone on the sole's long axis only and steps the whole lateral DCM,
+as the paper does: towards the swing side the sole has 1-2 cm to offer, and there a step is the answer.
 
 ``trigger_on = "deviation"`` reads the same corrections differently. The bias-free corrections accumulate into
 the deviation D = (dI, dc, dc/dt, dp) that the preview controller carries but has not been compensated by a lunge,
