@@ -27,8 +27,11 @@ frames late with noise). *closed loop*: `walker.sim.run_closed_loop` with `walke
 (sensor reading, delay and noise, estimation, observer, preview control, swing feet, IK, servo-compliance
 feedforward, logging, fall and divergence checks). *bare*: a plain `mj_step` loop of the same model from the same
 keyframe over the same number of physics steps, replaying the closed loop's servo targets tick by tick (so the
-contacts are those of the walk). Both run in this process, one after the other; the IK time is the time inside
-`WholeBodyIK.solve` per tick."""
+contacts are those of the walk). *loop alone*: `run_closed_loop` again, the same sensor model and seed, with a
+controller that only hands back the closed loop's recorded commands (servo targets and info row) tick by tick: the
+loop's own cost (sensor reading, delay and noise, truth columns, logging, fall and divergence checks) on the same
+physics, without estimation or control. All three run in this process, one after the other; the IK time is the
+time inside `WholeBodyIK.solve` per tick."""
 
 # Where a closed-loop tick goes: (label, owner, attribute) of the functions timed in the breakdown run, in
 # table order; indented labels are parts of the row above them (their time is inside it).
@@ -118,11 +121,12 @@ class _StageTimer:
 
 
 class _Recording:
-    """Records the targets the controller sends (for the bare replay) and the time spent in the IK."""
+    """Records the commands the controller sends (for the replays) and the time spent in the IK."""
 
     def __init__(self, controller: WalkingController) -> None:
         self.controller = controller
         self.targets: list[np.ndarray] = []
+        self.infos: list[dict[str, float]] = []
         self.ik_seconds: list[float] = []
         solve = controller.ik.solve
 
@@ -137,7 +141,18 @@ class _Recording:
     def step(self, record: SensorRecord) -> JointCommand:
         cmd = self.controller.step(record)
         self.targets.append(cmd.q_target.copy())
+        self.infos.append(dict(cmd.info))
         return cmd
+
+
+class _Replay:
+    """A controller that ignores its sensor records and hands back a recorded run's commands, in order."""
+
+    def __init__(self, joint_names: tuple[str, ...], targets: list[np.ndarray], infos: list[dict[str, float]]) -> None:
+        self.commands = iter([JointCommand(joint_names, q, info) for q, info in zip(targets, infos, strict=True)])
+
+    def step(self, record: SensorRecord) -> JointCommand:
+        return next(self.commands)
 
 
 def _closed_loop():
@@ -150,6 +165,17 @@ def _closed_loop():
     res = run_closed_loop(model, data, rec, config=cfg, sensor_model=SensorModel(), seed=0)
     wall = time.perf_counter() - t0
     return res, rec, wall, cfg
+
+
+def _loop_alone(rec: _Recording, cfg: LoopConfig) -> tuple[float, np.ndarray]:
+    """Wall time of :func:`run_closed_loop` replaying ``rec``'s commands, and the replay's true CoM x (to check
+    that it ran the same physics)."""
+    model = load_mujoco("nao_like")
+    data = keyframe_data(model)
+    replay = _Replay(rec.controller.joint_names, rec.targets, rec.infos)
+    t0 = time.perf_counter()
+    res = run_closed_loop(model, data, replay, config=cfg, sensor_model=SensorModel(), seed=0)
+    return time.perf_counter() - t0, res.columns["com_true_x"]
 
 
 def _bare(targets: list[np.ndarray], substeps: int, joint_names: tuple[str, ...]) -> tuple[float, int]:
@@ -167,17 +193,22 @@ def _bare(targets: list[np.ndarray], substeps: int, joint_names: tuple[str, ...]
     return time.perf_counter() - t0, n
 
 
-REPEATS = 3  # closed loop / bare pairs, one after the other in this process; the table gives their median
+REPEATS = 5  # closed loop / loop alone / bare triples, one after the other in this process; the table gives the
+# median triple by ratio
 
 
 def run() -> str:
-    pairs = []
-    for _ in range(REPEATS):  # the first pair also pays the first calls' costs (caches, lazy set-up)
+    triples = []
+    for _ in range(REPEATS):  # the first triple also pays the first calls' costs (caches, lazy set-up)
         res, rec, wall, cfg = _closed_loop()
+        alone_wall, replayed_com = _loop_alone(rec, cfg)
+        if not np.array_equal(replayed_com, res.columns["com_true_x"]):
+            raise RuntimeError("the loop-alone replay did not run the closed loop's physics (true CoM differs)")
         bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
-        pairs.append((wall / bare_wall, wall, bare_wall, rec, res))
-    ratio, wall, bare_wall, rec, res = sorted(pairs, key=lambda p: p[0])[REPEATS // 2]
+        triples.append((wall / bare_wall, wall, bare_wall, alone_wall, rec, res))
+    ratio, wall, bare_wall, alone_wall, rec, res = sorted(triples, key=lambda p: p[0])[REPEATS // 2]
     ticks = len(rec.targets)
+    alone, controller = alone_wall / bare_wall, (wall - alone_wall) / bare_wall
     ik_us = 1e6 * np.array(rec.ik_seconds)
     with _StageTimer() as stages:
         _, _, staged_wall, _ = _closed_loop()
@@ -186,8 +217,8 @@ def run() -> str:
         [
             DESCRIPTION,
             "",
-            f"{REPEATS} pairs (closed loop, then bare) in this run; the row is the pair with the median ratio, the "
-            f"ratios of all pairs in run order: {', '.join(f'{p[0]:.2f}' for p in pairs)}.",
+            f"{REPEATS} triples (closed loop, loop alone, bare) in this run; the rows are the triple with the median "
+            f"ratio, the ratios of all triples in run order: {', '.join(f'{p[0]:.2f}' for p in triples)}.",
             "",
             "| quantity | value |",
             "|---|---|",
@@ -197,8 +228,16 @@ def run() -> str:
             f"| bare `mj_step` loop wall time | {bare_wall:.3f} s (real-time factor {res.t_end / bare_wall:.1f}, "
             f"{1e6 * bare_wall / steps:.0f} us per step) |",
             f"| ratio closed loop / bare | **{ratio:.1f}** (goal <= {GOAL_RATIO:g}: **{goal}**) |",
+            f"| loop alone (replayed commands) wall time | {alone_wall:.3f} s, {alone:.2f} x bare |",
+            f"| the ratio in parts: physics + loop + controller | 1 + {alone - 1:.2f} + {controller:.2f} (the "
+            f"controller's part is (closed loop - loop alone) / bare) |",
             f"| IK per tick | median {np.median(ik_us):.0f} us, p99 {np.percentile(ik_us, 99):.0f} us |",
-            f"| controller tick (closed loop minus bare, per tick) | {1e6 * (wall - bare_wall) / ticks:.0f} us |",
+            f"| controller and loop per tick (closed loop - bare) | {1e6 * (wall - bare_wall) / ticks:.0f} us, of "
+            f"which the controller (closed loop - loop alone) {1e6 * (wall - alone_wall) / ticks:.0f} us |",
+            "",
+            f"The goal leaves the loop and the controller together {GOAL_RATIO - 1:g} x bare = "
+            f"{1e6 * (GOAL_RATIO - 1) * bare_wall / ticks:.0f} us per tick; the loop alone takes "
+            f"{1e6 * (alone_wall - bare_wall) / ticks:.0f} us of it.",
             "",
             "Where the closed loop's time goes: a second run with wall-clock timers around the functions below "
             "(each timer adds about 0.3 us per call, so this run is a little slower); time per control tick, "
