@@ -19,6 +19,7 @@ CONTROLLER_PACKAGES = (
     "walker.balance.lunge",
     "walker.balance.strategies",
     "walker.balance.mpc_walker",
+    "walker.plant",  # not the controller, but a plant that must run without MuJoCo
 )
 
 

@@ -10,6 +10,7 @@ Conventions: world frame x forward, y left, z up; quaternions (w, x, y, z); join
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -38,3 +39,10 @@ class JointCommand:
     joint_names: tuple[str, ...]
     q_target: np.ndarray  # [rad] (n,)
     info: dict[str, float] = field(default_factory=dict)  # controller signals worth logging (zmp_ref_x, ...)
+
+
+class Controller(Protocol):
+    """Anything that turns a sensor record into servo targets, once per control tick (the walker's
+    :class:`walker.control.WalkingController`; a plant or simulator loop needs nothing else of it)."""
+
+    def step(self, record: SensorRecord) -> JointCommand: ...

@@ -30,8 +30,9 @@ def _shade_push(ax: Any, log: Any) -> None:
         ax.axvspan(t[active][0], t[active][-1] + 0.01, color="0.6", alpha=0.4, lw=0, label="push")
 
 
-def plot_walk(log: Any, out: str | Path, title: str = "") -> Path:
-    """Reference ZMP, measured ZMP and estimated CoM per plane (the walk's ``zmp.png``)."""
+def plot_walk(log: Any, out: str | Path, title: str = "", truth_label: str = "ZMP (contact forces)") -> Path:
+    """Reference ZMP, measured ZMP and estimated CoM per plane (the walk's ``zmp.png``); ``truth_label`` names the
+    plant's own ZMP (``zmp_true_x/y``), if the log has it."""
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
     t = np.asarray(log["t"])
@@ -39,7 +40,7 @@ def plot_walk(log: Any, out: str | Path, title: str = "") -> Path:
         ax.plot(t, log[f"zmp_ref_{p}"], color="k", lw=1.2, label="Reference")
         ax.plot(t, log[f"zmp_{p}"], color="tab:red", lw=0.8, label="ZMP (measured)")
         if f"zmp_true_{p}" in log:
-            ax.plot(t, log[f"zmp_true_{p}"], color="tab:orange", lw=0.6, alpha=0.7, label="ZMP (contact forces)")
+            ax.plot(t, log[f"zmp_true_{p}"], color="tab:orange", lw=0.6, alpha=0.7, label=truth_label)
         ax.plot(t, log[f"com_{p}"], color="tab:blue", lw=1.2, label="CoM (estimated)")
         _shade_push(ax, log)
         ax.set_ylabel(f"{name} [m]")

@@ -13,23 +13,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import mujoco
 import numpy as np
 
 from walker.errors import ConfigError, ModelError, check_range
-from walker.interfaces import JointCommand, SensorRecord
+from walker.interfaces import Controller
 from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
 from walker.sim.mujoco_sensors import MujocoSensors
 from walker.sim.push import Push, PushInjector
 from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
-
-
-class Controller(Protocol):
-    """Anything that turns a sensor record into servo targets, once per control tick."""
-
-    def step(self, record: SensorRecord) -> JointCommand: ...
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,82 @@
+"""Walk the nao_like walker on the kinematic plant, without MuJoCo: the walker driven from a loop of one's own.
+
+    python experiments/kinematic_walk.py [--speed-x 0.05] [--speed-y 0] [--turn 0] [--step-duration 1.0]
+                                         [--duration 10] [--out results/kinematic-walk]
+
+Writes OUT/zmp.png (reference, the walker's measured ZMP, the plant's cart-table ZMP and the estimated CoM) and
+OUT/summary.json (ZMP tracking, the plant's tipping count, the process's MuJoCo-free import list). The loop is
+``walker.plant.run_kinematic``: read the plant's record, step the controller, apply its command. A different
+simulator or a robot's motion thread replaces the plant with its own sensors and servos.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from walker.control import WalkingController, nao_like_setup
+from walker.experiments.figures import plot_walk
+from walker.experiments.metrics import align_measurements, walk_metrics
+from walker.gait import FootstepPlanner, WalkCommand
+from walker.plant import KinematicPlant, run_kinematic, walker_config
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--speed-x", type=float, default=0.05, help="[m/s] forward speed (default 0.05)")
+    p.add_argument("--speed-y", type=float, default=0.0, help="[m/s] sideways speed (default 0)")
+    p.add_argument("--turn", type=float, default=0.0, help="[rad/s] turn rate (default 0)")
+    p.add_argument("--step-duration", type=float, default=1.0, help="[s] (default 1.0)")
+    p.add_argument("--duration", type=float, default=10.0, help="[s] simulated time (default 10)")
+    p.add_argument("--out", default="results/kinematic-walk", help="output directory")
+    args = p.parse_args(argv)
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    command = WalkCommand(
+        speed_x=args.speed_x, speed_y=args.speed_y, turn_rate=args.turn, step_duration=args.step_duration
+    )
+    plan = (
+        FootstepPlanner()
+        .plan(
+            command,
+            left=(soles["left"][0], soles["left"][1], 0.0),
+            right=(soles["right"][0], soles["right"][1], 0.0),
+            t_start=0.5,
+            duration=args.duration - 1.0,  # the last second to settle
+        )
+        .footsteps
+    )
+    config = walker_config()
+    plant = KinematicPlant(setup, config.control_dt)
+    log = run_kinematic(WalkingController(setup, plan, config), plant, args.duration)
+    align_measurements(log, config.sensor_delay_frames)  # the walker's measurements of row k's own time
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    title = (
+        f"kinematic plant: {args.speed_x:g} m/s x, {args.speed_y:g} m/s y, {args.turn:g} rad/s, "
+        f"{args.step_duration:g} s steps"
+    )
+    plot_walk(log, out / "zmp.png", title=title, truth_label="ZMP (plant, cart-table)")
+    truth = np.hypot(log["zmp_true_x"] - log["zmp_ref_x"], log["zmp_true_y"] - log["zmp_ref_y"])
+    summary = {
+        **walk_metrics(log),
+        "plant_median_zmp_error_m": float(np.median(truth)),
+        "plant_max_zmp_error_m": float(truth.max()),
+        "tipping_ticks": int(plant.tipping),
+        "mujoco_imported": any(m == "mujoco" or m.startswith("mujoco.") for m in sys.modules),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    print(
+        f"walked {args.duration:g} s on the kinematic plant: median ZMP error {1e3 * summary['median_zmp_error_m']:.2f}"
+        f" mm (measured), {1e3 * summary['plant_median_zmp_error_m']:.2f} mm (plant); tipping ticks "
+        f"{plant.tipping}; MuJoCo imported: {summary['mujoco_imported']}; wrote {out}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

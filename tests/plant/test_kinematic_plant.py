@@ -1,0 +1,221 @@
+"""The kinematic plant: the walker driven through its sensor/command interface by a loop without MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from walker.control import WalkingController, nao_like_setup
+from walker.errors import ConfigError
+from walker.gait import FootstepPlanner, WalkCommand
+from walker.interfaces import JointCommand
+from walker.kinematics import IKTarget, WholeBodyIK
+from walker.plant import KinematicPlant, run_kinematic, walker_config
+from walker.plant.kinematic import _weights
+
+ROOT = Path(__file__).resolve().parents[2]
+
+WALK = """
+import json, sys
+import numpy as np
+from walker.control import WalkingController, nao_like_setup
+from walker.gait import FootstepPlanner, WalkCommand
+from walker.plant import KinematicPlant, run_kinematic, walker_config
+
+setup = nao_like_setup()
+soles = setup.sole_positions()
+plan = FootstepPlanner().plan(
+    WalkCommand(speed_x=0.05, step_duration=1.0),
+    left=(soles["left"][0], soles["left"][1], 0.0),
+    right=(soles["right"][0], soles["right"][1], 0.0),
+    t_start=0.5,
+    duration=5.5,
+).footsteps
+config = walker_config()
+plant = KinematicPlant(setup, config.control_dt)
+log = run_kinematic(WalkingController(setup, plan, config), plant, 7.0)  # 1 s to settle after the last step
+late = log["t"] >= 0.3  # after the start: the stand's CoM is 6.6 mm ahead of the first reference ZMP
+err = np.hypot(log["zmp_true_x"] - log["zmp_ref_x"], log["zmp_true_y"] - log["zmp_ref_y"])[late]
+# the walker's own ZMP (FSRs) and CoM (encoders + IMU) of tick k are of the plant's state of tick k - 1
+def late_error(measured, true):
+    return max(np.abs(log[measured + a][1:] - log[true + a][:-1]).max() for a in "xy")
+zmp_est, com_est = late_error("zmp_", "zmp_true_"), late_error("com_odo_", "com_true_")
+print(json.dumps({
+    "mujoco": sorted(m for m in sys.modules if m == "mujoco" or m.startswith("mujoco.")),
+    "ticks": int(len(log["t"])),
+    "zmp_median": float(np.median(err)), "zmp_max": float(err.max()),
+    "zmp_estimate": float(zmp_est), "com_estimate": float(com_est),
+    "tipping": float(log["tipping"][-1]),
+    "travel": float(log["com_true_x"][-1] - log["com_true_x"][0]),
+    "settled": [float(log["com_true_" + a][-1] - log["zmp_ref_" + a][-1]) for a in "xy"],
+    "anchor_switches": int(np.abs(np.diff(log["anchor_left"])).sum()),
+}))
+"""
+
+
+def test_the_walker_walks_on_a_plant_without_mujoco():
+    """The whole walker (estimation, observer, preview control, feet, IK) closes its loop on the kinematic plant
+    in a process that never imports MuJoCo: the interface is all it needs. On exact sensors the plant's ZMP
+    follows the reference within millimetres, and the walker's FSR ZMP and leg-odometry CoM reproduce the plant's
+    truth."""
+    out = subprocess.run([sys.executable, "-c", WALK], cwd=ROOT, capture_output=True, text=True, check=True)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["mujoco"] == []
+    assert r["ticks"] == 700
+    # measured: median 0.2 mm, max 4 mm (at the weight transfers)
+    assert r["zmp_median"] < 1e-3 and r["zmp_max"] < 8e-3, r
+    # the FSR readings carry the plant's ZMP (bilinear weights on the corner points) and the encoders and the IMU
+    # its CoM, both to the IK's sole error: the walker takes its support sole at the plan's pose, the plant where
+    # the IK put it (measured 1.0 um for both)
+    assert r["zmp_estimate"] < 1e-5, r
+    assert r["com_estimate"] < 1e-5, r
+    assert r["tipping"] == 0.0
+    # it walked (the stand's CoM is 6.6 mm ahead of its first reference: 43 mm of CoM for 50 mm of footsteps) and
+    # ended standing over its last reference
+    assert r["travel"] > 0.04 and np.abs(r["settled"]).max() < 1e-3, r
+    assert r["anchor_switches"] >= 4  # the weight went from foot to foot at every step
+
+
+@pytest.fixture(scope="module")
+def setup():
+    return nao_like_setup()
+
+
+def _stand_command(setup) -> JointCommand:
+    return JointCommand(setup.kinematics.joint_names, setup.q_stand[7:].copy())
+
+
+def test_at_rest_the_sensors_read_the_weight_under_the_com(setup):
+    plant = KinematicPlant(setup, 0.01)
+    for _ in range(3):
+        state = plant.apply(_stand_command(setup))
+    rec = plant.record()
+    weight = setup.kinematics.mass * 9.81
+    assert float(rec.fsr_left.sum() + rec.fsr_right.sum()) == pytest.approx(weight, rel=1e-12)
+    assert np.allclose(state.zmp, state.com[:2], atol=1e-12)
+    assert np.allclose(rec.imu_gyro, 0.0, atol=1e-12) and np.allclose(rec.dq, 0.0, atol=1e-12)
+    R = pin.Quaternion(rec.imu_quat[0], *rec.imu_quat[1:]).toRotationMatrix()
+    assert np.allclose(R @ rec.imu_acc, [0.0, 0.0, 9.81], atol=1e-9)  # the specific force of standing still
+    assert rec.t == pytest.approx(plant.t - 0.01)  # one tick old
+    assert state.contact == {"left": True, "right": True}
+
+
+def test_lifting_a_foot_rolls_the_robot_onto_the_other_without_a_jump(setup):
+    """The anchor starts on the left foot; an IK target lifting it makes the right foot the anchor, the left
+    sole rises, and the CoM moves only as the joints do (no jump at the switch)."""
+    plant = KinematicPlant(setup, 0.01)
+    ik = WholeBodyIK(setup.kinematics, setup.ik_config(5), setup.q_stand.copy())
+    soles = setup.sole_positions()
+    com = setup.com()
+    coms, anchors = [], []
+
+    def smooth(s: float) -> float:
+        s = min(max(s, 0.0), 1.0)
+        return s * s * (3.0 - 2.0 * s)
+
+    for k in range(110):
+        # the CoM over the right sole within 0.6 s (its ZMP stays between the feet), then the left foot up 2 cm
+        shift = -(soles["left"][1] - soles["right"][1]) / 2.0 * smooth(k / 60.0)
+        lift = 0.02 * smooth((k - 70) / 30.0)
+        target = IKTarget(
+            com=np.array([com[0], com[1] + shift, com[2]]),
+            left_sole=pin.SE3(np.eye(3), soles["left"] + [0.0, 0.0, lift]),
+            right_sole=pin.SE3(np.eye(3), soles["right"]),
+        )
+        result = ik.solve(target)
+        state = plant.apply(JointCommand(setup.kinematics.joint_names, result.joint_targets))
+        coms.append(state.com.copy())
+        anchors.append(state.anchor)
+    assert anchors[0] == "left" and anchors[-1] == "right"
+    assert state.contact == {"left": False, "right": True}
+    assert state.soles["left"].translation[2] == pytest.approx(0.02, abs=1e-3)
+    assert state.soles["right"].translation[2] == pytest.approx(0.0, abs=1e-9)
+    steps = np.linalg.norm(np.diff(np.array(coms), axis=0), axis=1)
+    assert steps.max() < 0.002  # the sideways shift's 1.3 mm per tick at most: no jump at the switch
+    assert plant.tipping == 0
+
+
+@pytest.mark.parametrize(
+    "points",
+    [
+        np.array([[0.07, 0.03], [0.07, -0.02], [-0.03, 0.03], [-0.03, -0.02]]),  # a rectangle (FL, FR, RL, RR)
+        np.array([[0.07, 0.025], [0.06, -0.02], [-0.03, 0.03], [-0.04, -0.015]]),  # the real Nao's: not one
+    ],
+)
+def test_fsr_weights_put_the_centre_of_pressure_where_asked(points):
+    for p in ([0.0, 0.0], [0.05, 0.01], [-0.02, -0.01]):
+        w, clipped = _weights(points, np.array(p))
+        assert not clipped
+        assert (w >= 0.0).all() and w.sum() == pytest.approx(1.0, abs=1e-12)
+        assert np.allclose(w @ points, p, atol=1e-12)
+    w, clipped = _weights(points, np.array([0.2, 0.0]))  # beyond the toes: clipped to the front edge
+    assert clipped and (w >= 0.0).all() and w.sum() == pytest.approx(1.0)
+    assert (w @ points)[0] <= points[:, 0].max() + 1e-12
+
+
+def test_the_plant_is_deterministic(setup):
+    def run():
+        soles = setup.sole_positions()
+        plan = (
+            FootstepPlanner()
+            .plan(
+                WalkCommand(speed_x=0.05, step_duration=0.5),
+                left=(soles["left"][0], soles["left"][1], 0.0),
+                right=(soles["right"][0], soles["right"][1], 0.0),
+                t_start=0.2,
+                duration=2.4,
+            )
+            .footsteps
+        )
+        config = walker_config()
+        return run_kinematic(WalkingController(setup, plan, config), KinematicPlant(setup, config.control_dt), 2.6)
+
+    a, b = run(), run()
+    assert list(a) == list(b)
+    for key in a:
+        assert np.array_equal(a[key], b[key], equal_nan=True), key
+
+
+def test_bad_input_is_named(setup):
+    with pytest.raises(ConfigError, match="plant.dt"):
+        KinematicPlant(setup, 0.2)
+    q = setup.q_stand.copy()
+    q[2] += 0.05
+    with pytest.raises(ConfigError, match="both soles flat on the floor"):
+        KinematicPlant(setup, 0.01, q=q)
+    plant = KinematicPlant(setup, 0.01)
+    names = setup.kinematics.joint_names
+    with pytest.raises(ConfigError, match=names[0]):
+        plant.apply(JointCommand(names[1:], setup.q_stand[8:].copy()))
+    bad = setup.q_stand[7:].copy()
+    bad[3] = np.nan
+    with pytest.raises(ConfigError, match="non-finite targets .*" + names[3]):
+        plant.apply(JointCommand(names, bad))
+    with pytest.raises(ConfigError, match="duration"):
+        run_kinematic(None, plant, 0.0)  # type: ignore[arg-type]
+
+
+def test_the_example_script_writes_its_figure_and_summary(tmp_path):
+    """``experiments/kinematic_walk.py``, the README's example of a loop of one's own, runs without MuJoCo."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    script = ROOT / "experiments" / "kinematic_walk.py"
+    out = subprocess.run(
+        [sys.executable, str(script), "--duration", "3.5", "--step-duration", "0.5", "--out", str(tmp_path)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "MuJoCo imported: False" in out.stdout
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["mujoco_imported"] is False and summary["tipping_ticks"] == 0
+    assert summary["median_zmp_error_m"] < 1e-3 and summary["steps"] >= 3
+    assert (tmp_path / "zmp.png").stat().st_size > 10_000
