@@ -1,12 +1,14 @@
 """Walk the nao_like walker on the kinematic plant, without MuJoCo: the walker driven from a loop of one's own.
 
-    python experiments/kinematic_walk.py [--speed-x 0.05] [--speed-y 0] [--turn 0] [--step-duration 1.0]
-                                         [--duration 10] [--out results/kinematic-walk]
+    python experiments/kinematic_walk.py [--robot nao_like|talos] [--speed-x 0.05] [--speed-y 0] [--turn 0]
+                                         [--step-duration 1.0] [--duration 10] [--out results/kinematic-walk]
 
 Writes OUT/zmp.png (reference, the walker's measured ZMP, the plant's cart-table ZMP and the estimated CoM) and
 OUT/summary.json (ZMP tracking, the plant's tipping count, the process's MuJoCo-free import list). The loop is
 ``walker.plant.run_kinematic``: read the plant's record, step the controller, apply its command. A different
-simulator or a robot's motion thread replaces the plant with its own sensors and servos.
+simulator or a robot's motion thread replaces the plant with its own sensors and servos. ``--robot talos`` walks
+the same walker on example-robot-data's Talos (``walker.control.example_setup``), with the walker's settings and
+walk limits scaled to it (``TALOS_WALKER``, ``TALOS_LIMITS``).
 """
 
 from __future__ import annotations
@@ -18,15 +20,17 @@ from pathlib import Path
 
 import numpy as np
 
-from walker.control import WalkingController, nao_like_setup
+from walker.control import WalkingController, example_setup, nao_like_setup
+from walker.control.robot_setup import TALOS_LIMITS, TALOS_WALKER
 from walker.experiments.figures import plot_walk
 from walker.experiments.metrics import align_measurements, walk_metrics
-from walker.gait import FootstepPlanner, WalkCommand
+from walker.gait import FootstepPlanner, WalkCommand, WalkLimits
 from walker.plant import KinematicPlant, run_kinematic, walker_config
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--robot", choices=("nao_like", "talos"), default="nao_like", help="(default nao_like)")
     p.add_argument("--speed-x", type=float, default=0.05, help="[m/s] forward speed (default 0.05)")
     p.add_argument("--speed-y", type=float, default=0.0, help="[m/s] sideways speed (default 0)")
     p.add_argument("--turn", type=float, default=0.0, help="[rad/s] turn rate (default 0)")
@@ -34,10 +38,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--duration", type=float, default=10.0, help="[s] simulated time (default 10)")
     p.add_argument("--out", default="results/kinematic-walk", help="output directory")
     args = p.parse_args(argv)
-    setup = nao_like_setup()
-    soles = setup.sole_positions()
+    if args.robot == "talos":
+        setup = example_setup("talos")
+        soles = setup.sole_positions()
+        config = walker_config(com_height=float(setup.com()[2]), **TALOS_WALKER)
+        # the stand's step width, within Talos' limits
+        gait = {"limits": WalkLimits(**TALOS_LIMITS), "step_width": float(soles["left"][1] - soles["right"][1])}
+    else:
+        setup, config, gait = nao_like_setup(), walker_config(), {}
+        soles = setup.sole_positions()
     command = WalkCommand(
-        speed_x=args.speed_x, speed_y=args.speed_y, turn_rate=args.turn, step_duration=args.step_duration
+        speed_x=args.speed_x, speed_y=args.speed_y, turn_rate=args.turn, step_duration=args.step_duration, **gait
     )
     plan = (
         FootstepPlanner()
@@ -50,14 +61,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         .footsteps
     )
-    config = walker_config()
     plant = KinematicPlant(setup, config.control_dt)
     log = run_kinematic(WalkingController(setup, plan, config), plant, args.duration)
     align_measurements(log, config.sensor_delay_frames)  # the walker's measurements of row k's own time
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     title = (
-        f"kinematic plant: {args.speed_x:g} m/s x, {args.speed_y:g} m/s y, {args.turn:g} rad/s, "
+        f"{args.robot} on the kinematic plant: {args.speed_x:g} m/s x, {args.speed_y:g} m/s y, {args.turn:g} rad/s, "
         f"{args.step_duration:g} s steps"
     )
     plot_walk(log, out / "zmp.png", title=title, truth_label="ZMP (plant, cart-table)")

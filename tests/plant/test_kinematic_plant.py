@@ -219,3 +219,52 @@ def test_the_example_script_writes_its_figure_and_summary(tmp_path):
     assert summary["mujoco_imported"] is False and summary["tipping_ticks"] == 0
     assert summary["median_zmp_error_m"] < 1e-3 and summary["steps"] >= 3
     assert (tmp_path / "zmp.png").stat().st_size > 10_000
+
+
+def test_the_same_walker_walks_talos():
+    """Robot-agnostic beyond the IK: the walker, unchanged, walks example-robot-data's Talos (90 kg, CoM at
+    0.88 m, kinematics only) on the kinematic plant, from a setup built of its URDF frame names, with its
+    settings and walk limits scaled to it."""
+    from walker.control import example_setup
+    from walker.control.robot_setup import TALOS_LIMITS, TALOS_WALKER
+    from walker.gait import WalkLimits
+
+    setup = example_setup("talos")
+    kin = setup.kinematics
+    kin.update(setup.q_stand)
+    for name in (setup.frames.left_sole, setup.frames.right_sole):  # the settled stand: soles flat at z = 0
+        M = kin.placement(name)
+        assert abs(M.translation[2]) < 1e-6 and M.rotation[2, 2] > np.cos(1e-5)  # within the IK's tolerances
+    soles = setup.sole_positions()
+    width = float(soles["left"][1] - soles["right"][1])
+    command = WalkCommand(speed_x=0.15, step_duration=0.8, step_width=width, limits=WalkLimits(**TALOS_LIMITS))
+    plan = (
+        FootstepPlanner()
+        .plan(
+            command,
+            left=(soles["left"][0], soles["left"][1], 0.0),
+            right=(soles["right"][0], soles["right"][1], 0.0),
+            t_start=0.5,
+            duration=5.5,
+        )
+        .footsteps
+    )
+    config = walker_config(com_height=float(setup.com()[2]), **TALOS_WALKER)
+    plant = KinematicPlant(setup, config.control_dt)
+    log = run_kinematic(WalkingController(setup, plan, config), plant, 6.5)
+    late = log["t"] >= 0.1
+    err = np.hypot(log["zmp_true_x"] - log["zmp_ref_x"], log["zmp_true_y"] - log["zmp_ref_y"])[late]
+    # measured: median 0.6 mm, largest 15 mm (at the start: the stand's CoM is off the first reference)
+    assert np.median(err) < 1.5e-3 and err.max() < 0.025
+    assert plant.tipping == 0
+    com_error = max(np.abs(log["com_odo_" + a][1:] - log["com_true_" + a][:-1]).max() for a in "xy")
+    assert com_error < 2e-4  # measured 0.07 mm
+    assert log["com_true_x"][-1] - log["com_true_x"][0] > 0.3  # 0.15 m/s with 0.8 s steps: 0.35 m in the plan
+    assert np.abs([log["com_true_" + a][-1] - log["zmp_ref_" + a][-1] for a in "xy"]).max() < 2e-3
+
+
+def test_only_the_example_robots_with_a_setup_are_offered():
+    from walker.control import example_setup
+
+    with pytest.raises(ConfigError, match="valid choices: talos"):
+        example_setup("romeo")

@@ -6,11 +6,13 @@ the setup of the ``nao_like`` model from its URDF (Pinocchio) and its stand keyf
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from walker.errors import ModelError
 from walker.estimation import SensorFrames
 from walker.kinematics import IKConfig, RobotKinematics
 
@@ -101,3 +103,86 @@ def nao_like_setup(model: str = "nao_like") -> RobotSetup:
         servo_stiffness=kp,
         servo_damping=kv,
     )
+
+
+# Humanoids of example-robot-data the walker is set up for (kinematics only; no MuJoCo model): the frame its IMU
+# is taken at, and the half length and half width [m] of a rectangle around each sole frame whose corners stand in
+# for FSRs (Talos measures its ground reaction with ankle force-torque sensors, whose centre of pressure four
+# corner readings reproduce). Romeo is not here: walked at Talos' settings from its stand pose (knees bent by
+# hand), its IK misses the CoM by up to 3.6 mm and the ZMP spikes by 0.2 m.
+_EXAMPLE_SETUPS: dict[str, tuple[str, float, float]] = {"talos": ("base_link", 0.10, 0.06)}
+EXAMPLE_SETUPS = tuple(_EXAMPLE_SETUPS)
+
+# What Talos' walk can do (about 1.75 m tall, legs ~0.8 m, soles 0.17 m apart): walker.gait.WalkLimits fields
+TALOS_LIMITS = {
+    "max_speed_forward": 0.5,
+    "max_speed_backward": 0.2,
+    "max_speed_lateral": 0.3,
+    "max_step_forward": 0.3,
+    "max_step_backward": 0.15,
+    "max_step_lateral": 0.2,
+    "min_step_width": 0.12,
+    "max_step_width": 0.3,
+}
+# and the walker settings scaled to it (WalkerConfig fields; its LIPM height is the stand CoM's, from the setup)
+TALOS_WALKER = {
+    "step_height": 0.05,
+    "horizon": 160,
+    "zmp_heel": -0.02,
+    "zmp_toe": 0.04,
+    "zmp_inward": 0.02,
+    "zmp_path_stride": 0.08,
+    "ik_iterations": 2,
+}
+
+
+def example_setup(name: str = "talos") -> RobotSetup:
+    """The setup of a humanoid that example-robot-data ships, standing in its reference pose with the soles at
+    z = 0 (:func:`walker.kinematics.examples.example_robot`): kinematics only, for the kinematic plant
+    (:mod:`walker.plant`). No servo parameters (the plant's servos are ideal) and no coupled joints."""
+    from walker.errors import ConfigError
+    from walker.kinematics.examples import example_robot
+
+    if name not in _EXAMPLE_SETUPS:
+        raise ConfigError(f"no walker setup for example robot {name!r}; valid choices: {', '.join(EXAMPLE_SETUPS)}")
+    imu, hx, hy = _EXAMPLE_SETUPS[name]
+    robot = example_robot(name)
+    corners = ((hx, hy, 0.0), (hx, -hy, 0.0), (-hx, hy, 0.0), (-hx, -hy, 0.0))  # FL, FR, RL, RR in the sole frame
+    frames = SensorFrames(
+        imu=imu,
+        left_sole=robot.left_sole,
+        right_sole=robot.right_sole,
+        left_fsr=(robot.left_sole,) * 4,  # the points below, not frames of their own
+        right_fsr=(robot.right_sole,) * 4,
+        left_fsr_points=corners,
+        right_fsr_points=corners,
+    )
+    setup = RobotSetup(
+        kinematics=robot.kinematics,
+        frames=frames,
+        torso_frame=robot.torso,
+        coupled_joints=(),
+        held_joints=robot.held_joints,
+        q_stand=robot.q_stand,
+    )
+    return dataclasses.replace(setup, q_stand=_settled_stand(setup))
+
+
+def _settled_stand(setup: RobotSetup) -> np.ndarray:
+    """The setup's stand pose made one the walker holds as it is: soles flat at z = 0 where they stand (Talos'
+    reference pose rolls its ankles by 1.7 mrad, which the walker's first tick would flatten in one go, a jump of
+    the CoM), torso upright, CoM where it was, held joints at their angles."""
+    from walker.kinematics import IKTarget, WholeBodyIK, sole_placement
+
+    kin = setup.kinematics
+    ik = WholeBodyIK(kin, setup.ik_config(50), setup.q_stand.copy())
+    kin.update(setup.q_stand, jacobians=False)
+    soles = []
+    for name in (setup.frames.left_sole, setup.frames.right_sole):
+        M = kin.placement(name)
+        yaw = float(np.arctan2(M.rotation[1, 0], M.rotation[0, 0]))
+        soles.append(sole_placement(float(M.translation[0]), float(M.translation[1]), 0.0, yaw))
+    result = ik.solve(IKTarget(com=kin.com(), left_sole=soles[0], right_sole=soles[1]))
+    if not result.converged:
+        raise ModelError(f"could not settle the stand pose of the setup: {result.report}")
+    return result.q
