@@ -22,9 +22,10 @@ import numpy as np
 
 from walker.control import WalkingController, example_setup, nao_like_setup
 from walker.control.robot_setup import TALOS_LIMITS, TALOS_WALKER
+from walker.errors import WalkerError
 from walker.experiments.figures import plot_walk
 from walker.experiments.metrics import align_measurements, walk_metrics
-from walker.gait import FootstepPlanner, WalkCommand, WalkLimits
+from walker.gait import WalkCommand, WalkLimits
 from walker.plant import KinematicPlant, run_kinematic, walker_config
 
 
@@ -40,27 +41,22 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.robot == "talos":
         setup = example_setup("talos")
-        soles = setup.sole_positions()
         config = walker_config(com_height=float(setup.com()[2]), **TALOS_WALKER)
         # the stand's step width, within Talos' limits
+        soles = setup.sole_positions()
         gait = {"limits": WalkLimits(**TALOS_LIMITS), "step_width": float(soles["left"][1] - soles["right"][1])}
     else:
         setup, config, gait = nao_like_setup(), walker_config(), {}
-        soles = setup.sole_positions()
     command = WalkCommand(
         speed_x=args.speed_x, speed_y=args.speed_y, turn_rate=args.turn, step_duration=args.step_duration, **gait
     )
-    plan = (
-        FootstepPlanner()
-        .plan(
-            command,
-            left=(soles["left"][0], soles["left"][1], 0.0),
-            right=(soles["right"][0], soles["right"][1], 0.0),
-            t_start=0.5,
-            duration=args.duration - 1.0,  # the last second to settle
+    try:
+        plan = setup.plan_walk(command, args.duration - 1.0)  # standing again 1 s before the end
+    except WalkerError as exc:
+        p.error(
+            f"--duration {args.duration:g} s leaves the walk {args.duration - 1.5:g} s (it starts at 0.5 s and "
+            f"stands again 1 s before the end; the walk's own limit: {exc})"
         )
-        .footsteps
-    )
     plant = KinematicPlant(setup, config.control_dt)
     log = run_kinematic(WalkingController(setup, plan, config), plant, args.duration)
     align_measurements(log, config.sensor_delay_frames)  # the walker's measurements of row k's own time

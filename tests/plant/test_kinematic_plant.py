@@ -14,7 +14,7 @@ import pytest
 
 from walker.control import WalkingController, nao_like_setup
 from walker.errors import ConfigError
-from walker.gait import FootstepPlanner, WalkCommand
+from walker.gait import WalkCommand
 from walker.interfaces import JointCommand
 from walker.kinematics import IKTarget, WholeBodyIK
 from walker.plant import KinematicPlant, run_kinematic, walker_config
@@ -26,18 +26,11 @@ WALK = """
 import json, sys
 import numpy as np
 from walker.control import WalkingController, nao_like_setup
-from walker.gait import FootstepPlanner, WalkCommand
+from walker.gait import WalkCommand
 from walker.plant import KinematicPlant, run_kinematic, walker_config
 
 setup = nao_like_setup()
-soles = setup.sole_positions()
-plan = FootstepPlanner().plan(
-    WalkCommand(speed_x=0.05, step_duration=1.0),
-    left=(soles["left"][0], soles["left"][1], 0.0),
-    right=(soles["right"][0], soles["right"][1], 0.0),
-    t_start=0.5,
-    duration=5.5,
-).footsteps
+plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), 6.0)
 config = walker_config()
 plant = KinematicPlant(setup, config.control_dt)
 log = run_kinematic(WalkingController(setup, plan, config), plant, 7.0)  # 1 s to settle after the last step
@@ -162,18 +155,7 @@ def test_fsr_weights_put_the_centre_of_pressure_where_asked(points):
 
 def test_the_plant_is_deterministic(setup):
     def run():
-        soles = setup.sole_positions()
-        plan = (
-            FootstepPlanner()
-            .plan(
-                WalkCommand(speed_x=0.05, step_duration=0.5),
-                left=(soles["left"][0], soles["left"][1], 0.0),
-                right=(soles["right"][0], soles["right"][1], 0.0),
-                t_start=0.2,
-                duration=2.4,
-            )
-            .footsteps
-        )
+        plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=0.5), 2.6, t_start=0.2)
         config = walker_config()
         return run_kinematic(WalkingController(setup, plan, config), KinematicPlant(setup, config.control_dt), 2.6)
 
@@ -207,7 +189,7 @@ def test_the_example_script_writes_its_figure_and_summary(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     script = ROOT / "experiments" / "kinematic_walk.py"
     out = subprocess.run(
-        [sys.executable, str(script), "--duration", "3.5", "--step-duration", "0.5", "--out", str(tmp_path)],
+        [sys.executable, str(script), "--duration", "4.5", "--step-duration", "0.5", "--out", str(tmp_path)],
         cwd=ROOT,
         env=env,
         capture_output=True,
@@ -219,6 +201,13 @@ def test_the_example_script_writes_its_figure_and_summary(tmp_path):
     assert summary["mujoco_imported"] is False and summary["tipping_ticks"] == 0
     assert summary["median_zmp_error_m"] < 1e-3 and summary["steps"] >= 3
     assert (tmp_path / "zmp.png").stat().st_size > 10_000
+    short = subprocess.run(
+        [sys.executable, str(script), "--duration", "2", "--out", str(tmp_path)],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert short.returncode == 2 and "--duration 2 s" in short.stderr and "valid range" in short.stderr
 
 
 def test_the_same_walker_walks_talos():
@@ -238,17 +227,7 @@ def test_the_same_walker_walks_talos():
     soles = setup.sole_positions()
     width = float(soles["left"][1] - soles["right"][1])
     command = WalkCommand(speed_x=0.15, step_duration=0.8, step_width=width, limits=WalkLimits(**TALOS_LIMITS))
-    plan = (
-        FootstepPlanner()
-        .plan(
-            command,
-            left=(soles["left"][0], soles["left"][1], 0.0),
-            right=(soles["right"][0], soles["right"][1], 0.0),
-            t_start=0.5,
-            duration=5.5,
-        )
-        .footsteps
-    )
+    plan = setup.plan_walk(command, 6.0)
     config = walker_config(com_height=float(setup.com()[2]), **TALOS_WALKER)
     plant = KinematicPlant(setup, config.control_dt)
     log = run_kinematic(WalkingController(setup, plan, config), plant, 6.5)

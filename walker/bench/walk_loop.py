@@ -25,7 +25,7 @@ import numpy as np
 
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
 from walker.experiments.metrics import align_measurements, zmp_error
-from walker.gait import FootstepPlanner, WalkCommand
+from walker.gait import WalkCommand
 from walker.interfaces import JointCommand, SensorRecord
 from walker.model.nao_like_spec import fsr_load_points
 from walker.sim.closed_loop import LoopConfig, LoopResult, run_closed_loop
@@ -82,15 +82,7 @@ class TruthProbe:
 def plan_walk(command: WalkCommand | Sequence[tuple[float, WalkCommand]], duration: float, t_start: float = 0.5):
     """The footstep plan of a walk from the stand pose that ends standing within ``duration``."""
     setup = nao_like_setup()
-    soles = setup.sole_positions()
-    walk = FootstepPlanner().plan(
-        command,
-        left=(soles["left"][0], soles["left"][1], 0.0),
-        right=(soles["right"][0], soles["right"][1], 0.0),
-        t_start=t_start,
-        duration=duration - t_start,
-    )
-    return setup, walk.footsteps
+    return setup, setup.plan_walk(command, duration, t_start)
 
 
 def run_walk(

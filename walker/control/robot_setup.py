@@ -7,6 +7,7 @@ the setup of the ``nao_like`` model from its URDF (Pinocchio) and its stand keyf
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +15,7 @@ import pinocchio as pin
 
 from walker.errors import ModelError
 from walker.estimation import SensorFrames
+from walker.gait import FootstepPlan, FootstepPlanner, WalkCommand
 from walker.kinematics import IKConfig, RobotKinematics
 
 
@@ -58,6 +60,24 @@ class RobotSetup:
         kin = self.kinematics
         kin.update(self.q_stand if q is None else q)
         return kin.com().copy()
+
+    def plan_walk(
+        self, command: WalkCommand | Sequence[tuple[float, WalkCommand]], t_end: float, t_start: float = 0.5
+    ) -> FootstepPlan:
+        """The footsteps of ``command`` (or a schedule of them) from the stand pose's soles: standing until
+        ``t_start``, standing again by ``t_end`` [s]."""
+        soles = self.sole_positions()
+        return (
+            FootstepPlanner()
+            .plan(
+                command,
+                left=(soles["left"][0], soles["left"][1], 0.0),
+                right=(soles["right"][0], soles["right"][1], 0.0),
+                t_start=t_start,
+                duration=t_end - t_start,
+            )
+            .footsteps
+        )
 
 
 def nao_like_setup(model: str = "nao_like") -> RobotSetup:
