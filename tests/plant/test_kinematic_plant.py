@@ -247,3 +247,56 @@ def test_only_the_example_robots_with_a_setup_are_offered():
 
     with pytest.raises(ConfigError, match="valid choices: talos"):
         example_setup("romeo")
+
+
+def test_a_sensor_model_between_plant_and_walker_delays_what_it_sees(setup):
+    """``run_kinematic(..., sensors=DelayedNoisySensors(...).push)``: exact sensors 2 frames late on top of the
+    plant's one reach the walker 3 frames after the plant's state; noisy ones scatter around it."""
+    from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
+
+    plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=0.5), 2.6, t_start=0.2)
+    logs = {}
+    for name, model in (("exact", SensorModel.ideal(delay_frames=2)), ("noisy", SensorModel(delay_frames=2))):
+        config = walker_config(sensor_delay_frames=3)
+        plant = KinematicPlant(setup, config.control_dt)
+        sensors = DelayedNoisySensors(model, seed=0).push
+        logs[name] = run_kinematic(WalkingController(setup, plan, config), plant, 2.6, sensors=sensors)
+    exact, noisy = logs["exact"], logs["noisy"]
+    for a in "xy":
+        assert np.abs(exact[f"zmp_{a}"][3:] - exact[f"zmp_true_{a}"][:-3]).max() < 1e-5
+        scatter = noisy[f"zmp_{a}"][3:] - noisy[f"zmp_true_{a}"][:-3]
+        assert 5e-5 < np.std(scatter) < 2e-3  # the sensor noise through the ZMP estimate: measured 0.2 mm
+    err = np.hypot(exact["zmp_true_x"] - exact["zmp_ref_x"], exact["zmp_true_y"] - exact["zmp_ref_y"])
+    assert np.median(err[exact["t"] >= 0.3]) < 2e-3 and exact["tipping"][-1] == 0
+
+
+def test_the_error_budget_separates_controller_physics_and_noise(tmp_path):
+    """``experiments/zmp_error_budget.py`` (short runs, one seed): the walker's own error on the kinematic plant is
+    well below MuJoCo's, and the Nao sensor noise, harmless in MuJoCo, shows on the ideal servos."""
+    out = tmp_path / "budget.md"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    script = ROOT / "experiments" / "zmp_error_budget.py"
+    subprocess.run(
+        [sys.executable, str(script), "--duration", "5.5", "--seeds", "0", "--out", str(out)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    rows = {}
+    for line in out.read_text().splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if len(cells) == 6 and cells[0] != "gait" and not cells[0].startswith("---"):
+            rows[(cells[0], cells[1])] = [float(c) for c in cells[2:]]
+    gaits = {g for g, _ in rows}
+    assert len(gaits) == 3 and len(rows) == 12
+    for g in gaits:
+        kin, kin_noisy = rows[(g, "kinematic, exact")], rows[(g, "kinematic, Nao sensors")]
+        mj, mj_noisy = rows[(g, "MuJoCo, exact")], rows[(g, "MuJoCo, Nao sensors")]
+        assert kin[0] < 0.5 * mj[0]  # medians: the controller's own share is small
+        assert kin_noisy[0] > 5 * kin[0]  # the noise on ideal servos
+        # ... in MuJoCo it adds a fifth of that at most (5.5 s runs: up to 0.8 mm; 20 s runs: nothing)
+        assert mj_noisy[0] - mj[0] < 0.2 * (kin_noisy[0] - kin[0])
+        assert abs(mj[2] - mj[0]) < 0.3 * mj[0]  # the contact CoP in the plan's frame agrees with the FSRs
+    assert "encoder quantisation only" in out.read_text()

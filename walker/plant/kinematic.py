@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -270,16 +271,24 @@ class KinematicPlant:
         return self._history[-1].t
 
 
-def run_kinematic(controller: Controller, plant: KinematicPlant, duration: float) -> dict[str, np.ndarray]:
+def run_kinematic(
+    controller: Controller,
+    plant: KinematicPlant,
+    duration: float,
+    sensors: Callable[[SensorRecord], SensorRecord] | None = None,
+) -> dict[str, np.ndarray]:
     """Drive ``controller`` on ``plant`` for ``duration`` seconds; one row per control tick, as
     :func:`walker.sim.run_closed_loop` logs it: ``t`` the tick's time, the plant's truth of that time
     (``com_true_x/y/z``, ``zmp_true_x/y``, ``force_left/right``, ``foot_left/right_x/y/z``, ``anchor_left`` 1 or 0,
     ``contact_left/right`` 1 or 0, ``tipping`` the count so far, ``push_fx/fy`` zero) and the controller's ``info``
-    columns."""
+    columns. ``sensors`` maps each of the plant's records to what the controller sees, e.g. the ``push`` of a
+    :class:`walker.sim.sensor_model.DelayedNoisySensors` for the Nao's delay and noise (that module is free of
+    MuJoCo); the walker's ``sensor_delay_frames`` is then 1 + its delay."""
     check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
     rows: list[dict[str, float]] = []
     for _ in range(math.floor(duration / plant.dt + 1e-9)):
-        command = controller.step(plant.record())
+        record = plant.record()
+        command = controller.step(record if sensors is None else sensors(record))
         s = plant.apply(command)  # the state of the tick's own time: the newest configuration is one tick on
         row = {
             "t": s.t,
