@@ -182,6 +182,10 @@ def test_bad_input_is_named(setup):
         plant.apply(JointCommand(names, bad))
     with pytest.raises(ConfigError, match="duration"):
         run_kinematic(None, plant, 0.0)  # type: ignore[arg-type]
+    plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=0.5), 2.6, t_start=0.2)
+    controller = WalkingController(setup, plan, walker_config(control_dt=0.02))
+    with pytest.raises(ConfigError, match="every 0.02 s but the plant every plant.dt = 0.01 s"):
+        run_kinematic(controller, plant, 1.0)
 
 
 def test_the_example_script_writes_its_figure_and_summary(tmp_path):

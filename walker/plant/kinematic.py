@@ -138,9 +138,9 @@ class KinematicPlant:
         if points is not None:
             return np.array(points, dtype=float)
         fids = [kin.frame_id(n) for n in names]
-        kin.update(self.setup.q_stand, jacobians=False)
-        sole = kin.data.oMf[self._sole[side]]
-        return np.array([sole.actInv(kin.data.oMf[f].translation) for f in fids])
+        self._forward(self.setup.q_stand)  # the plant's own data: the walker may share the setup's kinematics
+        sole = self.data.oMf[self._sole[side]]
+        return np.array([sole.actInv(self.data.oMf[f].translation) for f in fids])
 
     def _forward(self, q: np.ndarray) -> None:
         pin.forwardKinematics(self.model, self.data, q)
@@ -285,6 +285,9 @@ def run_kinematic(
     :class:`walker.sim.sensor_model.DelayedNoisySensors` for the Nao's delay and noise (that module is free of
     MuJoCo); the walker's ``sensor_delay_frames`` is then 1 + its delay."""
     check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
+    dt = getattr(controller, "dt", None)  # a WalkingController's control period
+    if isinstance(dt, float) and abs(dt - plant.dt) > 1e-12:
+        raise ConfigError(f"the controller ticks every {dt:g} s but the plant every plant.dt = {plant.dt:g} s")
     rows: list[dict[str, float]] = []
     for _ in range(math.floor(duration / plant.dt + 1e-9)):
         record = plant.record()
