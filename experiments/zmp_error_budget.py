@@ -9,6 +9,10 @@ Four rows per gait, each the same walker (estimation, observer, preview control,
   controller's own tracking.
 - *kinematic plant, Nao sensors*: the same, its records passed through the Nao sensor model of the MuJoCo runs
   (``walker.sim.sensor_model.SensorModel()``: 3 more frames of delay, encoder quantisation, IMU and FSR noise).
+- *kinematic plant + servo lag*: its joints first-order servos with the nao_like model's lags kv / kp (13-22 ms,
+  ``walker.plant.servo_lags``), the walker with its MuJoCo servo lead (3 frames) and velocity feed-forward (half
+  of kv / kp times the joint rate); exact and Nao sensors. The servos' lag without their compliance, the
+  robot's dynamics or the contacts' softness.
 - *MuJoCo, exact sensors*: the nao_like model (servos, soft contacts), sensors 3 frames late without noise
   (``SensorModel.ideal(3)``), the walker's defaults (its servo lead and feed-forwards are tuned to these servos).
 - *MuJoCo, Nao sensors*: the default walk of the README's gait table.
@@ -29,10 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from walker.bench.walk_loop import run_walk
-from walker.control import WalkingController, nao_like_setup
+from walker.control import WalkerConfig, WalkingController, nao_like_setup
 from walker.experiments.metrics import align_measurements
 from walker.gait import WalkCommand
-from walker.plant import KinematicPlant, run_kinematic, walker_config
+from walker.plant import KinematicPlant, run_kinematic, servo_lags, walker_config
 from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
 
 GAITS = (
@@ -66,12 +70,18 @@ def _errors(log: dict[str, np.ndarray], delay: int) -> tuple[float, float, float
     return out[0], out[1], out[2], out[3]
 
 
-def kinematic(command: WalkCommand, duration: float, model: SensorModel | None, seed: int) -> tuple[float, ...]:
+def kinematic(
+    command: WalkCommand, duration: float, model: SensorModel | None, seed: int, servo_lag: bool = False
+) -> tuple[float, ...]:
     setup = nao_like_setup()
     plan = setup.plan_walk(command, duration)  # as walker.bench.walk_loop.run_walk plans the MuJoCo rows
     delay = 1 + (0 if model is None else model.delay_frames)
-    config = walker_config(sensor_delay_frames=delay)
-    plant = KinematicPlant(setup, config.control_dt)
+    lagged = {}
+    if servo_lag:  # the walker's servo lead and velocity feed-forward, as it walks in MuJoCo
+        default = WalkerConfig()
+        lagged = {"servo_lead_frames": default.servo_lead_frames, "velocity_feedforward": default.velocity_feedforward}
+    config = walker_config(sensor_delay_frames=delay, **lagged)
+    plant = KinematicPlant(setup, config.control_dt, servo_time_constants=servo_lags(setup) if servo_lag else None)
     sensors = None if model is None else DelayedNoisySensors(model, seed).push
     log = run_kinematic(WalkingController(setup, plan, config), plant, duration, sensors=sensors)
     return _errors(log, delay)
@@ -107,6 +117,11 @@ def main(argv: list[str] | None = None) -> int:
         cases = (
             ("kinematic, exact", [kinematic(command, args.duration, None, 0)]),
             ("kinematic, Nao sensors", [kinematic(command, args.duration, SensorModel(), s) for s in args.seeds]),
+            ("kinematic + servo lag, exact", [kinematic(command, args.duration, None, 0, servo_lag=True)]),
+            (
+                "kinematic + servo lag, Nao sensors",
+                [kinematic(command, args.duration, SensorModel(), s, servo_lag=True) for s in args.seeds],
+            ),
             ("MuJoCo, exact", [mujoco(command, args.duration, SensorModel.ideal(3), 0)]),
             ("MuJoCo, Nao sensors", [mujoco(command, args.duration, SensorModel(), s) for s in args.seeds]),
         )

@@ -294,7 +294,7 @@ def test_the_error_budget_separates_controller_physics_and_noise(tmp_path):
         if len(cells) == 6 and cells[0] != "gait" and not cells[0].startswith("---"):
             rows[(cells[0], cells[1])] = [float(c) for c in cells[2:]]
     gaits = {g for g, _ in rows}
-    assert len(gaits) == 3 and len(rows) == 12
+    assert len(gaits) == 3 and len(rows) == 18
     for g in gaits:
         kin, kin_noisy = rows[(g, "kinematic, exact")], rows[(g, "kinematic, Nao sensors")]
         mj, mj_noisy = rows[(g, "MuJoCo, exact")], rows[(g, "MuJoCo, Nao sensors")]
@@ -303,4 +303,32 @@ def test_the_error_budget_separates_controller_physics_and_noise(tmp_path):
         # ... in MuJoCo it adds a fifth of that at most (5.5 s runs: up to 0.8 mm; 20 s runs: nothing)
         assert mj_noisy[0] - mj[0] < 0.2 * (kin_noisy[0] - kin[0])
         assert abs(mj[2] - mj[0]) < 0.3 * mj[0]  # the contact CoP in the plan's frame agrees with the FSRs
+        lag, lag_noisy = rows[(g, "kinematic + servo lag, exact")], rows[(g, "kinematic + servo lag, Nao sensors")]
+        assert kin[0] < lag[0] < 1.5 * mj[0]  # the servos' lag: a large part of the physics' share
+        assert lag_noisy[0] < kin_noisy[0]  # ... and it low-passes the noise
     assert "encoder quantisation only" in out.read_text()
+
+
+def test_first_order_servos_lag_a_ramp_by_their_time_constant(setup):
+    """``servo_time_constants``: a joint ramped at a constant rate settles tau * rate behind its target (the
+    exact first-order response over each tick's linear ramp); tau = 0 is an ideal joint; bad shapes are named."""
+    from walker.plant import servo_lags
+
+    lags = servo_lags(setup)
+    names = setup.kinematics.joint_names
+    i, j = names.index("LKneePitch"), names.index("HeadYaw")
+    lags[j] = 0.0
+    plant = KinematicPlant(setup, 0.01, servo_time_constants=lags)
+    rate = 0.2  # [rad/s]
+    q0 = setup.q_stand[7:].copy()
+    for k in range(1, 41):
+        target = q0.copy()
+        target[[i, j]] += rate * 0.01 * k
+        plant.apply(JointCommand(names, target))  # plant.q: the newest configuration (its state is a tick older)
+    assert lags[i] == pytest.approx(0.0144, abs=1e-3)
+    assert target[i] - plant.q[7 + i] == pytest.approx(lags[i] * rate, rel=1e-6)  # settled: 40 ticks >> 14 ms
+    assert plant.q[7 + j] == target[j]  # tau = 0: ideal
+    rhyp, lhyp = names.index("RHipYawPitch"), names.index("LHipYawPitch")
+    assert lags[rhyp] == lags[lhyp] > 0.0  # the coupled joint takes its driver's lag
+    with pytest.raises(ConfigError, match="servo_time_constants needs"):
+        KinematicPlant(setup, 0.01, servo_time_constants=np.ones(3))

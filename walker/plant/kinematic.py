@@ -8,7 +8,10 @@ of one's own (a different simulator, a robot's motion thread).
 
 The model, per tick of ``dt``:
 
-- **Joints** take the command's targets at once (ideal servos: no lag, no compliance), within their limits.
+- **Joints** take the command's targets at once (ideal servos: no lag, no compliance), within their limits; or,
+  with ``servo_time_constants``, follow them as first-order servos (dq/dt = (r - q) / tau per joint, the targets
+  r ramped linearly over each tick as the MuJoCo loop ramps them): the lag of a position servo, kv / kp, without
+  its compliance or the contacts' softness.
 - **Base.** The robot is rigid on a flat floor at z = 0. One planted sole, the *anchor*, stays where it is; the
   base is placed from it by the leg kinematics. When the kinematics would push the other foot into the floor,
   the robot settles onto that foot: it becomes the anchor, lifted straight up onto the floor (its x, y and tilt
@@ -75,6 +78,8 @@ class KinematicPlant:
         q: the starting configuration (default ``setup.q_stand``); both soles must be on the floor, flat.
         gravity: [m/s^2].
         contact_tolerance: [m] height of a sole above the floor that still counts as contact.
+        servo_time_constants: [s] (n_joints,) first-order lag of each joint's servo, in the robot's joint order
+            (e.g. ``setup.servo_damping / setup.servo_stiffness``); None (or 0 for a joint): ideal.
     """
 
     def __init__(
@@ -84,6 +89,7 @@ class KinematicPlant:
         q: np.ndarray | None = None,
         gravity: float = 9.81,
         contact_tolerance: float = 0.001,
+        servo_time_constants: np.ndarray | None = None,
     ) -> None:
         check_range("plant.dt", dt, 0.0005, 0.05, unit="s")
         check_range("plant.gravity", gravity, 0.0, 100.0, lo_open=True, unit="m/s^2")
@@ -114,6 +120,18 @@ class KinematicPlant:
                     f"KinematicPlant needs both soles flat on the floor at the start; the {side} sole is at "
                     f"z = {M.translation[2]:.4f} m, tilted {np.degrees(np.arccos(min(M.rotation[2, 2], 1.0))):.2f} deg"
                 )
+        self._servo_decay: np.ndarray | None = None
+        self._servo_tau: np.ndarray | None = None
+        if servo_time_constants is not None:
+            tau = np.asarray(servo_time_constants, dtype=float)
+            if tau.shape != (len(self.joint_names),) or not np.all(np.isfinite(tau)) or np.any(tau < 0.0):
+                raise ConfigError(
+                    f"plant.servo_time_constants needs {len(self.joint_names)} finite values >= 0 s in the order of "
+                    f"the robot's joints; got shape {tau.shape}"
+                )
+            self._servo_tau = tau
+            self._servo_decay = np.exp(-self.dt / np.maximum(tau, 1e-300))  # 0 for tau = 0: an ideal joint
+        self._target = q0[7:].copy()  # the last command's targets (the ramp's start)
         self.q = q0
         self.anchor = "left"
         self._anchor_pose = self._flat(self.data.oMf[self._sole["left"]])
@@ -188,7 +206,16 @@ class KinematicPlant:
             bad = [n for n, v in zip(self.joint_names, targets, strict=True) if not np.isfinite(v)]
             raise ConfigError(f"JointCommand has non-finite targets for {bad}")
         kin = self.setup.kinematics
-        self.q[7:] = np.minimum(np.maximum(targets, kin.lower_limits), kin.upper_limits)
+        targets = np.minimum(np.maximum(targets, kin.lower_limits), kin.upper_limits)
+        if self._servo_decay is None:
+            self.q[7:] = targets
+        else:
+            # first-order servos tracking the targets ramped linearly over the tick (as the MuJoCo loop ramps
+            # them): dq/dt = (r(t) - q) / tau, r from the last targets to these, solved exactly over dt
+            a, tau = self._servo_decay, self._servo_tau
+            slope_tau = (targets - self._target) / self.dt * tau
+            self.q[7:] = targets - slope_tau + (self.q[7:] - self._target + slope_tau) * a
+        self._target = targets
         self._place()
         self._history = [*self._history[1:], self._snapshot(self._history[-1].t + self.dt)]
         self.state = self._observe()
@@ -325,6 +352,20 @@ class _Snapshot:
     R_imu: np.ndarray
     soles: dict[str, pin.SE3]
     anchor: str
+
+
+def servo_lags(setup: RobotSetup) -> np.ndarray:
+    """[s] (n_joints,) each joint's position-servo lag kv / kp from the setup (0 where it has no servo data or no
+    own motor; a coupled joint takes its driver's): ``KinematicPlant(servo_time_constants=...)``."""
+    n = setup.kinematics.n_joints
+    if setup.servo_stiffness is None or setup.servo_damping is None:
+        return np.zeros(n)
+    kp = np.asarray(setup.servo_stiffness, dtype=float)
+    kv = np.asarray(setup.servo_damping, dtype=float)
+    lag = np.divide(kv, kp, out=np.zeros(n), where=kp > 0.0)
+    for a, b in setup.coupled_joints:
+        lag[setup.kinematics.joint_index(b)] = lag[setup.kinematics.joint_index(a)]
+    return lag
 
 
 def walker_config(**changes: object) -> WalkerConfig:
