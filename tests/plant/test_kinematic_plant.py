@@ -188,29 +188,22 @@ def test_bad_input_is_named(setup):
         run_kinematic(controller, plant, 1.0)
 
 
+def _experiment(script: str, *args: str, check: bool = True) -> subprocess.CompletedProcess:
+    """Run ``experiments/<script>`` in a process of its own, with this checkout's walker on the path."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, str(ROOT / "experiments" / script), *args]
+    return subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=check)
+
+
 def test_the_example_script_writes_its_figure_and_summary(tmp_path):
     """``experiments/kinematic_walk.py``, the README's example of a loop of one's own, runs without MuJoCo."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    script = ROOT / "experiments" / "kinematic_walk.py"
-    out = subprocess.run(
-        [sys.executable, str(script), "--duration", "4.5", "--step-duration", "0.5", "--out", str(tmp_path)],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
+    out = _experiment("kinematic_walk.py", "--duration", "4.5", "--step-duration", "0.5", "--out", str(tmp_path))
     assert "MuJoCo imported: False" in out.stdout
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["mujoco_imported"] is False and summary["tipping_ticks"] == 0
     assert summary["median_zmp_error_m"] < 1e-3 and summary["steps"] >= 3
     assert (tmp_path / "zmp.png").stat().st_size > 10_000
-    short = subprocess.run(
-        [sys.executable, str(script), "--duration", "2", "--out", str(tmp_path)],
-        env=env,
-        capture_output=True,
-        text=True,
-    )
+    short = _experiment("kinematic_walk.py", "--duration", "2", "--out", str(tmp_path), check=False)
     assert short.returncode == 2 and "--duration 2 s" in short.stderr and "valid range" in short.stderr
 
 
@@ -278,16 +271,7 @@ def test_the_error_budget_separates_controller_physics_and_noise(tmp_path):
     """``experiments/zmp_error_budget.py`` (short runs, one seed): the walker's own error on the kinematic plant is
     well below MuJoCo's, and the Nao sensor noise, harmless in MuJoCo, shows on the ideal servos."""
     out = tmp_path / "budget.md"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    script = ROOT / "experiments" / "zmp_error_budget.py"
-    subprocess.run(
-        [sys.executable, str(script), "--duration", "5.5", "--seeds", "0", "--out", str(out)],
-        cwd=ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
+    _experiment("zmp_error_budget.py", "--duration", "5.5", "--seeds", "0", "--out", str(out))
     rows = {}
     for line in out.read_text().splitlines():
         cells = [c.strip() for c in line.strip("|").split("|")]

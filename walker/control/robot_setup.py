@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from walker.errors import ModelError
+from walker.errors import ConfigError, ModelError
 from walker.estimation import SensorFrames
 from walker.gait import FootstepPlan, FootstepPlanner, WalkCommand
 from walker.kinematics import IKConfig, RobotKinematics
@@ -157,10 +157,10 @@ TALOS_WALKER = {
 
 
 def example_setup(name: str = "talos") -> RobotSetup:
-    """The setup of a humanoid that example-robot-data ships, standing in its reference pose with the soles at
-    z = 0 (:func:`walker.kinematics.examples.example_robot`): kinematics only, for the kinematic plant
-    (:mod:`walker.plant`). No servo parameters (the plant's servos are ideal) and no coupled joints."""
-    from walker.errors import ConfigError
+    """The setup of a humanoid that example-robot-data ships (:func:`walker.kinematics.examples.example_robot`),
+    standing in its reference pose settled by the IK (soles flat at z = 0, torso upright): kinematics only, for
+    the kinematic plant (:mod:`walker.plant`). No servo parameters (the plant's servos are ideal) and no coupled
+    joints."""
     from walker.kinematics.examples import example_robot
 
     if name not in _EXAMPLE_SETUPS:
