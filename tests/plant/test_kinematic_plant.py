@@ -316,3 +316,21 @@ def test_first_order_servos_lag_a_ramp_by_their_time_constant(setup):
     assert lags[rhyp] == lags[lhyp] > 0.0  # the coupled joint takes its driver's lag
     with pytest.raises(ConfigError, match="servo_time_constants needs"):
         KinematicPlant(setup, 0.01, servo_time_constants=np.ones(3))
+
+
+def test_a_signal_that_appears_later_is_nan_before(setup):
+    plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=0.5), 2.6, t_start=0.2)
+    walker = WalkingController(setup, plan, walker_config())
+
+    class Late:
+        dt = walker.dt
+
+        def step(self, record):
+            command = walker.step(record)
+            if walker.k > 5:
+                command.info["late_signal"] = 1.0
+            return command
+
+    log = run_kinematic(Late(), KinematicPlant(setup, 0.01), 0.2)
+    assert np.isnan(log["late_signal"][:5]).all() and (log["late_signal"][5:] == 1.0).all()
+    assert len(log["late_signal"]) == len(log["t"]) == 20

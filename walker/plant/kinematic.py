@@ -339,7 +339,7 @@ def run_kinematic(
         row["push_fx"] = row["push_fy"] = 0.0  # the log layout of run_closed_loop; this plant takes no pushes
         row.update(command.info)
         rows.append(row)
-    keys = list(rows[0]) if rows else ["t"]
+    keys = dict.fromkeys(k for r in rows for k in r) if rows else {"t": None}  # a signal appearing later: NaN before
     return {k: np.array([r.get(k, np.nan) for r in rows], dtype=float) for k in keys}
 
 
