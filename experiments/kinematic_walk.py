@@ -3,8 +3,10 @@
     python experiments/kinematic_walk.py [--robot nao_like|talos] [--speed-x 0.05] [--speed-y 0] [--turn 0]
                                          [--step-duration 1.0] [--duration 10] [--out results/kinematic-walk]
 
-Writes OUT/zmp.png (reference, the walker's measured ZMP, the plant's cart-table ZMP and the estimated CoM) and
-OUT/summary.json (ZMP tracking, the plant's tipping count, the process's MuJoCo-free import list). The loop is
+Writes OUT/zmp.png (reference, the walker's measured ZMP, the plant's cart-table ZMP and the estimated CoM),
+OUT/summary.json (ZMP tracking, the plant's tipping count, whether the process imported MuJoCo) and
+OUT/log.parquet (the columns of a MuJoCo walk's log, measurements realigned, the settings in its metadata;
+``walker compare`` overlays it with one). The loop is
 ``walker.plant.run_kinematic``: read the plant's record, step the controller, apply its command. A different
 simulator or a robot's motion thread replaces the plant with its own sensors and servos. ``--robot talos`` walks
 the same walker on example-robot-data's Talos (``walker.control.example_setup``), with the walker's settings and
@@ -14,6 +16,7 @@ walk limits scaled to it (``TALOS_WALKER``, ``TALOS_LIMITS``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -26,7 +29,9 @@ from walker.errors import WalkerError
 from walker.experiments.figures import plot_walk
 from walker.experiments.metrics import align_measurements, walk_metrics
 from walker.gait import WalkCommand, WalkLimits
+from walker.logs import write_log
 from walker.plant import KinematicPlant, run_kinematic, walker_config
+from walker.provenance import provenance
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,17 +56,28 @@ def main(argv: list[str] | None = None) -> int:
         speed_x=args.speed_x, speed_y=args.speed_y, turn_rate=args.turn, step_duration=args.step_duration, **gait
     )
     try:
-        plan = setup.plan_walk(command, args.duration - 1.0)  # standing again 1 s before the end
+        if args.robot == "nao_like":
+            # the plan of `walker walk --duration D` (a scenario's gait: 0.5 s standing, standing again at the end),
+            # so that `walker compare` overlays the two logs step for step
+            plan = setup.plan_walk(command, args.duration, t_start=0.0, standing_time=0.5)
+        else:  # no MuJoCo walk to compare with: a gentler start, the first weight transfer after 0.5 s
+            plan = setup.plan_walk(command, args.duration - 1.0)
     except WalkerError as exc:
-        p.error(
-            f"--duration {args.duration:g} s leaves the walk {args.duration - 1.5:g} s (it starts at 0.5 s and "
-            f"stands again 1 s before the end; the walk's own limit: {exc})"
-        )
+        p.error(f"--duration {args.duration:g} s: {exc}")
     plant = KinematicPlant(setup, config.control_dt)
     log = run_kinematic(WalkingController(setup, plan, config), plant, args.duration)
     align_measurements(log, config.sensor_delay_frames)  # the walker's measurements of row k's own time
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    metadata = {
+        "plant": "walker.plant.KinematicPlant (ideal servos, rigid robot, cart-table ZMP)",
+        "robot": args.robot,
+        "command": dataclasses.asdict(command),
+        "walker": dataclasses.asdict(config),
+        "provenance": provenance(),
+        "notes": "measured columns (zmp_x/y, com_x/y/z) are aligned to t: the sensor delay is undone",
+    }
+    write_log(out / "log.parquet", log, metadata)
     title = (
         f"{args.robot} on the kinematic plant: {args.speed_x:g} m/s x, {args.speed_y:g} m/s y, {args.turn:g} rad/s, "
         f"{args.step_duration:g} s steps"

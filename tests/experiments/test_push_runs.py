@@ -83,6 +83,20 @@ def test_push_compare_writes_both_variants_summary_and_figure(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "| metric | lunge | none |" in table and "zmp_error_integral_after_push" in table
     assert (out / "c.png").stat().st_size > 10_000
+    args = [str(out / "lunge.parquet"), str(out / "none.parquet"), "--out", str(out / "c.png")]
+    assert main(["compare", *args, "--labels", "with", "without"]) == 0
+    assert "| metric | with | without |" in capsys.readouterr().out
+    assert main(["compare", *args, "--labels", "one"]) == 2
+    assert "--labels needs 2 distinct names" in capsys.readouterr().err
+
+
+def test_compare_labels_say_which_run_a_log_is():
+    from walker.cli.compare import log_labels
+
+    assert log_labels(["a/lunge.parquet", "a/none.parquet"]) == ["lunge", "none"]
+    assert log_labels(["results/kinematic-walk/log.parquet", "results/walk/log.parquet"]) == ["kinematic-walk", "walk"]
+    assert log_labels(["x/run.parquet", "y/run.parquet"]) == ["x/run", "y/run"]
+    assert log_labels(["a/x/log.parquet", "b/x/log.parquet"]) == ["a/x/log.parquet", "b/x/log.parquet"]
 
 
 def test_same_scenario_and_seed_give_the_same_log_bit_for_bit(tmp_path):

@@ -1,4 +1,4 @@
-"""``walker compare A.parquet B.parquet [--out PNG]``: plot and tabulate any two (or more) run logs."""
+"""``walker compare A.parquet B.parquet [--labels A B] [--out PNG]``: plot and tabulate any two (or more) run logs."""
 
 from __future__ import annotations
 
@@ -15,7 +15,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("logs", nargs="+", help="two or more log.parquet files")
     p.add_argument("--out", default="compare.png", help="figure to write (default: compare.png)")
     p.add_argument("--plane", choices=("x", "y"), default=None, help="one plane only")
+    p.add_argument(
+        "--labels",
+        nargs="+",
+        default=None,
+        help="one name per log (default: the file names, with their folders where the names repeat)",
+    )
     p.set_defaults(func=_run)
+
+
+def log_labels(paths: list[str]) -> list[str]:
+    """A distinct name per log file: its stem (``lunge``); where stems repeat, its folder and stem
+    (``walk/log``), or the folder alone for files named ``log`` (``walk``); failing that, the path."""
+    stems = [Path(p).stem for p in paths]
+    if len(set(stems)) == len(stems):
+        return stems
+    folders = [Path(p).parent.name for p in paths]
+    named = [f if s == "log" and f else f"{f}/{s}" for f, s in zip(folders, stems, strict=True)]
+    return named if len(set(named)) == len(named) else [str(p) for p in paths]
 
 
 def compare_table(logs: dict[str, object]) -> str:
@@ -47,12 +64,14 @@ def _run(args: argparse.Namespace) -> int:
 
     if len(args.logs) < 2:
         raise ConfigError("walker compare needs at least two logs")
+    labels = log_labels(args.logs) if args.labels is None else list(args.labels)
+    if len(labels) != len(args.logs) or len(set(labels)) != len(labels):
+        raise ConfigError(
+            f"--labels needs {len(args.logs)} distinct names, one per log; got {len(labels)}: {', '.join(labels)}"
+        )
     logs = {}
-    for path in args.logs:
+    for path, name in zip(args.logs, labels, strict=True):
         df, _ = read_log(path)
-        name = Path(path).stem
-        if name in logs:
-            name = str(Path(path).parent.name) + "/" + name
         logs[name] = df
     out = plot_compare(logs, args.out, plane=args.plane)
     print(compare_table(logs))

@@ -62,13 +62,18 @@ class RobotSetup:
         return kin.com().copy()
 
     def plan_walk(
-        self, command: WalkCommand | Sequence[tuple[float, WalkCommand]], t_end: float, t_start: float = 0.5
+        self,
+        command: WalkCommand | Sequence[tuple[float, WalkCommand]],
+        t_end: float,
+        t_start: float = 0.5,
+        standing_time: float | None = None,
     ) -> FootstepPlan:
-        """The footsteps of ``command`` (or a schedule of them) from the stand pose's soles: standing until
-        ``t_start``, standing again by ``t_end`` [s]."""
+        """The footsteps of ``command`` (or a schedule of them) from the stand pose's soles: from ``t_start``,
+        standing again by ``t_end`` [s]; ``standing_time`` as :class:`walker.gait.FootstepPlanner` takes it
+        (``t_start=0, standing_time=0.5`` is the plan of a scenario's walk, ``walker walk``)."""
         soles = self.sole_positions()
         return (
-            FootstepPlanner()
+            FootstepPlanner(standing_time=standing_time)
             .plan(
                 command,
                 left=(soles["left"][0], soles["left"][1], 0.0),
