@@ -10,7 +10,7 @@ Four rows per gait, each the same walker (estimation, observer, preview control,
 - *kinematic plant, Nao sensors*: the same, its records passed through the Nao sensor model of the MuJoCo runs
   (``walker.sim.sensor_model.SensorModel()``: 3 more frames of delay, encoder quantisation, IMU and FSR noise).
 - *kinematic plant + servo lag*: its joints first-order servos with the nao_like model's lags kv / kp (13-22 ms,
-  ``walker.plant.servo_lags``), the walker with its MuJoCo servo lead (3 frames) and velocity feed-forward (half
+  ``RobotSetup.servo_lags``), the walker with its MuJoCo servo lead (3 frames) and velocity feed-forward (half
   of kv / kp times the joint rate); exact and Nao sensors. The servos' lag without their compliance, the
   robot's dynamics or the contacts' softness.
 - *MuJoCo, exact sensors*: the nao_like model (servos, soft contacts), sensors 3 frames late without noise
@@ -36,7 +36,7 @@ from walker.bench.walk_loop import run_walk
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
 from walker.experiments.metrics import align_measurements
 from walker.gait import WalkCommand
-from walker.plant import KinematicPlant, run_kinematic, servo_lags, walker_config
+from walker.plant import KinematicPlant, run_kinematic, walker_config
 from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
 
 GAITS = (
@@ -81,7 +81,7 @@ def kinematic(
         default = WalkerConfig()
         lagged = {"servo_lead_frames": default.servo_lead_frames, "velocity_feedforward": default.velocity_feedforward}
     config = walker_config(sensor_delay_frames=delay, **lagged)
-    plant = KinematicPlant(setup, config.control_dt, servo_time_constants=servo_lags(setup) if servo_lag else None)
+    plant = KinematicPlant(setup, config.control_dt, servo_time_constants=setup.servo_lags() if servo_lag else None)
     sensors = None if model is None else DelayedNoisySensors(model, seed).push
     log = run_kinematic(WalkingController(setup, plan, config), plant, duration, sensors=sensors)
     return _errors(log, delay)

@@ -296,9 +296,7 @@ def test_the_error_budget_separates_controller_physics_and_noise(tmp_path):
 def test_first_order_servos_lag_a_ramp_by_their_time_constant(setup):
     """``servo_time_constants``: a joint ramped at a constant rate settles tau * rate behind its target (the
     exact first-order response over each tick's linear ramp); tau = 0 is an ideal joint; bad shapes are named."""
-    from walker.plant import servo_lags
-
-    lags = servo_lags(setup)
+    lags = setup.servo_lags()
     names = setup.kinematics.joint_names
     i, j = names.index("LKneePitch"), names.index("HeadYaw")
     lags[j] = 0.0

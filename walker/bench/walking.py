@@ -13,7 +13,7 @@ from walker.bench.walk_loop import plan_walk
 from walker.control import WalkingController
 from walker.gait import WalkCommand
 from walker.interfaces import JointCommand, SensorRecord
-from walker.sim.closed_loop import LoopConfig, _actuator_map, run_closed_loop
+from walker.sim.closed_loop import LoopConfig, LoopResult, _actuator_map, run_closed_loop
 from walker.sim.mujoco_model import keyframe_data, load_mujoco
 from walker.sim.sensor_model import SensorModel
 
@@ -155,27 +155,29 @@ class _Replay:
         return next(self.commands)
 
 
-def _closed_loop():
-    setup, plan = plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), DURATION)
+def _timed_run(controller: _Recording | _Replay, cfg: LoopConfig) -> tuple[LoopResult, float]:
+    """:func:`run_closed_loop` of ``controller`` from the stand keyframe (Nao sensor model, seed 0), and its wall
+    time [s]."""
     model = load_mujoco("nao_like")
     data = keyframe_data(model)
+    t0 = time.perf_counter()
+    res = run_closed_loop(model, data, controller, config=cfg, sensor_model=SensorModel(), seed=0)
+    return res, time.perf_counter() - t0
+
+
+def _closed_loop():
+    setup, plan = plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), DURATION)
     rec = _Recording(WalkingController(setup, plan))
     cfg = LoopConfig(physics_dt=PHYSICS_DT, duration=DURATION)
-    t0 = time.perf_counter()
-    res = run_closed_loop(model, data, rec, config=cfg, sensor_model=SensorModel(), seed=0)
-    wall = time.perf_counter() - t0
+    res, wall = _timed_run(rec, cfg)
     return res, rec, wall, cfg
 
 
 def _loop_alone(rec: _Recording, cfg: LoopConfig) -> tuple[float, np.ndarray]:
     """Wall time of :func:`run_closed_loop` replaying ``rec``'s commands, and the replay's true CoM x (to check
     that it ran the same physics)."""
-    model = load_mujoco("nao_like")
-    data = keyframe_data(model)
-    replay = _Replay(rec.controller.joint_names, rec.targets, rec.infos)
-    t0 = time.perf_counter()
-    res = run_closed_loop(model, data, replay, config=cfg, sensor_model=SensorModel(), seed=0)
-    return time.perf_counter() - t0, res.columns["com_true_x"]
+    res, wall = _timed_run(_Replay(rec.controller.joint_names, rec.targets, rec.infos), cfg)
+    return wall, res.columns["com_true_x"]
 
 
 def _bare(targets: list[np.ndarray], substeps: int, joint_names: tuple[str, ...]) -> tuple[float, int]:

@@ -34,6 +34,17 @@ from walker.errors import ConfigError
 from walker.kinematics.robot import RobotKinematics
 
 
+def split_between_feet(p: np.ndarray, o_left: np.ndarray, o_right: np.ndarray) -> tuple[float, np.ndarray]:
+    """A ground force at ``p`` (2,) shared by two feet at ``o_left``, ``o_right`` (2,) [m]: the left foot's share
+    alpha, by where ``p`` lies along the segment between them (clipped to [0, 1]; 1/2 for coincident feet), and
+    the offset (2,) of ``p`` from the shares' weighted point, which each foot's share keeps from its own point
+    (so the total acts at ``p``)."""
+    seg = o_left - o_right
+    n2 = float(seg @ seg)
+    alpha = 0.5 if n2 < 1e-12 else float(np.clip((p - o_right) @ seg / n2, 0.0, 1.0))
+    return alpha, p - (alpha * o_left + (1.0 - alpha) * o_right)
+
+
 class ComplianceFeedforward:
     """Joint-target offsets tau / kp for a configuration and the expected ground reaction (module docstring).
 
@@ -98,12 +109,8 @@ class ComplianceFeedforward:
         """Ground force and centre of pressure per loaded foot: side -> (f (3,), r (3,))."""
         if support is not None:
             return {support: (force, np.array([zmp[0], zmp[1], q_sole[support][2]]))}
-        p = np.array([zmp[0], zmp[1], 0.0])
         o_l, o_r = q_sole["left"], q_sole["right"]
-        seg = o_l[:2] - o_r[:2]
-        n2 = float(seg @ seg)
-        alpha = 0.5 if n2 < 1e-12 else float(np.clip((p[:2] - o_r[:2]) @ seg / n2, 0.0, 1.0))
-        off = p[:2] - (alpha * o_l[:2] + (1.0 - alpha) * o_r[:2])
+        alpha, off = split_between_feet(np.array([zmp[0], zmp[1]], dtype=float), o_l[:2], o_r[:2])
         off_x, off_y = float(off[0]), float(off[1])
         out = {}
         for side, share, o in (("left", alpha, o_l), ("right", 1.0 - alpha, o_r)):
@@ -181,8 +188,8 @@ class ComplianceFeedforward:
     def _wrenches_fast(
         o_l: np.ndarray, o_r: np.ndarray, support: str | None, zx: float, zy: float, force: list[float]
     ) -> list[tuple[str, tuple[list[float], list[float]]]]:
-        """:meth:`wrenches` in floats, bit for bit: (side, (f, r)) pairs in its order, the products and sums
-        elementwise as numpy's, the two dot products still numpy's (their rounding is BLAS's)."""
+        """:meth:`wrenches` (:func:`split_between_feet`) in floats, bit for bit: (side, (f, r)) pairs in its order,
+        the products and sums elementwise as numpy's, the two dot products still numpy's (their rounding is BLAS's)."""
         if support is not None:
             o = o_l if support == "left" else o_r
             return [(support, (force, [zx, zy, float(o[2])]))]

@@ -61,6 +61,19 @@ class RobotSetup:
         kin.update(self.q_stand if q is None else q)
         return kin.com().copy()
 
+    def servo_lags(self) -> np.ndarray:
+        """[s] (n_joints,) each joint's position-servo lag kv / kp: how far it trails a target moving at a steady
+        rate, over that rate (0 where the setup has no servo data or a joint no motor of its own; a coupled joint
+        takes its driver's)."""
+        n = self.kinematics.n_joints
+        if self.servo_stiffness is None or self.servo_damping is None:
+            return np.zeros(n)
+        kp = np.asarray(self.servo_stiffness, dtype=float)
+        lag = np.divide(np.asarray(self.servo_damping, dtype=float), kp, out=np.zeros_like(kp), where=kp > 0.0)
+        for a, b in self.coupled_joints:
+            lag[self.kinematics.joint_index(b)] = lag[self.kinematics.joint_index(a)]
+        return lag
+
     def plan_walk(
         self,
         command: WalkCommand | Sequence[tuple[float, WalkCommand]],
@@ -197,17 +210,13 @@ def _settled_stand(setup: RobotSetup) -> np.ndarray:
     """The setup's stand pose made one the walker holds as it is: soles flat at z = 0 where they stand (Talos'
     reference pose rolls its ankles by 1.7 mrad, which the walker's first tick would flatten in one go, a jump of
     the CoM), torso upright, CoM where it was, held joints at their angles."""
-    from walker.kinematics import IKTarget, WholeBodyIK, sole_placement
+    from walker.kinematics import IKTarget, WholeBodyIK, flat_on_ground
 
     kin = setup.kinematics
     ik = WholeBodyIK(kin, setup.ik_config(50), setup.q_stand.copy())
     kin.update(setup.q_stand, jacobians=False)
-    soles = []
-    for name in (setup.frames.left_sole, setup.frames.right_sole):
-        M = kin.placement(name)
-        yaw = float(np.arctan2(M.rotation[1, 0], M.rotation[0, 0]))
-        soles.append(sole_placement(float(M.translation[0]), float(M.translation[1]), 0.0, yaw))
-    result = ik.solve(IKTarget(com=kin.com(), left_sole=soles[0], right_sole=soles[1]))
+    left, right = (flat_on_ground(kin.placement(n)) for n in (setup.frames.left_sole, setup.frames.right_sole))
+    result = ik.solve(IKTarget(com=kin.com(), left_sole=left, right_sole=right))
     if not result.converged:
         raise ModelError(f"could not settle the stand pose of the setup: {result.report}")
     return result.q

@@ -226,12 +226,7 @@ class WalkingController:
         self.last_ik: IKResult | None = None
         self._lag = None  # kv / kp per joint [s]: a servo's steady lag behind a moving target
         if cfg.velocity_feedforward and robot.servo_stiffness is not None and robot.servo_damping is not None:
-            kp = np.asarray(robot.servo_stiffness, dtype=float)
-            self._lag = np.divide(
-                np.asarray(robot.servo_damping, dtype=float), kp, out=np.zeros_like(kp), where=kp > 0.0
-            )
-            for a, b in robot.coupled_joints:
-                self._lag[kin.joint_index(b)] = self._lag[kin.joint_index(a)]
+            self._lag = robot.servo_lags()
         self._q_ik_prev: np.ndarray | None = None
         # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
         self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)

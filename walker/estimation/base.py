@@ -52,14 +52,15 @@ def _as_slice(rows: slice | np.ndarray) -> slice | np.ndarray:
 
 
 class RecordJointOrder:
-    """Maps a sensor record's joint order onto a robot's (missing joints: an error; extra ones: ignored)."""
+    """Maps a sensor record's joint order onto a robot's (missing joints: an error; extra ones: ignored);
+    ``source`` names what the values come from in that error (a servo command, say)."""
 
-    def __init__(self, robot: RobotKinematics, names: Sequence[str]) -> None:
+    def __init__(self, robot: RobotKinematics, names: Sequence[str], source: str = "the sensor record") -> None:
         names = tuple(names)
         index = {n: i for i, n in enumerate(names)}
         missing = [j for j in robot.joint_names if j not in index]
         if missing:
-            raise ConfigError(f"the sensor record lacks {len(missing)} joint(s) of the model: {', '.join(missing)}")
+            raise ConfigError(f"{source} lacks {len(missing)} joint(s) of the model: {', '.join(missing)}")
         self.names = names
         self.take = np.array([index[j] for j in robot.joint_names], dtype=int)
 

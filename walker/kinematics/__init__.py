@@ -2,7 +2,7 @@
 
 from walker.kinematics.examples import EXAMPLE_ROBOTS, ExampleRobot, example_robot
 from walker.kinematics.ik import IKConfig, IKReport, IKResult, IKTarget, WholeBodyIK, posture_of, upright
-from walker.kinematics.robot import RobotKinematics, sole_placement
+from walker.kinematics.robot import RobotKinematics, flat_on_ground, sole_placement
 
 __all__ = [
     "EXAMPLE_ROBOTS",
@@ -14,6 +14,7 @@ __all__ = [
     "RobotKinematics",
     "WholeBodyIK",
     "example_robot",
+    "flat_on_ground",
     "posture_of",
     "sole_placement",
     "upright",

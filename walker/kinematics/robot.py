@@ -183,6 +183,12 @@ class RobotKinematics:
         return self.placement(frame)
 
 
+def flat_on_ground(M: pin.SE3) -> pin.SE3:
+    """``M`` put flat on the ground: its origin at z = 0, its rotation reduced to its yaw (:func:`sole_placement`)."""
+    yaw = float(np.arctan2(M.rotation[1, 0], M.rotation[0, 0]))
+    return sole_placement(float(M.translation[0]), float(M.translation[1]), 0.0, yaw)
+
+
 def sole_placement(x: float, y: float, z: float = 0.0, yaw: float = 0.0) -> pin.SE3:
     """A sole frame parallel to the ground: rotation about world z by ``yaw``, origin at (x, y, z)."""
     c, s = np.cos(yaw), np.sin(yaw)

@@ -46,11 +46,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from walker.control.compliance import split_between_feet
 from walker.control.config import WalkerConfig
 from walker.control.robot_setup import RobotSetup
 from walker.errors import ConfigError, check_range
+from walker.estimation.base import RecordJointOrder
 from walker.interfaces import Controller, JointCommand, SensorRecord
-from walker.kinematics import RobotKinematics
+from walker.kinematics import RobotKinematics, flat_on_ground
 
 SIDES = ("left", "right")
 
@@ -79,7 +81,7 @@ class KinematicPlant:
         gravity: [m/s^2].
         contact_tolerance: [m] height of a sole above the floor that still counts as contact.
         servo_time_constants: [s] (n_joints,) first-order lag of each joint's servo, in the robot's joint order
-            (e.g. ``setup.servo_damping / setup.servo_stiffness``); None (or 0 for a joint): ideal.
+            (e.g. ``setup.servo_lags()``, kv / kp); None (or 0 for a joint): ideal.
     """
 
     def __init__(
@@ -132,9 +134,10 @@ class KinematicPlant:
             self._servo_tau = tau
             self._servo_decay = np.exp(-self.dt / np.maximum(tau, 1e-300))  # 0 for tau = 0: an ideal joint
         self._target = q0[7:].copy()  # the last command's targets (the ramp's start)
+        self._order: RecordJointOrder | None = None  # the last command's joint order onto the robot's
         self.q = q0
         self.anchor = "left"
-        self._anchor_pose = self._flat(self.data.oMf[self._sole["left"]])
+        self._anchor_pose = flat_on_ground(self.data.oMf[self._sole["left"]])
         self._place()
         self.tipping = 0  # records whose ZMP had to be clipped into the support
         # the last three configurations (the sensors describe the middle one): the start and, at rest before it,
@@ -165,14 +168,6 @@ class KinematicPlant:
         pin.centerOfMass(self.model, self.data, pin.KinematicLevel.POSITION, False)
         pin.updateFramePlacements(self.model, self.data)
 
-    @staticmethod
-    def _flat(M: pin.SE3) -> pin.SE3:
-        """``M`` put flat on the floor: its position at z = 0, its rotation reduced to the yaw."""
-        yaw = float(np.arctan2(M.rotation[1, 0], M.rotation[0, 0]))
-        c, s = np.cos(yaw), np.sin(yaw)
-        R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return pin.SE3(R, np.array([M.translation[0], M.translation[1], 0.0]))
-
     def _place(self) -> None:
         """Put the base where the anchor sole is at its pose; roll onto the other foot if that went under (once:
         placed from the new anchor, the old one is above the floor)."""
@@ -194,14 +189,10 @@ class KinematicPlant:
 
     def apply(self, command: JointCommand) -> PlantState:
         """Take the command's joint targets and advance the plant by ``dt``; returns the new state."""
-        if tuple(command.joint_names) != self.joint_names:
-            index = {n: i for i, n in enumerate(command.joint_names)}
-            missing = [n for n in self.joint_names if n not in index]
-            if missing:
-                raise ConfigError(f"JointCommand has no target for {missing}; the plant's joints: {self.joint_names}")
-            targets = np.array([command.q_target[index[n]] for n in self.joint_names], dtype=float)
-        else:
-            targets = np.asarray(command.q_target, dtype=float)
+        names = tuple(command.joint_names)
+        if self._order is None or self._order.names != names:
+            self._order = RecordJointOrder(self.setup.kinematics, names, source="the JointCommand")
+        targets = self._order(command.q_target)
         if not np.all(np.isfinite(targets)):
             bad = [n for n, v in zip(self.joint_names, targets, strict=True) if not np.isfinite(v)]
             raise ConfigError(f"JointCommand has non-finite targets for {bad}")
@@ -250,12 +241,9 @@ class KinematicPlant:
         if len(feet) == 1:
             shares[feet[0]] = 1.0
             offset = zmp - centre[feet[0]]
-        else:
-            seg = centre["left"] - centre["right"]
-            n2 = float(seg @ seg)
-            alpha = 0.5 if n2 < 1e-12 else min(max(float((zmp - centre["right"]) @ seg) / n2, 0.0), 1.0)
+        else:  # as the walker's servo feed-forward shares its expected ground force
+            alpha, offset = split_between_feet(zmp, centre["left"], centre["right"])
             shares["left"], shares["right"] = alpha, 1.0 - alpha
-            offset = zmp - (alpha * centre["left"] + (1.0 - alpha) * centre["right"])
         readings = {}
         clipped = False
         for side in SIDES:
@@ -352,20 +340,6 @@ class _Snapshot:
     R_imu: np.ndarray
     soles: dict[str, pin.SE3]
     anchor: str
-
-
-def servo_lags(setup: RobotSetup) -> np.ndarray:
-    """[s] (n_joints,) each joint's position-servo lag kv / kp from the setup (0 where it has no servo data or no
-    own motor; a coupled joint takes its driver's): ``KinematicPlant(servo_time_constants=...)``."""
-    n = setup.kinematics.n_joints
-    if setup.servo_stiffness is None or setup.servo_damping is None:
-        return np.zeros(n)
-    kp = np.asarray(setup.servo_stiffness, dtype=float)
-    kv = np.asarray(setup.servo_damping, dtype=float)
-    lag = np.divide(kv, kp, out=np.zeros(n), where=kp > 0.0)
-    for a, b in setup.coupled_joints:
-        lag[setup.kinematics.joint_index(b)] = lag[setup.kinematics.joint_index(a)]
-    return lag
 
 
 def walker_config(**changes: object) -> WalkerConfig:
