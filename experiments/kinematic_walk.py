@@ -50,18 +50,18 @@ def main(argv: list[str] | None = None) -> int:
         # the stand's step width, within Talos' limits
         soles = setup.sole_positions()
         gait = {"limits": WalkLimits(**TALOS_LIMITS), "step_width": float(soles["left"][1] - soles["right"][1])}
+        # no MuJoCo walk to compare with: a gentler start, the first weight transfer after 0.5 s
+        timing: dict[str, float] = {"t_end": args.duration - 1.0}
     else:
         setup, config, gait = nao_like_setup(), walker_config(), {}
+        # the plan of `walker walk --duration D` (a scenario's gait: 0.5 s standing, standing again at the end), so
+        # that `walker compare` overlays the two logs step for step
+        timing = {"t_end": args.duration, "t_start": 0.0, "standing_time": 0.5}
     command = WalkCommand(
         speed_x=args.speed_x, speed_y=args.speed_y, turn_rate=args.turn, step_duration=args.step_duration, **gait
     )
     try:
-        if args.robot == "nao_like":
-            # the plan of `walker walk --duration D` (a scenario's gait: 0.5 s standing, standing again at the end),
-            # so that `walker compare` overlays the two logs step for step
-            plan = setup.plan_walk(command, args.duration, t_start=0.0, standing_time=0.5)
-        else:  # no MuJoCo walk to compare with: a gentler start, the first weight transfer after 0.5 s
-            plan = setup.plan_walk(command, args.duration - 1.0)
+        plan = setup.plan_walk(command, **timing)
     except WalkerError as exc:
         p.error(f"--duration {args.duration:g} s: {exc}")
     plant = KinematicPlant(setup, config.control_dt)
