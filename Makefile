@@ -5,7 +5,7 @@ STAMP  := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 export LP_NUM_THREADS ?= 1
 
-.PHONY: install test demo bench lint clean
+.PHONY: install native test demo bench lint clean
 
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
@@ -15,10 +15,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-test: $(STAMP)
+# the compiled kernels (native/ -> walker/_native*.so); rebuilt only when a source is newer than the module
+native: $(STAMP)
+	$(PY) hatch_build.py
+
+test: native
 	$(PY) -m pytest -q
 
-demo: $(STAMP)
+demo: native
 	$(PY) -m walker lipm fig2 --out results/paper
 	$(PY) -m walker lipm fig3 --out results/paper
 	$(PY) -m walker push --scenario paper-push --compare --out results/push/paper-push
@@ -26,7 +30,7 @@ demo: $(STAMP)
 	$(PY) -m walker push --scenario lateral-single-support --compare --out results/push/lateral-single-support
 	$(PY) -m walker.experiments.push_report results/push
 
-bench: $(STAMP)
+bench: native
 	$(PY) -m walker.bench --out results/bench.md
 
 lint: $(STAMP)
@@ -35,4 +39,4 @@ lint: $(STAMP)
 	$(PY) -m mypy walker
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache walker/_native*.so

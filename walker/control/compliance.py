@@ -145,18 +145,20 @@ class ComplianceFeedforward:
             gravity: [m/s^2]; com_height: [m] LIPM height.
             placed: optional Pinocchio data of the robot's model whose joint and frame placements are those of
                 ``q`` already (the IK's right after it solved for ``q``): only read, instead of a forward pass
-                of this object's own (the same placements: Pinocchio computes them by the same products).
+                of this object's own (the same placements: Pinocchio computes them by the same products). Or
+                the native IK's kernel (:attr:`WholeBodyIK.kernel`) right after it solved for ``q``: the torques
+                are then its static forces on its kinematics of ``q``.
         """
+        if placed is not None and not isinstance(placed, pin.Data):
+            return self._generalized_native(placed, support, zmp, com, gravity, com_height)
         m, d = self.model, self.data
         # One recursive Newton-Euler pass with the ground wrenches as external forces (Pinocchio subtracts
         # J^T f_ext): the same torques as g(q) - sum J_i^T w_i without building any Jacobian.
         if placed is None:
             pin.forwardKinematics(m, d, q)
             placed = d
-        w2 = gravity / com_height
-        mass = self.mass
         zx, zy = float(zmp[0]), float(zmp[1])
-        force = [mass * (w2 * (float(com[0]) - zx)), mass * (w2 * (float(com[1]) - zy)), mass * gravity]
+        force = self._ground_force(zmp, com, gravity, com_height)
         # oMf = oMi[parent] * placement, the same SE3 product as oMi[parent].act(placement)
         # the sole origins and joint placements as live views into `placed` (Pinocchio's bindings share its memory)
         if self._views_of is not placed:
@@ -183,6 +185,27 @@ class ComplianceFeedforward:
             fext[joint] = (oMi_l if side == "left" else oMi_r).actInv(pin.Force(np.array(f), moment))
             self._loaded.append(joint)
         return pin.rnea(m, d, q, self._zero, self._zero, fext).copy()
+
+    def _ground_force(self, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float) -> list[float]:
+        """The LIPM's ground force m (omega^2 (c - p), g)."""
+        w2 = gravity / com_height
+        mass = self.mass
+        zx, zy = float(zmp[0]), float(zmp[1])
+        return [mass * (w2 * (float(com[0]) - zx)), mass * (w2 * (float(com[1]) - zy)), mass * gravity]
+
+    def _generalized_native(
+        self, kernel: Any, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
+    ) -> np.ndarray:
+        """:meth:`generalized` on a native kernel's kinematics (walker.kinematics.native): g(q) - sum J^T f with
+        each foot's force at its centre of pressure."""
+        o_l = kernel.frame_placement(self.sole["left"])[1]
+        o_r = kernel.frame_placement(self.sole["right"])[1]
+        force = self._ground_force(zmp, com, gravity, com_height)
+        loads = self._wrenches_fast(o_l, o_r, support, float(zmp[0]), float(zmp[1]), force)
+        joints = np.array([self._sole_frames[side][0] for side, _ in loads], dtype=np.int32)
+        forces = np.array([f for _, (f, _) in loads]).reshape(-1, 3)
+        points = np.array([r for _, (_, r) in loads]).reshape(-1, 3)
+        return kernel.static_forces(self.model.gravity.linear, joints, forces, points)
 
     @staticmethod
     def _wrenches_fast(

@@ -198,7 +198,7 @@ class WalkingController:
         self.ref = self._reference(plan)
         self.feet = FeetTrajectory(plan, height=cfg.step_height)
         kin = robot.kinematics
-        self.ik = WholeBodyIK(kin, robot.ik_config(cfg.ik_iterations), robot.q_stand.copy())
+        self.ik = WholeBodyIK(kin, robot.ik_config(cfg.ik_iterations, cfg.kernels), robot.q_stand.copy())
         soles = robot.sole_positions()
         estimator_config = EstimatorConfig(robot.frames, orientation_time_constant=cfg.orientation_time_constant)
         self.estimator = StateEstimator(kin, estimator_config, soles["left"], soles["right"])
@@ -514,8 +514,9 @@ class WalkingController:
             self._q_ik_prev = result.joint_targets.copy()
         if self.compliance is not None:
             # the IK's last kinematics update was at its result: its placements serve the feedforward too
+            placed = self.ik.robot.data if self.ik.kernel is None else self.ik.kernel
             tau = self.compliance.torques(
-                result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height, placed=self.ik.robot.data
+                result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height, placed=placed
             )
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support

@@ -78,12 +78,15 @@ class IKConfig:
     limit_margin: float = 0.0  # [rad] kept free inside each joint limit
     max_joint_step: float = 0.5  # [rad] trust region of one iteration, per joint
     extrapolate: bool = True
+    # "python": the solve loop in Python on Pinocchio; "native": the same loop compiled (walker.kinematics.native)
+    backend: str = "python"
 
     def __post_init__(self) -> None:
         if isinstance(self.posture, Mapping):
             object.__setattr__(self, "posture", tuple((str(k), float(v)) for k, v in self.posture.items()))
         object.__setattr__(self, "coupled_joints", tuple((str(a), str(b)) for a, b in self.coupled_joints))
         check_choice("IKConfig.posture_mode", self.posture_mode, ("fixed", "task"))
+        check_choice("IKConfig.backend", self.backend, ("python", "native"))
         for name in ("weight_com", "weight_sole", "weight_torso", "weight_posture"):
             check_range(f"IKConfig.{name}", getattr(self, name), 0.0)
         check_range("IKConfig.damping", self.damping, 0.0)
@@ -276,7 +279,47 @@ class WholeBodyIK:
         self._live: tuple[np.ndarray, ...] = ()
         self._no_posture = np.zeros(0)  # e_p where no posture task reads it (recomputed for the result)
         self._bind_buffers()
+        self.kernel = self._native_kernel()
         self.reset(q_init)
+
+    def _native_kernel(self) -> object | None:
+        """The compiled solve loop (``config.backend == "native"``), given this object's maps; else None.
+
+        It keeps no state between calls but its last kinematics (the configuration of its last solve): the
+        warm start and the history stay here."""
+        if self.config.backend != "native":
+            return None
+        from walker.kinematics import native
+
+        cfg = self.config
+        maps = {
+            "cols": self._cols,
+            "dep_red": self._dep_red,
+            "dep_cols": 6 + self._dependents,
+            "expand_from": self._expand_from,
+            "held": self._held,
+            "held_value": self._held_value,
+            "reps": self._reps,
+            "lo": self._lo,
+            "hi": self._hi,
+            "dependents": self._dependents,
+            "dep_rep": self._dep_rep,
+            "posture_q": self._posture_q,
+            "posture_target": self._posture_target,
+            "posture_red": self._posture_red,
+            "row_scale": self._row_scale,
+            "row_scale_yaw_free": self._row_scale_yaw_free,
+            "weight_posture": cfg.weight_posture,
+            "damping": cfg.damping,
+            "lm_damping": cfg.lm_damping,
+            "tolerance_position": cfg.tolerance_position,
+            "tolerance_orientation": cfg.tolerance_orientation,
+            "max_joint_step": cfg.max_joint_step,
+            "fid_l": self._fid_l,
+            "fid_r": self._fid_r,
+            "fid_t": self._fid_t,
+        }
+        return native.load().IK(native.native_model(self.robot.model), maps)
 
     # ------------------------------------------------------------------------------------------- state
 
@@ -384,11 +427,13 @@ class WholeBodyIK:
         state["_views_of"], state["_live"] = None, ()
         for name in ("_A_rows", "_scale_col", "_scale_col_yaw_free", "_lb_joints", "_ub_joints"):
             del state[name]
+        state["kernel"] = None  # the compiled kernel holds no state of its own: it is built anew
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._bind_buffers()
+        self.kernel = self._native_kernel()
 
     def _views(self) -> tuple[np.ndarray, ...]:
         """Live views into the robot's Pinocchio data (its bindings return arrays that share the data's memory,
@@ -516,6 +561,8 @@ class WholeBodyIK:
             target.right_sole.rotation,
             target.torso(),
         )
+        if self.kernel is not None:
+            return self._solve_native(goal, iters)
         model = self.robot.model
         if self.config.extrapolate and len(self._history) == 2:
             # Targets move smoothly tick to tick: start from the solution extrapolated at constant velocity,
@@ -544,6 +591,18 @@ class WholeBodyIK:
             self._project(q[7:])
             self._q = q
             taken += 1
+        result = self._result(e, self._posture_errors(), taken, constrained, converged)
+        self._history = [*self._history[-1:], result.q] if converged else []
+        return result
+
+    def _solve_native(self, goal: tuple, iters: int) -> IKResult:
+        """:meth:`solve` by the compiled loop (the same steps; the robot's Pinocchio data is not updated: the
+        kinematics of the result are the kernel's, see :attr:`kernel`)."""
+        c, pl, Rl, pr, Rr, Rt = goal
+        q, e, taken, constrained, converged = self.kernel.solve(  # type: ignore[attr-defined]
+            self._q, self._history, c, pl, Rl, pr, Rr, Rt, iters, self.config.extrapolate
+        )
+        self._q = q
         result = self._result(e, self._posture_errors(), taken, constrained, converged)
         self._history = [*self._history[-1:], result.q] if converged else []
         return result

@@ -1,0 +1,277 @@
+// walker._native: the compiled kernels of the walker's control tick (pybind11). Python builds the inputs
+// (walker/kinematics/native.py); nothing here knows a robot or a simulator.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "ik.hpp"
+#include "kinematics.hpp"
+
+namespace py = pybind11;
+using walker::Mat3;
+using walker::SE3;
+using walker::Vec3;
+
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using IntArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
+
+void need(const py::array& a, std::vector<py::ssize_t> shape, const char* name) {
+  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
+  for (size_t i = 0; ok && i < shape.size(); ++i) ok = shape[i] < 0 || a.shape(i) == shape[i];
+  if (!ok) throw py::value_error(std::string(name) + " has the wrong shape");
+}
+
+Vec3 vec3(const Array& a, const char* name) {
+  need(a, {3}, name);
+  const double* d = a.data();
+  return {d[0], d[1], d[2]};
+}
+
+Mat3 mat3(const Array& a, const char* name) {
+  need(a, {3, 3}, name);
+  Mat3 R;
+  const double* d = a.data();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R.m[i][j] = d[3 * i + j];
+  return R;
+}
+
+SE3 se3(const Array& R, const Array& p, py::ssize_t k) {
+  SE3 M;
+  const double* r = R.data() + 9 * k;
+  const double* t = p.data() + 3 * k;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) M.R.m[i][j] = r[3 * i + j];
+    M.p[i] = t[i];
+  }
+  return M;
+}
+
+Array from_mat3(const Mat3& R) {
+  Array out({3, 3});
+  double* d = out.mutable_data();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) d[3 * i + j] = R.m[i][j];
+  return out;
+}
+
+Array from_vec3(const Vec3& v) {
+  Array out(3);
+  std::copy(v.begin(), v.end(), out.mutable_data());
+  return out;
+}
+
+template <typename T, typename A>
+std::vector<T> vec(const A& a) {
+  return std::vector<T>(a.data(), a.data() + a.size());
+}
+
+// joints: parents (nj), types (nj), axes (nj, 3), placement rotations (nj, 3, 3) and translations (nj, 3),
+// iq, iv (nj), masses (nj), levers (nj, 3); frames: parents (nf), rotations (nf, 3, 3), translations (nf, 3)
+walker::Model make_model(int nq, int nv, const IntArray& parents, const IntArray& types, const Array& axes,
+                         const Array& R, const Array& p, const IntArray& iq, const IntArray& iv,
+                         const Array& masses, const Array& levers, const IntArray& frame_parents,
+                         const Array& frame_R, const Array& frame_p) {
+  const py::ssize_t nj = parents.size(), nf = frame_parents.size();
+  need(types, {nj}, "types");
+  need(axes, {nj, 3}, "axes");
+  need(R, {nj, 3, 3}, "rotations");
+  need(p, {nj, 3}, "translations");
+  need(iq, {nj}, "iq");
+  need(iv, {nj}, "iv");
+  need(masses, {nj}, "masses");
+  need(levers, {nj, 3}, "levers");
+  need(frame_R, {nf, 3, 3}, "frame rotations");
+  need(frame_p, {nf, 3}, "frame translations");
+  walker::Model model;
+  model.nq = nq;
+  model.nv = nv;
+  for (py::ssize_t j = 0; j < nj; ++j) {
+    walker::Joint J;
+    J.parent = parents.data()[j];
+    J.type = types.data()[j];
+    J.axis = {axes.data()[3 * j], axes.data()[3 * j + 1], axes.data()[3 * j + 2]};
+    J.placement = se3(R, p, j);
+    J.iq = iq.data()[j];
+    J.iv = iv.data()[j];
+    J.mass = masses.data()[j];
+    J.lever = {levers.data()[3 * j], levers.data()[3 * j + 1], levers.data()[3 * j + 2]};
+    if (j > 0 && J.type != walker::kFreeFlyer && J.type != walker::kRevolute && J.type != walker::kPrismatic)
+      throw py::value_error("joint type must be 0 (free flyer), 1 (revolute) or 2 (prismatic)");
+    model.joints.push_back(J);
+  }
+  for (py::ssize_t f = 0; f < nf; ++f) model.frames.push_back({frame_parents.data()[f], se3(frame_R, frame_p, f)});
+  model.finish();
+  return model;
+}
+
+std::vector<walker::PointForce> loads_of(const IntArray& joints, const Array& forces, const Array& points) {
+  const py::ssize_t n = joints.size();
+  need(forces, {n, 3}, "forces");
+  need(points, {n, 3}, "points");
+  std::vector<walker::PointForce> loads;
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const double *f = forces.data() + 3 * i, *r = points.data() + 3 * i;
+    loads.push_back({joints.data()[i], {f[0], f[1], f[2]}, {r[0], r[1], r[2]}});
+  }
+  return loads;
+}
+
+// Model + Data: the kinematics at one configuration (tests hold it to Pinocchio's)
+struct Kinematics {
+  walker::Model model;
+  walker::Data data;
+  explicit Kinematics(walker::Model m) : model(std::move(m)), data(model) {}
+  void forward(const Array& q) {
+    need(q, {model.nq}, "q");
+    walker::forward(model, data, q.data());
+  }
+  Array frame_jacobian(int fid) const {
+    Array J({6, model.nv});
+    walker::frame_jacobian(model, data, fid, J.mutable_data());
+    return J;
+  }
+  Array com_jacobian() const {
+    Array J({3, model.nv});
+    walker::com_jacobian(model, data, J.mutable_data());
+    return J;
+  }
+  Array static_forces(const Array& gravity, const IntArray& joints, const Array& forces, const Array& points) const {
+    Array tau(model.nv);
+    walker::static_forces(model, data, vec3(gravity, "gravity"), loads_of(joints, forces, points), tau.mutable_data());
+    return tau;
+  }
+};
+
+walker::IKMaps make_maps(const py::dict& d) {
+  walker::IKMaps m;
+  auto ints = [&](const char* k) { return vec<int>(d[k].cast<IntArray>()); };
+  auto dbls = [&](const char* k) { return vec<double>(d[k].cast<Array>()); };
+  m.cols = ints("cols");
+  const std::vector<int> dep_red = ints("dep_red"), dep_cols = ints("dep_cols");
+  if (dep_red.size() != dep_cols.size()) throw py::value_error("dep_red and dep_cols differ in length");
+  for (size_t i = 0; i < dep_red.size(); ++i) m.dep_pairs.emplace_back(dep_red[i], dep_cols[i]);
+  m.expand_from = ints("expand_from");
+  m.held = ints("held");
+  m.held_value = dbls("held_value");
+  m.reps = ints("reps");
+  m.lo = dbls("lo");
+  m.hi = dbls("hi");
+  m.dependents = ints("dependents");
+  m.dep_rep = ints("dep_rep");
+  m.posture_q = ints("posture_q");
+  m.posture_target = dbls("posture_target");
+  m.posture_red = ints("posture_red");
+  m.row_scale = dbls("row_scale");
+  m.row_scale_yaw_free = dbls("row_scale_yaw_free");
+  m.weight_posture = d["weight_posture"].cast<double>();
+  m.damping = d["damping"].cast<double>();
+  m.lm_damping = d["lm_damping"].cast<double>();
+  m.tol_p = d["tolerance_position"].cast<double>();
+  m.tol_r = d["tolerance_orientation"].cast<double>();
+  m.max_joint_step = d["max_joint_step"].cast<double>();
+  m.fid_l = d["fid_l"].cast<int>();
+  m.fid_r = d["fid_r"].cast<int>();
+  m.fid_t = d["fid_t"].cast<int>();
+  if (m.row_scale.size() != 18 || m.row_scale_yaw_free.size() != 18) throw py::value_error("row scales need 18 rows");
+  if (m.posture_red.size() != 0 && m.posture_red.size() != m.posture_target.size())
+    throw py::value_error("posture_red and posture_target differ in length");
+  return m;
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_native, m) {
+  m.doc() = "Compiled kernels of the walker's control tick (kinematics, whole-body IK).";
+  py::class_<walker::Model>(m, "Model")
+      .def(py::init(&make_model), py::arg("nq"), py::arg("nv"), py::arg("parents"), py::arg("types"),
+           py::arg("axes"), py::arg("rotations"), py::arg("translations"), py::arg("iq"), py::arg("iv"),
+           py::arg("masses"), py::arg("levers"), py::arg("frame_parents"), py::arg("frame_rotations"),
+           py::arg("frame_translations"))
+      .def_readonly("nq", &walker::Model::nq)
+      .def_readonly("nv", &walker::Model::nv)
+      .def_readonly("mass", &walker::Model::mass);
+
+  py::class_<Kinematics>(m, "Kinematics")
+      .def(py::init<walker::Model>())
+      .def("forward", &Kinematics::forward, py::arg("q"))
+      .def("com", [](const Kinematics& k) { return from_vec3(k.data.com); })
+      .def("frame_placement",
+           [](const Kinematics& k, int fid) {
+             const SE3 M = walker::frame_placement(k.model, k.data, fid);
+             return py::make_tuple(from_mat3(M.R), from_vec3(M.p));
+           })
+      .def("joint_placement",
+           [](const Kinematics& k, int j) {
+             const SE3& M = k.data.oMi.at(j);
+             return py::make_tuple(from_mat3(M.R), from_vec3(M.p));
+           })
+      .def("frame_jacobian", &Kinematics::frame_jacobian, py::arg("fid"))
+      .def("com_jacobian", &Kinematics::com_jacobian)
+      .def("static_forces", &Kinematics::static_forces, py::arg("gravity"), py::arg("joints"), py::arg("forces"),
+           py::arg("points"));
+
+  m.def("log3", [](const Array& R) { return from_vec3(walker::log3(mat3(R, "R"))); });
+  m.def("exp3", [](const Array& w) { return from_mat3(walker::exp3(vec3(w, "w"))); });
+
+  py::class_<walker::NativeIK>(m, "IK")
+      .def(py::init([](const walker::Model& model, const py::dict& maps) {
+             return walker::NativeIK(model, make_maps(maps));
+           }),
+           py::arg("model"), py::arg("maps"))
+      .def_property_readonly("n_reduced", &walker::NativeIK::n_reduced)
+      .def(
+          "solve",
+          [](walker::NativeIK& ik, const Array& q, const std::vector<Array>& history, const Array& com,
+             const Array& p_left, const Array& R_left, const Array& p_right, const Array& R_right,
+             const py::object& R_torso, int iterations, bool extrapolate) {
+            const int nq = ik.model().nq;
+            need(q, {nq}, "q");
+            std::vector<std::vector<double>> hist;
+            for (const Array& h : history) {
+              need(h, {nq}, "history entry");
+              hist.push_back(vec<double>(h));
+            }
+            walker::IKGoal goal;
+            goal.com = vec3(com, "com");
+            goal.p_left = vec3(p_left, "left sole position");
+            goal.p_right = vec3(p_right, "right sole position");
+            goal.R_left = mat3(R_left, "left sole rotation");
+            goal.R_right = mat3(R_right, "right sole rotation");
+            goal.torso_free_yaw = R_torso.is_none();
+            if (!goal.torso_free_yaw) goal.R_torso = mat3(R_torso.cast<Array>(), "torso rotation");
+            if (iterations < 0) throw py::value_error("iterations must be >= 0");
+            const std::vector<double> q0 = vec<double>(q);
+            walker::IKOutcome out;
+            {
+              py::gil_scoped_release release;
+              out = ik.solve(q0, hist, goal, iterations, extrapolate);
+            }
+            Array q_out(nq), e(18);
+            std::copy(out.q.begin(), out.q.end(), q_out.mutable_data());
+            std::copy(out.e, out.e + 18, e.mutable_data());
+            return py::make_tuple(q_out, e, out.taken, out.constrained, out.converged);
+          },
+          py::arg("q"), py::arg("history"), py::arg("com"), py::arg("p_left"), py::arg("R_left"), py::arg("p_right"),
+          py::arg("R_right"), py::arg("R_torso"), py::arg("iterations"), py::arg("extrapolate"))
+      .def(
+          "frame_placement",
+          [](const walker::NativeIK& ik, int fid) {
+            const SE3 M = walker::frame_placement(ik.model(), ik.data(), fid);
+            return py::make_tuple(from_mat3(M.R), from_vec3(M.p));
+          },
+          py::arg("fid"), "(R, p) of a frame at the configuration of the last solve")
+      .def(
+          "static_forces",
+          [](const walker::NativeIK& ik, const Array& gravity, const IntArray& joints, const Array& forces,
+             const Array& points) {
+            Array tau(ik.model().nv);
+            walker::static_forces(ik.model(), ik.data(), vec3(gravity, "gravity"), loads_of(joints, forces, points),
+                                  tau.mutable_data());
+            return tau;
+          },
+          py::arg("gravity"), py::arg("joints"), py::arg("forces"), py::arg("points"),
+          "tau = g(q) - sum J^T f at the configuration of the last solve (its last kinematics update)");
+}
