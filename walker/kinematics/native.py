@@ -28,7 +28,7 @@ _FREE_FLYER, _REVOLUTE, _PRISMATIC = 0, 1, 2
 def load() -> ModuleType:
     """The compiled module; a clear error if it was not built."""
     try:
-        from walker import _native
+        from walker import _native  # type: ignore[attr-defined]
     except ImportError as exc:
         raise ConfigError(
             "the native kernels (walker._native) are not built: run `make native` (or `pip install -e .`), "
@@ -84,8 +84,8 @@ def native_model(model: pin.Model) -> Any:
         translations=np.array([M.translation for M in placements]),
         iq=np.array([max(model.idx_qs[j], 0) for j in range(nj)], dtype=np.int32),
         iv=np.array([max(model.idx_vs[j], 0) for j in range(nj)], dtype=np.int32),
-        masses=np.array([I.mass for I in inertias]),
-        levers=np.array([I.lever for I in inertias]),
+        masses=np.array([inertia.mass for inertia in inertias]),
+        levers=np.array([inertia.lever for inertia in inertias]),
         frame_parents=np.array([f.parentJoint for f in frames], dtype=np.int32),
         frame_rotations=np.array([f.placement.rotation for f in frames]),
         frame_translations=np.array([f.placement.translation for f in frames]),
