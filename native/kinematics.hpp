@@ -339,4 +339,25 @@ inline void static_forces(const Model& model, const Data& data, const Vec3& grav
   }
 }
 
+// The ground force f (world) acting at the ZMP p = (px, py), carried by the support foot alone (support 1: the
+// left sole, 2: the right) at its sole's height, or in double support (0) shared between the soles by where p
+// lies along the segment between their origins o_l, o_r (left share alpha clipped to [0, 1], 1/2 for coincident
+// soles), each share acting at its sole origin plus the offset of p from the shares' weighted point
+// (walker.control.compliance.split_between_feet). Appends the loaded feet's forces to `loads`.
+inline void ground_loads(const Vec3& o_l, const Vec3& o_r, int joint_l, int joint_r, int support, double px,
+                         double py, const Vec3& f, std::vector<PointForce>& loads) {
+  if (support == 1 || support == 2) {
+    const Vec3& o = support == 1 ? o_l : o_r;
+    loads.push_back({support == 1 ? joint_l : joint_r, f, {px, py, o[2]}});
+    return;
+  }
+  const double sx = o_l[0] - o_r[0], sy = o_l[1] - o_r[1];
+  const double n2 = sx * sx + sy * sy;
+  const double alpha = n2 < 1e-12 ? 0.5 : std::fmin(std::fmax(((px - o_r[0]) * sx + (py - o_r[1]) * sy) / n2, 0.0), 1.0);
+  const double beta = 1.0 - alpha;
+  const double off_x = px - (alpha * o_l[0] + beta * o_r[0]), off_y = py - (alpha * o_l[1] + beta * o_r[1]);
+  if (alpha > 0.0) loads.push_back({joint_l, scale(alpha, f), {o_l[0] + off_x, o_l[1] + off_y, o_l[2]}});
+  if (beta > 0.0) loads.push_back({joint_r, scale(beta, f), {o_r[0] + off_x, o_r[1] + off_y, o_r[2]}});
+}
+
 }  // namespace walker

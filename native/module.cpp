@@ -213,6 +213,22 @@ PYBIND11_MODULE(_native, m) {
       .def("static_forces", &Kinematics::static_forces, py::arg("gravity"), py::arg("joints"), py::arg("forces"),
            py::arg("points"));
 
+  m.def(
+      "box_qp",
+      [](const Array& H, const Array& g, const Array& lb, const Array& ub) {
+        const py::ssize_t n = g.size();
+        need(H, {n, n}, "H");
+        need(lb, {n}, "lb");
+        need(ub, {n}, "ub");
+        std::vector<double> u(n);
+        const bool active = walker::box_qp(vec<double>(H), vec<double>(g), vec<double>(lb), vec<double>(ub), u,
+                                           static_cast<int>(n));
+        Array out(n);
+        std::copy(u.begin(), u.end(), out.mutable_data());
+        return py::make_tuple(out, active);
+      },
+      py::arg("H"), py::arg("g"), py::arg("lb"), py::arg("ub"),
+      "argmin 1/2 u^T H u - g^T u s.t. lb <= u <= ub (H positive definite); True if a bound is active");
   m.def("log3", [](const Array& R) { return from_vec3(walker::log3(mat3(R, "R"))); });
   m.def("exp3", [](const Array& w) { return from_mat3(walker::exp3(vec3(w, "w"))); });
 
@@ -222,6 +238,26 @@ PYBIND11_MODULE(_native, m) {
            }),
            py::arg("model"), py::arg("maps"))
       .def_property_readonly("n_reduced", &walker::NativeIK::n_reduced)
+      .def(
+          "integrate",
+          [](const walker::NativeIK& ik, const Array& q, const Array& v) {
+            need(q, {ik.model().nq}, "q");
+            need(v, {ik.model().nv}, "v");
+            Array out(ik.model().nq);
+            ik.integrate(q.data(), v.data(), out.mutable_data());
+            return out;
+          },
+          py::arg("q"), py::arg("v"), "Pinocchio's integrate(model, q, v)")
+      .def(
+          "difference",
+          [](const walker::NativeIK& ik, const Array& q0, const Array& q1) {
+            need(q0, {ik.model().nq}, "q0");
+            need(q1, {ik.model().nq}, "q1");
+            Array out(ik.model().nv);
+            ik.difference(q0.data(), q1.data(), out.mutable_data());
+            return out;
+          },
+          py::arg("q0"), py::arg("q1"), "Pinocchio's difference(model, q0, q1)")
       .def(
           "solve",
           [](walker::NativeIK& ik, const Array& q, const std::vector<Array>& history, const Array& com,
@@ -273,5 +309,23 @@ PYBIND11_MODULE(_native, m) {
             return tau;
           },
           py::arg("gravity"), py::arg("joints"), py::arg("forces"), py::arg("points"),
-          "tau = g(q) - sum J^T f at the configuration of the last solve (its last kinematics update)");
+          "tau = g(q) - sum J^T f at the configuration of the last solve (its last kinematics update)")
+      .def(
+          "ground_static_forces",
+          [](const walker::NativeIK& ik, const Array& gravity, int fid_l, int fid_r, int support, double px,
+             double py, const Array& force) {
+            const walker::Model& model = ik.model();
+            if (support < 0 || support > 2) throw py::value_error("support must be 0 (double), 1 (left) or 2 (right)");
+            const walker::Frame &Fl = model.frames.at(fid_l), &Fr = model.frames.at(fid_r);
+            const Vec3 o_l = walker::frame_placement(model, ik.data(), fid_l).p;
+            const Vec3 o_r = walker::frame_placement(model, ik.data(), fid_r).p;
+            std::vector<walker::PointForce> loads;
+            walker::ground_loads(o_l, o_r, Fl.parent, Fr.parent, support, px, py, vec3(force, "force"), loads);
+            Array tau(model.nv);
+            walker::static_forces(model, ik.data(), vec3(gravity, "gravity"), loads, tau.mutable_data());
+            return tau;
+          },
+          py::arg("gravity"), py::arg("fid_l"), py::arg("fid_r"), py::arg("support"), py::arg("px"), py::arg("py"),
+          py::arg("force"),
+          "static_forces with the ground force at the ZMP on the loaded soles (walker.control.compliance)");
 }

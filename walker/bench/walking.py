@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from walker.bench.walk_loop import plan_walk
-from walker.control import WalkingController
+from walker.control import WalkerConfig, WalkingController
 from walker.gait import WalkCommand
 from walker.interfaces import JointCommand, SensorRecord
 from walker.sim.closed_loop import LoopConfig, LoopResult, _actuator_map, run_closed_loop
@@ -31,7 +31,9 @@ contacts are those of the walk). *loop alone*: `run_closed_loop` again, the same
 controller that only hands back the closed loop's recorded commands (servo targets and info row) tick by tick: the
 loop's own cost (sensor reading, delay and noise, truth columns, logging, fall and divergence checks) on the same
 physics, without estimation or control. All three run in this process, one after the other; the IK time is the
-time inside `WholeBodyIK.solve` per tick."""
+time inside `WholeBodyIK.solve` per tick. Each repeat also runs the closed loop with the other kernel set
+(`WalkerConfig.kernels`: the compiled kernels `native`, or their Python reference `python`) right after, so the
+two are compared on the same machine state."""
 
 # Where a closed-loop tick goes: (label, owner, attribute) of the functions timed in the breakdown run, in
 # table order; indented labels are parts of the row above them (their time is inside it).
@@ -165,9 +167,11 @@ def _timed_run(controller: _Recording | _Replay, cfg: LoopConfig) -> tuple[LoopR
     return res, time.perf_counter() - t0
 
 
-def _closed_loop():
+def _closed_loop(kernels: str | None = None):
+    """The closed loop with the walker's default settings (``kernels``: another kernel set)."""
     setup, plan = plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), DURATION)
-    rec = _Recording(WalkingController(setup, plan))
+    config = WalkerConfig() if kernels is None else WalkerConfig(kernels=kernels)
+    rec = _Recording(WalkingController(setup, plan, config))
     cfg = LoopConfig(physics_dt=PHYSICS_DT, duration=DURATION)
     res, wall = _timed_run(rec, cfg)
     return res, rec, wall, cfg
@@ -201,6 +205,9 @@ REPEATS = 5  # closed loop / loop alone / bare triples, one after the other in t
 
 def run() -> str:
     triples = []
+    default = WalkerConfig().kernels
+    other = "python" if default == "native" else "native"
+    others = []  # the closed loop with the other kernels: (ratio to this repeat's bare loop, IK us per tick)
     for _ in range(REPEATS):  # the first triple also pays the first calls' costs (caches, lazy set-up)
         res, rec, wall, cfg = _closed_loop()
         alone_wall, replayed_com = _loop_alone(rec, cfg)
@@ -208,7 +215,10 @@ def run() -> str:
             raise RuntimeError("the loop-alone replay did not run the closed loop's physics (true CoM differs)")
         bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
         triples.append((wall / bare_wall, wall, bare_wall, alone_wall, rec, res))
+        _, rec_other, wall_other, _ = _closed_loop(other)
+        others.append((wall_other / bare_wall, 1e6 * float(np.median(rec_other.ik_seconds))))
     ratio, wall, bare_wall, alone_wall, rec, res = sorted(triples, key=lambda p: p[0])[REPEATS // 2]
+    other_ratio, other_ik = sorted(others)[REPEATS // 2]
     ticks = len(rec.targets)
     alone, controller = alone_wall / bare_wall, (wall - alone_wall) / bare_wall
     ik_us = 1e6 * np.array(rec.ik_seconds)
@@ -229,13 +239,16 @@ def run() -> str:
             f"| closed loop wall time | {wall:.2f} s (real-time factor {res.t_end / wall:.1f}) |",
             f"| bare `mj_step` loop wall time | {bare_wall:.3f} s (real-time factor {res.t_end / bare_wall:.1f}, "
             f"{1e6 * bare_wall / steps:.0f} us per step) |",
-            f"| ratio closed loop / bare | **{ratio:.1f}** (goal <= {GOAL_RATIO:g}: **{goal}**) |",
+            f"| kernels (`WalkerConfig.kernels`) | {default} |",
+            f"| ratio closed loop / bare | **{ratio:.2f}** (goal <= {GOAL_RATIO:g}: **{goal}**) |",
             f"| loop alone (replayed commands) wall time | {alone_wall:.3f} s, {alone:.2f} x bare |",
             f"| the ratio in parts: physics + loop + controller | 1 + {alone - 1:.2f} + {controller:.2f} (the "
             f"controller's part is (closed loop - loop alone) / bare) |",
             f"| IK per tick | median {np.median(ik_us):.0f} us, p99 {np.percentile(ik_us, 99):.0f} us |",
             f"| controller and loop per tick (closed loop - bare) | {1e6 * (wall - bare_wall) / ticks:.0f} us, of "
             f"which the controller (closed loop - loop alone) {1e6 * (wall - alone_wall) / ticks:.0f} us |",
+            f"| the same closed loop with kernels = {other} (median of its {REPEATS} runs, each against its "
+            f"repeat's bare loop) | ratio {other_ratio:.2f}, IK per tick median {other_ik:.0f} us |",
             "",
             f"The goal leaves the loop and the controller together {GOAL_RATIO - 1:g} x bare = "
             f"{1e6 * (GOAL_RATIO - 1) * bare_wall / ticks:.0f} us per tick; the loop alone takes "

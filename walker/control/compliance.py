@@ -84,6 +84,7 @@ class ComplianceFeedforward:
             kp[b] = 0.0
         self.inv_kp = np.divide(1.0, kp, out=np.zeros_like(kp), where=kp > 0.0)
         self.mass = robot.mass
+        self._gravity = np.array(robot.model.gravity.linear)
         self._zero = np.zeros(robot.model.nv)
         self._fext = pin.StdVec_Force()  # per joint, in the joint's frame; zero but where a foot is loaded
         for _ in range(robot.model.njoints):
@@ -197,15 +198,12 @@ class ComplianceFeedforward:
         self, kernel: Any, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
     ) -> np.ndarray:
         """:meth:`generalized` on a native kernel's kinematics (walker.kinematics.native): g(q) - sum J^T f with
-        each foot's force at its centre of pressure."""
-        o_l = kernel.frame_placement(self.sole["left"])[1]
-        o_r = kernel.frame_placement(self.sole["right"])[1]
-        force = self._ground_force(zmp, com, gravity, com_height)
-        loads = self._wrenches_fast(o_l, o_r, support, float(zmp[0]), float(zmp[1]), force)
-        joints = np.array([self._sole_frames[side][0] for side, _ in loads], dtype=np.int32)
-        forces = np.array([f for _, (f, _) in loads]).reshape(-1, 3)
-        points = np.array([r for _, (_, r) in loads]).reshape(-1, 3)
-        return kernel.static_forces(self.model.gravity.linear, joints, forces, points)
+        each foot's force at its centre of pressure, the feet's shares as :meth:`wrenches` has them."""
+        force = np.array(self._ground_force(zmp, com, gravity, com_height))
+        code = 0 if support is None else (1 if support == "left" else 2)
+        return kernel.ground_static_forces(
+            self._gravity, self.sole["left"], self.sole["right"], code, float(zmp[0]), float(zmp[1]), force
+        )
 
     @staticmethod
     def _wrenches_fast(

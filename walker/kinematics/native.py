@@ -13,6 +13,7 @@ hook ``hatch_build.py``; ``make native`` rebuilds it after an edit of ``native/`
 
 from __future__ import annotations
 
+import importlib
 from types import ModuleType
 from typing import Any
 
@@ -28,13 +29,12 @@ _FREE_FLYER, _REVOLUTE, _PRISMATIC = 0, 1, 2
 def load() -> ModuleType:
     """The compiled module; a clear error if it was not built."""
     try:
-        from walker import _native  # type: ignore[attr-defined]
+        return importlib.import_module("walker._native")
     except ImportError as exc:
         raise ConfigError(
             "the native kernels (walker._native) are not built: run `make native` (or `pip install -e .`), "
             "or set backend = 'python'"
         ) from exc
-    return _native
 
 
 def available() -> bool:
