@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import copy
-import itertools
 import dataclasses
+import itertools
 import sys
 
 import numpy as np
@@ -14,8 +14,7 @@ import pytest
 from walker.control import WalkerConfig, nao_like_setup
 from walker.control.compliance import ComplianceFeedforward
 from walker.errors import ConfigError, ModelError
-from walker.kinematics import IKConfig, IKTarget, WholeBodyIK, example_robot, posture_of, sole_placement
-from walker.kinematics import native
+from walker.kinematics import IKConfig, IKTarget, WholeBodyIK, example_robot, native, posture_of, sole_placement
 
 
 @pytest.fixture(scope="module")
