@@ -198,7 +198,7 @@ def test_warm_started_sequence_with_extrapolation_tracks_the_python_loop(nao):
     com, pl, pr = kin.com(), kin.placement(frames[0]).translation, kin.placement(frames[1]).translation
     for k in range(200):
         target = IKTarget(
-            com=com + [0.02 * np.sin(k / 30), 0.015 * np.sin(k / 20), 0.0],
+            com=com + np.array([0.02 * np.sin(k / 30), 0.015 * np.sin(k / 20), 0.0]),
             left_sole=sole_placement(pl[0] + 0.01 * np.sin(k / 25), pl[1], max(0.0, 0.01 * np.sin(k / 10))),
             right_sole=sole_placement(pr[0], pr[1], 0.0),
         )
@@ -229,9 +229,9 @@ def test_native_compliance_torques_equal_the_python_ones(nao):
         # the ZMP between the feet, and beyond either foot (its share clipped to all or nothing)
         com = target.com[:2]
         zmps = (
-            com + [0.01, -0.005 * i],
-            target.left_sole.translation[:2] + [0.0, 0.05],
-            target.right_sole.translation[:2] - [0.0, 0.05],
+            com + np.array([0.01, -0.005 * i]),
+            target.left_sole.translation[:2] + np.array([0.0, 0.05]),
+            target.right_sole.translation[:2] - np.array([0.0, 0.05]),
         )
         for support, zmp in itertools.product(("left", "right", None), zmps):
             t_py = cf.torques(a.q, support, zmp, com, 9.81, 0.26, placed=py.robot.data)
