@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bind_estimator.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
 
@@ -184,7 +185,7 @@ walker::IKMaps make_maps(const py::dict& d) {
 }  // namespace
 
 PYBIND11_MODULE(_native, m) {
-  m.doc() = "Compiled kernels of the walker's control tick (kinematics, whole-body IK).";
+  m.doc() = "Compiled kernels of the walker's control tick (kinematics, whole-body IK, state estimator).";
   py::class_<walker::Model>(m, "Model")
       .def(py::init(&make_model), py::arg("nq"), py::arg("nv"), py::arg("parents"), py::arg("types"),
            py::arg("axes"), py::arg("rotations"), py::arg("translations"), py::arg("iq"), py::arg("iv"),
@@ -274,4 +275,6 @@ PYBIND11_MODULE(_native, m) {
           },
           py::arg("gravity"), py::arg("joints"), py::arg("forces"), py::arg("points"),
           "tau = g(q) - sum J^T f at the configuration of the last solve (its last kinematics update)");
+
+  bind_estimator(m);
 }
