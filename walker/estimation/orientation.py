@@ -29,7 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from walker.errors import SimulationError, check_range
+from walker.errors import ConfigError, SimulationError, check_range
 from walker.model.joint_map import quat_product
 
 
@@ -83,15 +83,15 @@ class OrientationFilter:
         """
         if self.tau == 0.0:
             return quat
-        qw, qx, qy, qz = _floats(quat)
-        gx, gy, gz = _floats(gyro)
+        try:
+            qw, qx, qy, qz = _floats(quat)
+            gx, gy, gz = _floats(gyro)
+        except ValueError:
+            raise imu_shape_error(t, quat, gyro) from None
         rate = (gx, gy, gz)
         norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
         if not (math.isfinite(norm) and norm > 0.0 and math.isfinite(gx) and math.isfinite(gy) and math.isfinite(gz)):
-            raise SimulationError(
-                f"IMU record at t = {t!r} s: the orientation {np.asarray(quat).tolist()} and the rate "
-                f"{np.asarray(gyro).tolist()} must be finite, with a non-zero quaternion"
-            )
+            raise imu_value_error(t, quat, gyro)
         measured = (qw / norm, qx / norm, qy / norm, qz / norm)
         if self._q is not None and t == self._t:
             return np.array(self._q)
@@ -110,6 +110,25 @@ class OrientationFilter:
         self._q = (w / norm, x / norm, y / norm, z / norm)
         self._t, self._rate = t, rate
         return np.array(self._q)
+
+
+def imu_value_error(
+    t: float, quat: np.ndarray | Sequence[float], gyro: np.ndarray | Sequence[float]
+) -> SimulationError:
+    """The error for an IMU record whose orientation or rate is not finite, or whose quaternion is zero (also
+    raised by the native estimator for the same record)."""
+    return SimulationError(
+        f"IMU record at t = {t!r} s: the orientation {np.asarray(quat).tolist()} and the rate "
+        f"{np.asarray(gyro).tolist()} must be finite, with a non-zero quaternion"
+    )
+
+
+def imu_shape_error(t: float, quat: np.ndarray | Sequence[float], gyro: np.ndarray | Sequence[float]) -> ConfigError:
+    """The error for an IMU record whose orientation is not 4 numbers or whose rate is not 3."""
+    return ConfigError(
+        f"IMU record at t = {t!r} s: the orientation must be 4 numbers (w, x, y, z) and the rate 3 (x, y, z); "
+        f"got shapes {np.shape(quat)} and {np.shape(gyro)}"
+    )
 
 
 def _floats(v: np.ndarray | Sequence[float]) -> list[float]:

@@ -41,7 +41,7 @@ class FilteredDifference:
         if dt == 0.0 and np.array_equal(x, self._x):
             return self.velocity.copy()  # the same record again (a delay line filling up): nothing new
         if not dt > 0.0:
-            raise ConfigError(f"FilteredDifference: time must increase, got t = {t:g} s after {self._t:g} s")
+            raise time_error(t, self._t)
         if not hold:
             a = dt / (dt + self.tau)
             if x.shape == self._x.shape == self.velocity.shape == (3,):  # a position: the same operations in floats
@@ -53,3 +53,8 @@ class FilteredDifference:
                 self.velocity = self.velocity + a * ((x - self._x) / dt - self.velocity)
         self._t, self._x = t, x
         return self.velocity.copy()
+
+
+def time_error(t: float, t_last: float) -> ConfigError:
+    """The error for a sample no later than the last one (also raised by the native estimator)."""
+    return ConfigError(f"FilteredDifference: time must increase, got t = {t:g} s after {t_last:g} s")
