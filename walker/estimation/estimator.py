@@ -35,15 +35,16 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from walker.errors import ConfigError, check_choice, check_finite, check_range
-from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder
-from walker.estimation.orientation import OrientationFilter
+from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder, quat_wxyz_to_matrix
+from walker.estimation.orientation import OrientationFilter, imu_shape_error, imu_value_error
 from walker.estimation.support import SupportTracker
-from walker.estimation.velocity import FilteredDifference
-from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
+from walker.estimation.velocity import FilteredDifference, time_error
+from walker.estimation.zmp import FootPressure, ZMPMeasurement, _clipped, measure_zmp, measure_zmp_clipped
 from walker.gait.footsteps import Side, other_side
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics.robot import RobotKinematics
@@ -99,6 +100,9 @@ class EstimatorConfig:
     # [s] time constant of the complementary filter of the IMU's orientation and gyro (0 = the reported
     # orientation as it is; walker.estimation.orientation)
     orientation_time_constant: float = 0.1
+    # "python": the reference, numpy and Pinocchio; "native": the same tick compiled (walker._native,
+    # native/estimator.hpp), equal to it within rounding (a few units in the last place)
+    backend: str = "python"
 
     def __post_init__(self) -> None:
         check_range("EstimatorConfig.min_contact_force", self.min_contact_force, 0.0, lo_open=True, unit="N")
@@ -114,6 +118,7 @@ class EstimatorConfig:
         check_finite("EstimatorConfig.ground_height", self.ground_height)
         check_range("EstimatorConfig.odometry_min_share", self.odometry_min_share, 0.0, 0.5, hi_open=True)
         check_range("EstimatorConfig.orientation_time_constant", self.orientation_time_constant, 0.0, 10.0, unit="s")
+        check_choice("EstimatorConfig.backend", self.backend, ("python", "native"))
 
 
 @dataclass(frozen=True)
@@ -181,10 +186,11 @@ class StateEstimator:
             if pts is not None:
                 offset = 0 if side == "left" else len(FSR_ORDER)
                 self._base.set_sole_points(side, np.arange(offset, offset + len(FSR_ORDER)), np.asarray(pts))
-        self.anchors: dict[str, np.ndarray] = {}
+        self._kernel: Any = None  # the compiled tick (config.backend == "native"), built below
+        self._anchors: dict[str, np.ndarray] = {}
         self.set_anchor("left", left_sole)
         self.set_anchor("right", right_sole)
-        self.odometry = {side: p.copy() for side, p in self.anchors.items()}  # world soles by leg odometry
+        self._odometry_soles = {side: p.copy() for side, p in self._anchors.items()}  # world soles by leg odometry
         # sum and count of the other sole's offset from the support sole over this double support (odometry)
         self._offset_sum: list[float] = [0.0, 0.0, 0.0]
         self._offset_n = 0
@@ -193,17 +199,29 @@ class StateEstimator:
         tau = config.orientation_time_constant
         self._orientation = OrientationFilter(tau, "EstimatorConfig.orientation_time_constant")
         self._map: RecordJointOrder | None = None
+        self._kernel = self._native_kernel()
+
+    @property
+    def anchors(self) -> dict[str, np.ndarray]:
+        """side -> world position of the sole while it supports (module docstring). With the native backend a
+        snapshot of the kernel's (change it with :meth:`set_anchor`)."""
+        if self._kernel is not None:
+            self._pull()
+        return self._anchors
+
+    @property
+    def odometry(self) -> dict[str, np.ndarray]:
+        """side -> world position of the sole by leg odometry. With the native backend a snapshot of the kernel's."""
+        if self._kernel is not None:
+            self._pull()
+        return self._odometry_soles
 
     def set_anchor(self, side: Side, p_world_sole: Sequence[float] | np.ndarray) -> None:
         """Set where sole ``side`` is in the world (e.g. its planned footstep at touch-down)."""
-        check_choice("side", side, ("left", "right"))
-        p = np.asarray(p_world_sole, dtype=float)
-        if p.shape != (3,):
-            raise ConfigError(f"sole position must be (x, y, z), got shape {p.shape}")
-        x, y, z = p.tolist()
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-            check_finite(f"{side} sole position", p)
-        self.anchors[side] = p.copy()
+        p = _sole_position(side, p_world_sole)
+        self._anchors[side] = p.copy()
+        if self._kernel is not None:
+            self._kernel.set_anchor(side, p)
 
     def _odometry(
         self, support: Side, previous: Side, changed: bool, soles: dict, force_l: float, force_r: float
@@ -227,10 +245,161 @@ class StateEstimator:
             self._offset_sum = [sx + ox, sy + oy, sz + oz]
         self._offset_n += 1
         if changed:
-            p_new = self.odometry[previous] + np.array(self._offset_sum) / self._offset_n
+            p_new = self._odometry_soles[previous] + np.array(self._offset_sum) / self._offset_n
             p_new[2] = cfg.ground_height
-            self.odometry[support] = p_new
+            self._odometry_soles[support] = p_new
             self._offset_n = 0  # the offsets after the switch are of the other sole
+
+    # ------------------------------------------------------------------------------------------- native backend
+
+    def _native_kernel(self) -> Any:
+        """The compiled tick (``config.backend == "native"``), holding this object's state; else None.
+
+        The kernel keeps the whole state from tick to tick (orientation filter, support, velocity filter, anchors,
+        odometry). The Python objects that hold it for the Python backend are its carriers in a copy: the kernel
+        fills them on demand (:meth:`_pull`) and is built from them (here, after a copy too)."""
+        if self.config.backend != "native":
+            return None
+        from walker.kinematics import native
+
+        cfg = self.config
+        kernel = native.load().StateEstimator(
+            self._base.native_kernel(),
+            min_contact_force=cfg.min_contact_force,
+            hysteresis=self._tracker.hysteresis,
+            velocity_tau=self._velocity.tau,
+            ground_height=cfg.ground_height,
+            odometry_min_share=cfg.odometry_min_share,
+            orientation_tau=self._orientation.tau,
+            fsr_per_foot=len(FSR_ORDER),
+        )
+        o, v = self._orientation, self._velocity
+        kernel.set_state(
+            (
+                o._q,
+                o._t,
+                o._rate,
+                o._n,
+                self._tracker.support,
+                v._t,
+                v._x,
+                v.velocity,
+                self._anchors["left"],
+                self._anchors["right"],
+                self._odometry_soles["left"],
+                self._odometry_soles["right"],
+                list(self._offset_sum),
+                self._offset_n,
+            )
+        )
+        if self._map is not None:
+            kernel.set_joint_order(self._map.take, len(self._map.names))
+        return kernel
+
+    def _pull(self) -> None:
+        """Copy the kernel's state into the Python objects that carry it (the native backend's snapshot)."""
+        o, v = self._orientation, self._velocity
+        (
+            o._q,
+            o._t,
+            o._rate,
+            o._n,
+            self._tracker.support,
+            v._t,
+            v._x,
+            v.velocity,
+            al,
+            ar,
+            ol,
+            orr,
+            self._offset_sum,
+            self._offset_n,
+        ) = self._kernel.state()
+        self._anchors = {"left": al, "right": ar}
+        self._odometry_soles = {"left": ol, "right": orr}
+
+    def __getstate__(self) -> dict:
+        # the compiled kernel is not picklable: its state goes into the Python carriers, and a copy builds its own
+        if self._kernel is not None:
+            self._pull()
+        state = self.__dict__.copy()
+        state["_kernel"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._kernel = self._native_kernel()
+
+    def _update_native(
+        self,
+        record: SensorRecord,
+        p_world_support: Sequence[float] | np.ndarray | None,
+        p_world_soles: Mapping[str, np.ndarray] | None,
+    ) -> Estimate:
+        """:meth:`update` by the compiled tick: one kernel call, two when the support sole's position depends on
+        the support foot (``p_world_soles``). The checks are the kernel's; a record it refuses gets the error the
+        Python backend raises for it (:meth:`_input_error`), and leaves the state as it was."""
+        kernel = self._kernel
+        if self._map is None or self._map.names != tuple(record.joint_names):
+            self._map = RecordJointOrder(self.robot, record.joint_names)
+            kernel.set_joint_order(self._map.take, len(self._map.names))
+        t = record.t
+        try:
+            if p_world_soles is None or p_world_support is not None:
+                out = kernel.update(
+                    t,
+                    record.q,
+                    record.imu_quat,
+                    record.imu_gyro,
+                    record.fsr_left,
+                    record.fsr_right,
+                    p_world_support,
+                )
+            else:
+                side = kernel.begin(t, record.q, record.imu_quat, record.imu_gyro, record.fsr_left, record.fsr_right)
+                p_world_support = p_world_soles[side]
+                out = kernel.finish(p_world_support)
+        except _native_input_error() as exc:
+            error = self._input_error(exc.args, record, p_world_support)
+        else:
+            support, changed, R, p, com, joints, sole_l, sole_r, v, odo, f_l, f_r, cop_l, cop_r, zmp = out
+            pressure = ZMPMeasurement(zmp, FootPressure(f_l, cop_l), FootPressure(f_r, cop_r))
+            base = BaseEstimate(R, p, com, joints)
+            return Estimate(t, support, changed, base, com, v, pressure, {"left": sole_l, "right": sole_r}, odo)
+        raise error
+
+    def _input_error(
+        self, args: tuple, record: SensorRecord, p_world_support: Sequence[float] | np.ndarray | None
+    ) -> Exception:
+        """The error the Python backend raises for a record the kernel refused (``args``: which check, and the
+        numbers its message needs): the Python checks run on the same input and raise it. Should they accept an
+        input the kernel cannot read, an error naming the arrays and the shapes it needs."""
+        code, values = args
+        try:
+            if code == "joints":
+                assert self._map is not None
+                self._map(record.q)
+            elif code == "imu":
+                return imu_value_error(record.t, record.imu_quat, record.imu_gyro)
+            elif code == "imu_shape":
+                return imu_shape_error(record.t, record.imu_quat, record.imu_gyro)
+            elif code == "quaternion":
+                # the orientation that failed: the record's (no filter) or the filter's output
+                quat_wxyz_to_matrix(record.imu_quat if self._orientation.tau == 0.0 else values)
+            elif code == "anchor":
+                _sole_position(("left", "right")[int(values[0])], p_world_support)  # type: ignore[arg-type]
+            elif code == "fsr":
+                for forces in (record.fsr_left, record.fsr_right):
+                    _clipped(forces, np.zeros((len(FSR_ORDER), 3)))
+            elif code == "time":
+                return time_error(record.t, values[0])
+        except Exception as exc:  # the Python backend's error for this record, whatever it is
+            return exc
+        n_names = len(record.joint_names)
+        return ConfigError(
+            f"sensor record at t = {record.t!r} s: the native estimator cannot read it ({code}); it needs 1-D arrays: "
+            f"q ({n_names},), imu_quat (4,), imu_gyro (3,), fsr_left and fsr_right ({len(FSR_ORDER)},)"
+        )
 
     def _joints(self, record: SensorRecord) -> np.ndarray:
         if self._map is None or self._map.names != tuple(record.joint_names):
@@ -246,6 +415,8 @@ class StateEstimator:
         """Estimate from one sensor record; ``p_world_support`` overrides the support sole's anchor, and
         ``p_world_soles`` (side -> position) gives both soles' anchors, used for whichever foot supports (a
         walker that references everything to its footstep plan)."""
+        if self._kernel is not None:
+            return self._update_native(record, p_world_support, p_world_soles)
         joints = self._joints(record)
         imu_quat = self._orientation.update(record.t, record.imu_quat, record.imu_gyro)
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
@@ -257,25 +428,44 @@ class StateEstimator:
             p_world_support = p_world_soles[support]
         if changed and p_world_support is None and previous is not None:
             # Continuity across the switch: place the new support sole where the old reference puts it now.
-            _, soles, _ = self._base.update(joints, imu_quat, previous, self.anchors[previous])
+            _, soles, _ = self._base.update(joints, imu_quat, previous, self._anchors[previous])
             p_new = soles[support][:3, 3].copy()
             p_new[2] = self.config.ground_height
-            self.anchors[support] = p_new
+            self._anchors[support] = p_new
         hold = changed
         if p_world_support is not None:
             p = np.asarray(p_world_support, dtype=float)
-            anchor = self.anchors[support]
+            anchor = self._anchors[support]
             # a stance foot's anchor stays the same for many ticks: bit for bit the same, it is kept as it is
             if p.shape != (3,) or p.tobytes() != anchor.tobytes():
                 hold = hold or p.tolist() != anchor.tolist()  # np.array_equal for (3,) vectors
                 self.set_anchor(support, p)
-        base, soles, points = self._base.update(joints, imu_quat, support, self.anchors[support])
+        base, soles, points = self._base.update(joints, imu_quat, support, self._anchors[support])
         if previous is not None:
             self._odometry(support, previous, changed, soles, force_l, force_r)
-        com_odometry = base.com + (self.odometry[support] - self.anchors[support])
+        com_odometry = base.com + (self._odometry_soles[support] - self._anchors[support])
         if f_l.shape == f_r.shape == (len(FSR_ORDER),):
             zmp = measure_zmp_clipped(f_l, f_r, points[:4], points[4:], force_l, force_r, self.config.min_contact_force)
         else:  # the checks of measure_zmp name the wrong count
             zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
         return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry)
+
+
+def _sole_position(side: Side, p_world_sole: Sequence[float] | np.ndarray) -> np.ndarray:
+    """``p_world_sole`` as a float array, checked: a side, (x, y, z), finite (:meth:`StateEstimator.set_anchor`)."""
+    check_choice("side", side, ("left", "right"))
+    p = np.asarray(p_world_sole, dtype=float)
+    if p.shape != (3,):
+        raise ConfigError(f"sole position must be (x, y, z), got shape {p.shape}")
+    x, y, z = p.tolist()
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        check_finite(f"{side} sole position", p)
+    return p
+
+
+def _native_input_error() -> type[Exception]:
+    """The compiled kernels' exception for a refused record (looked up only when an exception is raised)."""
+    from walker.kinematics import native
+
+    return native.load().EstimatorInputError
