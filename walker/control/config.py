@@ -80,8 +80,9 @@ class WalkerConfig:
     # 5.7 -> 3.8 mm, p99 at 10 cm/s 18.9-19.3 -> 16.0-16.3 mm; CoM error relative to the support sole 2.1-2.4 ->
     # 0.6-1.7 mm, in the world (leg odometry) 2.6-8.6 -> 0.9-3.7 mm
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
-    kernels: str = "python"  # "python": IK and servo-compliance feedforward in Python on Pinocchio; "native":
-    # the same loops compiled (walker.kinematics.native, walker._native), equal to them within rounding
+    kernels: str = "python"  # "python": IK, servo-compliance feedforward and state estimator in Python on
+    # Pinocchio; "native": the same loops compiled (walker.kinematics.native, walker._native), equal to them within
+    # rounding
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
     plan_anchors: bool = True  # estimation references the support sole to its planned (or early-landed) pose

@@ -200,7 +200,9 @@ class WalkingController:
         kin = robot.kinematics
         self.ik = WholeBodyIK(kin, robot.ik_config(cfg.ik_iterations, cfg.kernels), robot.q_stand.copy())
         soles = robot.sole_positions()
-        estimator_config = EstimatorConfig(robot.frames, orientation_time_constant=cfg.orientation_time_constant)
+        estimator_config = EstimatorConfig(
+            robot.frames, orientation_time_constant=cfg.orientation_time_constant, backend=cfg.kernels
+        )
         self.estimator = StateEstimator(kin, estimator_config, soles["left"], soles["right"])
         com0 = robot.com()
         self.com_z = float(com0[2])
