@@ -177,6 +177,20 @@ def test_native_estimates_equal_the_python_ones_over_a_closed_loop_walk(setup, w
     assert any(e.zmp.zmp is None for e in ref)
 
 
+def test_native_estimates_equal_the_python_ones_when_the_given_support_sole_jumps(setup, walk):
+    # a plan shifted under the stance foot (an early landing followed): the CoM jumps with it and the velocity
+    # filter holds over the jump instead of differentiating it
+    supports = [e.support for e in run(estimator(setup, "python"), walk, "anchor")]
+    shifted = [
+        (record, {side: p + np.array([0.002 * (k // 40), 0.0, 0.0]) for side, p in soles.items()})
+        for k, (record, soles) in enumerate(walk)
+    ]
+    ref = run(estimator(setup, "python"), shifted, "support", supports)
+    assert_same(ref, run(estimator(setup, "native"), shifted, "support", supports))
+    held = [k for k in range(40, len(walk), 40) if not ref[k].support_changed]
+    assert held and all(np.array_equal(ref[k].com_velocity, ref[k - 1].com_velocity) for k in held)
+
+
 @pytest.mark.parametrize("kind", ["fsr frames", "mixed"])
 def test_native_estimates_equal_the_python_ones_with_fsr_frames_and_points_on_other_bodies(setup, walk, kind):
     ref_est = estimator(setup, "python", kind=kind)
