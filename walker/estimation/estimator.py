@@ -28,6 +28,16 @@ still slide into place (at 10 cm/s and 0.5 s steps, averaging from the first new
 
 The observers get y = (c, p) per plane: :meth:`Estimate.plane` (``"x"`` sagittal, ``"y"`` lateral). With
 no load on the feet there is no ZMP and the measurement is ``None``: the observer then predicts only.
+
+Two backends (``EstimatorConfig.backend``). ``"python"`` is the reference above, on numpy and Pinocchio.
+``"native"`` runs the whole tick, steps 1-5 with the anchors and the odometry, in the compiled kernels
+(native/estimator.hpp, on their own kinematics) in one call, or two when the support sole's position is looked up
+by side (``p_world_soles``): the same arithmetic in the same order, so its estimates equal the reference's to a few
+units in the last place (numpy's BLAS rounds its small products differently), about a fifth of its cost. It leaves
+the robot's Pinocchio data alone. Its state lives in the kernel: :attr:`StateEstimator.anchors` and
+:attr:`StateEstimator.odometry` are snapshots, :meth:`StateEstimator.set_anchor` changes it, and a copy carries it.
+A record it refuses raises the reference's error and leaves the state as it was (the reference may have updated
+part of its state before raising).
 """
 
 from __future__ import annotations

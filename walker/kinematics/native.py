@@ -5,7 +5,8 @@ Jacobians, the CoM Jacobian and static generalised forces of a free-flyer robot 
 or prismatic (every humanoid the walker supports). They are built from the Pinocchio model, joint by joint, and
 the tests hold them to Pinocchio's results. The whole-body IK runs its solve loop on them
 (``IKConfig.backend = "native"``): the loop's numerics are the Python class's, without the cost of a Python
-call per small operation.
+call per small operation. So does the state estimator's tick (``EstimatorConfig.backend = "native"``,
+native/estimator.hpp).
 
 The module is compiled when the package is installed (``pip install -e .``, the Makefile's set-up) by the build
 hook ``hatch_build.py``; ``make native`` rebuilds it after an edit of ``native/``.
