@@ -301,13 +301,13 @@ inline void bind_estimator(pybind11::module_& m) {
           },
           py::arg("t"), py::arg("q"), py::arg("quat"), py::arg("gyro"), py::arg("fsr_left"), py::arg("fsr_right"),
           py::arg("p_support"), "a whole tick (begin and finish)")
-      .def("state", [](StateEstimator& e) { return state_tuple(e.state()); })
+      .def("state", [](const StateEstimator& e) { return state_tuple(e.state()); })
       .def(
-          "set_state", [](StateEstimator& e, const py::tuple& t) { e.state() = state_from(t); }, py::arg("state"))
+          "set_state", [](StateEstimator& e, const py::tuple& t) { e.set_state(state_from(t)); }, py::arg("state"))
       .def(
           "set_anchor",
           [](StateEstimator& e, const std::string& side, const Array& p) {
-            e.state().anchors[side_index(side)] = vec3(p, "sole position");
+            e.set_anchor(side_index(side), vec3(p, "sole position"));
           },
           py::arg("side"), py::arg("p"));
 }

@@ -152,7 +152,7 @@ class OrientationFilter {
     }
     return orientation_update(state_, tau_, t, quat, gyro);
   }
-  OrientationState& state() { return state_; }
+  const OrientationState& state() const { return state_; }
   double tau() const { return tau_; }
 
  private:
@@ -316,11 +316,20 @@ class StateEstimator {
   }
 
   const FloatingBase& base() const { return base_; }
-  EstimatorState& state() { return state_; }
+  const EstimatorState& state() const { return state_; }
+  // Replace the state (a copy's, say) or one anchor; a tick in progress is dropped (begin again).
+  void set_state(const EstimatorState& s) {
+    state_ = s;
+    pending_ = false;
+  }
+  void set_anchor(int side, const Vec3& p) {
+    state_.anchors.at(side) = p;
+    pending_ = false;
+  }
 
   // The record's joint order: robot joint i is record entry take[i] of n_record.
   void set_joint_order(std::vector<int> take, long n_record) {
-    if (static_cast<int>(take.size()) != base_.n_joints()) throw std::invalid_argument("take needs one entry a joint");
+    if (static_cast<int>(take.size()) != base_.n_joints()) throw std::invalid_argument("take needs one entry per joint");
     for (int k : take)
       if (k < 0 || k >= n_record) throw std::invalid_argument("take entry out of range");
     take_ = std::move(take);
