@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bind_estimator.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
 
@@ -184,7 +185,7 @@ walker::IKMaps make_maps(const py::dict& d) {
 }  // namespace
 
 PYBIND11_MODULE(_native, m) {
-  m.doc() = "Compiled kernels of the walker's control tick (kinematics, whole-body IK).";
+  m.doc() = "Compiled kernels of the walker's control tick (kinematics, whole-body IK, state estimator).";
   py::class_<walker::Model>(m, "Model")
       .def(py::init(&make_model), py::arg("nq"), py::arg("nv"), py::arg("parents"), py::arg("types"),
            py::arg("axes"), py::arg("rotations"), py::arg("translations"), py::arg("iq"), py::arg("iv"),
@@ -328,4 +329,6 @@ PYBIND11_MODULE(_native, m) {
           py::arg("gravity"), py::arg("fid_l"), py::arg("fid_r"), py::arg("support"), py::arg("px"), py::arg("py"),
           py::arg("force"),
           "static_forces with the ground force at the ZMP on the loaded soles (walker.control.compliance)");
+
+  bind_estimator(m);
 }
