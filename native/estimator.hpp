@@ -78,17 +78,7 @@ inline Mat3 quat_rotation(const Quat& q) {
   if (!(n2 > 1e-18)) throw EstimatorInputError("quaternion", {w, x, y, z});
   const double n = std::sqrt(n2);
   w /= n, x /= n, y /= n, z /= n;
-  Mat3 R;
-  R.m[0][0] = 1 - 2 * (y * y + z * z);
-  R.m[0][1] = 2 * (x * y - w * z);
-  R.m[0][2] = 2 * (x * z + w * y);
-  R.m[1][0] = 2 * (x * y + w * z);
-  R.m[1][1] = 1 - 2 * (x * x + z * z);
-  R.m[1][2] = 2 * (y * z - w * x);
-  R.m[2][0] = 2 * (x * z - w * y);
-  R.m[2][1] = 2 * (y * z + w * x);
-  R.m[2][2] = 1 - 2 * (x * x + y * y);
-  return R;
+  return matrix_from_quat(x, y, z, w);  // its products are this order's (a product commutes exactly)
 }
 
 // ------------------------------------------------------------------------------------------- orientation filter

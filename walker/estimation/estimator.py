@@ -283,50 +283,47 @@ class StateEstimator:
             orientation_tau=self._orientation.tau,
             fsr_per_foot=len(FSR_ORDER),
         )
-        o, v = self._orientation, self._velocity
-        kernel.set_state(
-            (
-                o._q,
-                o._t,
-                o._rate,
-                o._n,
-                self._tracker.support,
-                v._t,
-                v._x,
-                v.velocity,
-                self._anchors["left"],
-                self._anchors["right"],
-                self._odometry_soles["left"],
-                self._odometry_soles["right"],
-                list(self._offset_sum),
-                self._offset_n,
-            )
-        )
+        kernel.set_state(self._carried_state())
         if self._map is not None:
             kernel.set_joint_order(self._map.take, len(self._map.names))
         return kernel
 
+    # The kernel's state in its order (StateEstimator.state / set_state of native/bind_estimator.hpp), each entry
+    # where the Python backend keeps it: (object attribute, attribute, dict key or None)
+    _KERNEL_STATE = (
+        ("_orientation", "_q", None),
+        ("_orientation", "_t", None),
+        ("_orientation", "_rate", None),
+        ("_orientation", "_n", None),
+        ("_tracker", "support", None),
+        ("_velocity", "_t", None),
+        ("_velocity", "_x", None),
+        ("_velocity", "velocity", None),
+        (None, "_anchors", "left"),
+        (None, "_anchors", "right"),
+        (None, "_odometry_soles", "left"),
+        (None, "_odometry_soles", "right"),
+        (None, "_offset_sum", None),
+        (None, "_offset_n", None),
+    )
+
+    def _carried_state(self) -> tuple:
+        """The kernel's state as the Python objects carry it (:attr:`_KERNEL_STATE`)."""
+        out = []
+        for owner, attr, key in self._KERNEL_STATE:
+            value = getattr(self if owner is None else getattr(self, owner), attr)
+            out.append(value[key] if key is not None else value)
+        return tuple(list(v) if isinstance(v, list) else v for v in out)
+
     def _pull(self) -> None:
         """Copy the kernel's state into the Python objects that carry it (the native backend's snapshot)."""
-        o, v = self._orientation, self._velocity
-        (
-            o._q,
-            o._t,
-            o._rate,
-            o._n,
-            self._tracker.support,
-            v._t,
-            v._x,
-            v.velocity,
-            al,
-            ar,
-            ol,
-            orr,
-            self._offset_sum,
-            self._offset_n,
-        ) = self._kernel.state()
-        self._anchors = {"left": al, "right": ar}
-        self._odometry_soles = {"left": ol, "right": orr}
+        self._anchors, self._odometry_soles = {}, {}  # new dicts: an earlier snapshot handed out stays as it was
+        for (owner, attr, key), value in zip(self._KERNEL_STATE, self._kernel.state(), strict=True):
+            target = self if owner is None else getattr(self, owner)
+            if key is None:
+                setattr(target, attr, value)
+            else:
+                getattr(target, attr)[key] = value
 
     def __getstate__(self) -> dict:
         # the compiled kernel is not picklable: its state goes into the Python carriers, and a copy builds its own
