@@ -34,7 +34,13 @@ def build(force: bool = False) -> Path:
     includes = [f"-I{pybind11.get_include()}", f"-I{sysconfig.get_paths()['include']}"]
     cmd = [*cxx, *FLAGS, *includes, str(ROOT / "native" / "module.cpp"), "-o", str(out)]
     print("walker: building the native kernels:", shlex.join(cmd), file=sys.stderr)
-    subprocess.run(cmd, check=True)
+    try:
+        subprocess.run(cmd, check=True)
+    except FileNotFoundError as exc:
+        raise SystemExit(
+            f"walker: no C++ compiler {cxx[0]!r} for the native kernels (walker._native): install g++ or clang++ "
+            "(C++17), or name one in $CXX"
+        ) from exc
     return out
 
 

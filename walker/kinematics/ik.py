@@ -195,7 +195,11 @@ class IKResult:
 
 
 class WholeBodyIK:
-    """Warm-started whole-body IK (module docstring); :meth:`solve` runs at most ``max_iterations`` steps."""
+    """Warm-started whole-body IK (module docstring); :meth:`solve` runs at most ``max_iterations`` steps.
+
+    ``config.backend`` chooses who iterates: this class on Pinocchio ("python", the reference), or the compiled
+    loop (:attr:`kernel`, "native": walker.kinematics.native) with the same tasks, maps, damping, bounds and stopping
+    rule, built from this object's maps. Either way the warm start and its history stay here."""
 
     def __init__(self, robot: RobotKinematics, config: IKConfig, q_init: np.ndarray) -> None:
         self.robot = robot
@@ -547,8 +551,9 @@ class WholeBodyIK:
     def solve(self, target: IKTarget, max_iterations: int | None = None) -> IKResult:
         """Up to ``max_iterations`` (default ``config.max_iterations``) steps from the warm start.
 
-        On return the robot's Pinocchio data holds the kinematics of the result's ``q`` (the errors are evaluated
-        there last): joint and frame placements a caller may read instead of a forward pass of its own.
+        On return the kinematics of the result's ``q`` (the errors are evaluated there last) are at hand for a
+        caller that would otherwise run a forward pass of its own: in the robot's Pinocchio data with the Python
+        backend, in :attr:`kernel` with the native one (which leaves the Pinocchio data alone).
         """
         iters = self.config.max_iterations if max_iterations is None else max_iterations
         if isinstance(iters, bool) or not isinstance(iters, int) or iters < 0:

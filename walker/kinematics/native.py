@@ -15,6 +15,7 @@ hook ``hatch_build.py``; ``make native`` rebuilds it after an edit of ``native/`
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -28,14 +29,25 @@ _FREE_FLYER, _REVOLUTE, _PRISMATIC = 0, 1, 2
 
 
 def load() -> ModuleType:
-    """The compiled module; a clear error if it was not built."""
+    """The compiled module; a clear error if it was not built, or (in a source checkout) was built from older
+    sources than ``native/`` holds now (a stale module would run other numbers than its sources say)."""
     try:
-        return importlib.import_module("walker._native")
+        module = importlib.import_module("walker._native")
     except ImportError as exc:
         raise ConfigError(
             "the native kernels (walker._native) are not built: run `make native` (or `pip install -e .`), "
             "or set backend = 'python'"
         ) from exc
+    built = Path(module.__file__ or "")
+    sources = built.parent.parent / "native"
+    if sources.is_dir() and built.is_file():
+        newer = [p.name for p in sorted(sources.glob("*.[ch]pp")) if p.stat().st_mtime > built.stat().st_mtime]
+        if newer:
+            raise ConfigError(
+                f"the native kernels (walker._native) are older than their sources ({', '.join(newer)}): "
+                "run `make native`"
+            )
+    return module
 
 
 def available() -> bool:
