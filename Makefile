@@ -34,8 +34,8 @@ bench: native
 	$(PY) -m walker.bench --out results/bench.md
 
 lint: $(STAMP)
-	$(PY) -m ruff check walker tests experiments
-	$(PY) -m ruff format --check walker tests
+	$(PY) -m ruff check walker tests experiments hatch_build.py
+	$(PY) -m ruff format --check walker tests hatch_build.py
 	$(PY) -m mypy walker
 
 clean:
