@@ -6,6 +6,8 @@
 #include <cmath>
 #include <vector>
 
+#include "kinematics.hpp"  // clip
+
 namespace walker {
 
 // Solve H x = g for the rows/columns in `idx` (x elsewhere untouched); false if H is not positive definite
@@ -39,9 +41,18 @@ inline bool cholesky_solve(const std::vector<double>& H, int n, const std::vecto
   return true;
 }
 
-// Returns true if a bound is active at the solution (the unconstrained minimiser left the box).
+// Returns true if a bound is active at the solution (the unconstrained minimiser left the box). A problem with
+// a non-finite entry has no solution: the step is NaN (and reported bounded), as the Python IK's is, so that
+// the NaN reaches the servo targets and the closed loop ends the run as diverged.
 inline bool box_qp(const std::vector<double>& H, const std::vector<double>& g, const std::vector<double>& lb,
                    const std::vector<double>& ub, std::vector<double>& u, int n) {
+  bool finite = true;
+  for (int i = 0; i < n * n && finite; ++i) finite = std::isfinite(H[i]);
+  for (int i = 0; i < n && finite; ++i) finite = std::isfinite(g[i]);
+  if (!finite) {
+    for (int i = 0; i < n; ++i) u[i] = std::nan("");
+    return true;
+  }
   std::vector<int> all(n);
   for (int i = 0; i < n; ++i) all[i] = i;
   bool ok = cholesky_solve(H, n, all, g, u);
@@ -53,7 +64,7 @@ inline bool box_qp(const std::vector<double>& H, const std::vector<double>& g, c
   // active set: state[i] = 0 free, -1 at lower, +1 at upper
   std::vector<int> state(n, 0);
   std::vector<double> x(n, 0.0), xf(n), rhs;
-  for (int i = 0; i < n; ++i) x[i] = std::fmin(std::fmax(0.0, lb[i]), ub[i]);
+  for (int i = 0; i < n; ++i) x[i] = clip(0.0, lb[i], ub[i]);
   for (int it = 0; it < 10 * n + 10; ++it) {
     std::vector<int> free;
     for (int i = 0; i < n; ++i)
@@ -99,7 +110,7 @@ inline bool box_qp(const std::vector<double>& H, const std::vector<double>& g, c
     if (release < 0) break;
     state[release] = 0;
   }
-  for (int i = 0; i < n; ++i) u[i] = std::fmin(std::fmax(x[i], lb[i]), ub[i]);
+  for (int i = 0; i < n; ++i) u[i] = clip(x[i], lb[i], ub[i]);
   return true;
 }
 

@@ -110,7 +110,7 @@ class NativeIK {
     for (size_t i = 0; i < maps_.held.size(); ++i) joints[maps_.held[i]] = maps_.held_value[i];
     for (size_t k = 0; k < maps_.reps.size(); ++k) {
       double& x = joints[maps_.reps[k]];
-      x = std::fmin(std::fmax(x, maps_.lo[k]), maps_.hi[k]);
+      x = clip(x, maps_.lo[k], maps_.hi[k]);  // NaN kept, as numpy's
     }
     for (size_t i = 0; i < maps_.dependents.size(); ++i) joints[maps_.dependents[i]] = joints[maps_.dep_rep[i]];
   }
@@ -205,8 +205,8 @@ class NativeIK {
       const double s = maps_.max_joint_step;
       for (int k = 0; k < n - 6; ++k) {
         const double qj = out.q[7 + maps_.reps[k]];
-        lb[6 + k] = std::fmax(maps_.lo[k] - qj, -s);
-        ub[6 + k] = std::fmin(maps_.hi[k] - qj, s);
+        lb[6 + k] = std::max(maps_.lo[k] - qj, -s);  // np.maximum / np.minimum: no NaN reaches here (H, g first)
+        ub[6 + k] = std::min(maps_.hi[k] - qj, s);
       }
       const bool active = box_qp(H, g, lb, ub, u, n);
       out.constrained += active;

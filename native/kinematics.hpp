@@ -20,6 +20,10 @@ struct Mat3 {
   Vec3 col(int k) const { return {m[0][k], m[1][k], m[2][k]}; }
 };
 
+// min(max(x, lo), hi) as numpy's clip and Python's min / max: a NaN stays NaN (std::fmin / fmax would drop it,
+// and a NaN input must reach the servo targets, where the closed loop reports the run as diverged).
+inline double clip(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
 inline Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
 inline Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 inline Vec3 scale(double s, const Vec3& a) { return {s * a[0], s * a[1], s * a[2]}; }
@@ -89,7 +93,7 @@ inline Mat3 exp3(const Vec3& w) {
 // angles; near pi from the diagonal.
 inline Vec3 log3(const Mat3& R) {
   const double tr = R.m[0][0] + R.m[1][1] + R.m[2][2];
-  const double c = std::fmin(std::fmax(0.5 * (tr - 1.0), -1.0), 1.0);
+  const double c = clip(0.5 * (tr - 1.0), -1.0, 1.0);
   const double theta = std::acos(c);
   const Vec3 v = {R.m[2][1] - R.m[1][2], R.m[0][2] - R.m[2][0], R.m[1][0] - R.m[0][1]};
   if (theta < 1e-4) return scale(0.5 * (1.0 + theta * theta / 6.0), v);
@@ -353,7 +357,7 @@ inline void ground_loads(const Vec3& o_l, const Vec3& o_r, int joint_l, int join
   }
   const double sx = o_l[0] - o_r[0], sy = o_l[1] - o_r[1];
   const double n2 = sx * sx + sy * sy;
-  const double alpha = n2 < 1e-12 ? 0.5 : std::fmin(std::fmax(((px - o_r[0]) * sx + (py - o_r[1]) * sy) / n2, 0.0), 1.0);
+  const double alpha = n2 < 1e-12 ? 0.5 : clip(((px - o_r[0]) * sx + (py - o_r[1]) * sy) / n2, 0.0, 1.0);
   const double beta = 1.0 - alpha;
   const double off_x = px - (alpha * o_l[0] + beta * o_r[0]), off_y = py - (alpha * o_l[1] + beta * o_r[1]);
   if (alpha > 0.0) loads.push_back({joint_l, scale(alpha, f), {o_l[0] + off_x, o_l[1] + off_y, o_l[2]}});

@@ -272,3 +272,56 @@ def test_a_module_older_than_its_sources_is_refused(tmp_path, monkeypatch):
         native.load()
     os.utime(built, (3000.0, 3000.0))
     assert native.load() is fake
+
+
+def test_prismatic_and_unaligned_joints_equal_pinocchio():
+    # a free-flyer with a prismatic, an unaligned revolute and an unaligned prismatic joint, bodies on each
+    model = pin.Model()
+    rng = np.random.default_rng(21)
+
+    def placement():
+        return pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
+
+    j = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    for joint in (
+        pin.JointModelPZ(),
+        pin.JointModelRevoluteUnaligned(*(rng.normal(size=3) / np.linalg.norm(rng.normal(size=3)))),
+        pin.JointModelPrismaticUnaligned(np.array([0.6, 0.0, 0.8])),
+        pin.JointModelRY(),
+    ):
+        model.appendBodyToJoint(j, pin.Inertia.Random(), pin.SE3.Identity())
+        j = model.addJoint(j, joint, placement(), f"j{j}")
+    model.appendBodyToJoint(j, pin.Inertia.Random(), pin.SE3.Identity())
+    model.addFrame(pin.Frame("tip", j, placement(), pin.FrameType.OP_FRAME))
+    d = model.createData()
+    kin = native.load().Kinematics(native.native_model(model))
+    for _ in range(5):
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        pin.computeJointJacobians(model, d, q)
+        pin.jacobianCenterOfMass(model, d, False)
+        pin.updateFramePlacements(model, d)
+        kin.forward(q)
+        fid = model.getFrameId("tip")
+        assert np.abs(kin.frame_placement(fid)[1] - d.oMf[fid].translation).max() < 1e-12
+        assert (
+            np.abs(kin.frame_jacobian(fid) - pin.getFrameJacobian(model, d, fid, pin.LOCAL_WORLD_ALIGNED)).max() < 1e-12
+        )
+        assert np.abs(kin.com_jacobian() - d.Jcom).max() < 1e-12
+        zero = np.zeros(model.nv)
+        tau = pin.rnea(model, d, q, zero, zero)
+        no_loads = np.zeros((0, 3))
+        assert (
+            np.abs(kin.static_forces(model.gravity.linear, np.zeros(0, dtype=np.int32), no_loads, no_loads) - tau).max()
+            < 1e-12
+        )
+
+
+def test_a_non_finite_target_gives_non_finite_joints_not_a_hang(nao):
+    _, nat, kin, frames = _pairs(nao)
+    target = _targets(kin, nao.q_stand, *frames, n=1, seed=3)[0]
+    bad = IKTarget(com=np.array([np.nan, 0.0, 0.2]), left_sole=target.left_sole, right_sole=target.right_sole)
+    result = nat.solve(bad)
+    assert not result.converged and not np.all(np.isfinite(result.joint_targets))
+    # the closed loop turns that into a "diverged" run (walker.sim.closed_loop); a fresh warm start recovers
+    nat.reset(nao.q_stand)
+    assert nat.solve(target, 10).converged
