@@ -214,7 +214,10 @@ inline void forward(const Model& model, Data& data, const double* q) {
     }
     data.oMi[j] = compose(compose(data.oMi[J.parent], J.placement), M);
   }
-  for (size_t j = 0; j < n; ++j) {
+  // the universe's own inertia (bodies fixed to the world) is not the robot's: Pinocchio's CoM leaves it out
+  data.sub_mass[0] = 0.0;
+  data.sub_mass_com[0] = {0.0, 0.0, 0.0};
+  for (size_t j = 1; j < n; ++j) {
     data.sub_mass[j] = model.joints[j].mass;
     const SE3& M = data.oMi[j];
     data.sub_mass_com[j] = scale(model.joints[j].mass, add(mul(M.R, model.joints[j].lever), M.p));
@@ -310,7 +313,7 @@ inline void static_forces(const Model& model, const Data& data, const Vec3& grav
   const size_t n = model.joints.size();
   // per joint: sum of forces F and of r x F over its subtree, gravity at each body's CoM included
   std::vector<Vec3> F(n), T(n);
-  for (size_t j = 0; j < n; ++j) {
+  for (size_t j = 1; j < n; ++j) {  // F[0], T[0]: the universe, which no joint moves (zero)
     F[j] = scale(model.joints[j].mass, gravity);
     const SE3& M = data.oMi[j];
     const Vec3 cj = add(mul(M.R, model.joints[j].lever), M.p);

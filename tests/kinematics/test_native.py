@@ -282,6 +282,7 @@ def test_prismatic_and_unaligned_joints_equal_pinocchio():
     def placement():
         return pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
 
+    model.appendBodyToJoint(0, pin.Inertia.Random(), pin.SE3.Identity())  # a body fixed to the world
     j = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
     for joint in (
         pin.JointModelPZ(),
@@ -307,6 +308,7 @@ def test_prismatic_and_unaligned_joints_equal_pinocchio():
             np.abs(kin.frame_jacobian(fid) - pin.getFrameJacobian(model, d, fid, pin.LOCAL_WORLD_ALIGNED)).max() < 1e-12
         )
         assert np.abs(kin.com_jacobian() - d.Jcom).max() < 1e-12
+        assert np.abs(kin.com() - d.com[0]).max() < 1e-12
         zero = np.zeros(model.nv)
         tau = pin.rnea(model, d, q, zero, zero)
         no_loads = np.zeros((0, 3))
