@@ -13,14 +13,17 @@
 #include <string>
 #include <vector>
 
+#include "arrays.hpp"
 #include "estimator.hpp"
 
 namespace walker::estimator_bindings {
 
 namespace py = pybind11;
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-using IntArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
+using arrays::Array;
+using arrays::array_of;
+using arrays::IntArray;
+using arrays::vec3;
 
 // The Python type of EstimatorInputError (created once with the module; its args are (code, values)).
 inline PyObject*& input_error_type() {
@@ -29,25 +32,6 @@ inline PyObject*& input_error_type() {
 }
 
 inline Values values(const Array& a) { return Values{a.data(), static_cast<long>(a.size()), a.ndim() == 1}; }
-
-inline Vec3 vec3(const Array& a, const char* name) {
-  if (a.ndim() != 1 || a.size() != 3) throw py::value_error(std::string(name) + " must have shape (3,)");
-  return {a.data()[0], a.data()[1], a.data()[2]};
-}
-
-inline Array array_of(const Vec3& v) {
-  Array out(3);
-  std::copy(v.begin(), v.end(), out.mutable_data());
-  return out;
-}
-
-inline Array array_of(const Mat3& R) {
-  Array out({3, 3});
-  double* d = out.mutable_data();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) d[3 * i + j] = R.m[i][j];
-  return out;
-}
 
 // 4 x 4 homogeneous matrix of a placement (pin.SE3.homogeneous)
 inline Array homogeneous(const SE3& M) {

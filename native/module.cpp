@@ -4,6 +4,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "arrays.hpp"
 #include "bind_estimator.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
@@ -15,29 +16,13 @@ using walker::Vec3;
 
 namespace {
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-using IntArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
-
-void need(const py::array& a, std::vector<py::ssize_t> shape, const char* name) {
-  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
-  for (size_t i = 0; ok && i < shape.size(); ++i) ok = shape[i] < 0 || a.shape(i) == shape[i];
-  if (!ok) throw py::value_error(std::string(name) + " has the wrong shape");
-}
-
-Vec3 vec3(const Array& a, const char* name) {
-  need(a, {3}, name);
-  const double* d = a.data();
-  return {d[0], d[1], d[2]};
-}
-
-Mat3 mat3(const Array& a, const char* name) {
-  need(a, {3, 3}, name);
-  Mat3 R;
-  const double* d = a.data();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) R.m[i][j] = d[3 * i + j];
-  return R;
-}
+using walker::arrays::Array;
+using walker::arrays::array_of;
+using walker::arrays::IntArray;
+using walker::arrays::mat3;
+using walker::arrays::need;
+using walker::arrays::vec;
+using walker::arrays::vec3;
 
 SE3 se3(const Array& R, const Array& p, py::ssize_t k) {
   SE3 M;
@@ -48,25 +33,6 @@ SE3 se3(const Array& R, const Array& p, py::ssize_t k) {
     M.p[i] = t[i];
   }
   return M;
-}
-
-Array from_mat3(const Mat3& R) {
-  Array out({3, 3});
-  double* d = out.mutable_data();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) d[3 * i + j] = R.m[i][j];
-  return out;
-}
-
-Array from_vec3(const Vec3& v) {
-  Array out(3);
-  std::copy(v.begin(), v.end(), out.mutable_data());
-  return out;
-}
-
-template <typename T, typename A>
-std::vector<T> vec(const A& a) {
-  return std::vector<T>(a.data(), a.data() + a.size());
 }
 
 // joints: parents (nj), types (nj), axes (nj, 3), placement rotations (nj, 3, 3) and translations (nj, 3),
@@ -198,16 +164,16 @@ PYBIND11_MODULE(_native, m) {
   py::class_<Kinematics>(m, "Kinematics")
       .def(py::init<walker::Model>())
       .def("forward", &Kinematics::forward, py::arg("q"))
-      .def("com", [](const Kinematics& k) { return from_vec3(k.data.com); })
+      .def("com", [](const Kinematics& k) { return array_of(k.data.com); })
       .def("frame_placement",
            [](const Kinematics& k, int fid) {
              const SE3 M = walker::frame_placement(k.model, k.data, fid);
-             return py::make_tuple(from_mat3(M.R), from_vec3(M.p));
+             return py::make_tuple(array_of(M.R), array_of(M.p));
            })
       .def("joint_placement",
            [](const Kinematics& k, int j) {
              const SE3& M = k.data.oMi.at(j);
-             return py::make_tuple(from_mat3(M.R), from_vec3(M.p));
+             return py::make_tuple(array_of(M.R), array_of(M.p));
            })
       .def("frame_jacobian", &Kinematics::frame_jacobian, py::arg("fid"))
       .def("com_jacobian", &Kinematics::com_jacobian)
@@ -230,8 +196,8 @@ PYBIND11_MODULE(_native, m) {
       },
       py::arg("H"), py::arg("g"), py::arg("lb"), py::arg("ub"),
       "argmin 1/2 u^T H u - g^T u s.t. lb <= u <= ub (H positive definite); True if a bound is active");
-  m.def("log3", [](const Array& R) { return from_vec3(walker::log3(mat3(R, "R"))); });
-  m.def("exp3", [](const Array& w) { return from_mat3(walker::exp3(vec3(w, "w"))); });
+  m.def("log3", [](const Array& R) { return array_of(walker::log3(mat3(R, "R"))); });
+  m.def("exp3", [](const Array& w) { return array_of(walker::exp3(vec3(w, "w"))); });
 
   py::class_<walker::NativeIK>(m, "IK")
       .def(py::init([](const walker::Model& model, const py::dict& maps) {
@@ -297,7 +263,7 @@ PYBIND11_MODULE(_native, m) {
           "frame_placement",
           [](const walker::NativeIK& ik, int fid) {
             const SE3 M = walker::frame_placement(ik.model(), ik.data(), fid);
-            return py::make_tuple(from_mat3(M.R), from_vec3(M.p));
+            return py::make_tuple(array_of(M.R), array_of(M.p));
           },
           py::arg("fid"), "(R, p) of a frame at the configuration of the last solve")
       .def(
