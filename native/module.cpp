@@ -117,9 +117,6 @@ walker::IKMaps make_maps(const py::dict& d) {
   auto ints = [&](const char* k) { return vec<int>(d[k].cast<IntArray>()); };
   auto dbls = [&](const char* k) { return vec<double>(d[k].cast<Array>()); };
   m.cols = ints("cols");
-  const std::vector<int> dep_red = ints("dep_red"), dep_cols = ints("dep_cols");
-  if (dep_red.size() != dep_cols.size()) throw py::value_error("dep_red and dep_cols differ in length");
-  for (size_t i = 0; i < dep_red.size(); ++i) m.dep_pairs.emplace_back(dep_red[i], dep_cols[i]);
   m.expand_from = ints("expand_from");
   m.held = ints("held");
   m.held_value = dbls("held_value");
@@ -128,6 +125,10 @@ walker::IKMaps make_maps(const py::dict& d) {
   m.hi = dbls("hi");
   m.dependents = ints("dependents");
   m.dep_rep = ints("dep_rep");
+  // each coupled follower's Jacobian column (its velocity index, 6 + joint) adds to its group's reduced column
+  const std::vector<int> dep_red = ints("dep_red");
+  if (dep_red.size() != m.dependents.size()) throw py::value_error("dep_red and dependents differ in length");
+  for (size_t i = 0; i < dep_red.size(); ++i) m.dep_pairs.emplace_back(dep_red[i], 6 + m.dependents[i]);
   m.posture_q = ints("posture_q");
   m.posture_target = dbls("posture_target");
   m.posture_red = ints("posture_red");

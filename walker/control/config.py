@@ -83,7 +83,7 @@ class WalkerConfig:
     kernels: str = "native"  # the IK, the servo-compliance feedforward and the state estimator: "native", compiled
     # (walker.kinematics.native, walker._native); "python", their reference in Python on Pinocchio and numpy, equal
     # to the compiled ones within rounding (a few units in the last place). Why native: the same tick at about half
-    # the controller's cost (results/bench.md: 10 s walk, ratio to bare physics 2.5 -> 1.85)
+    # the controller's cost (results/bench.md: 10 s walk, closed loop / bare physics 2.47 -> 1.83)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
     plan_anchors: bool = True  # estimation references the support sole to its planned (or early-landed) pose

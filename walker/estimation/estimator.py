@@ -347,9 +347,9 @@ class StateEstimator:
         the support foot (``p_world_soles``). The checks are the kernel's; a record it refuses gets the error the
         Python backend raises for it (:meth:`_input_error`), and leaves the state as it was."""
         kernel = self._kernel
-        if self._map is None or self._map.names != tuple(record.joint_names):
-            self._map = RecordJointOrder(self.robot, record.joint_names)
-            kernel.set_joint_order(self._map.take, len(self._map.names))
+        order, new = self._joint_order(record)
+        if new:
+            kernel.set_joint_order(order.take, len(order.names))
         t = record.t
         try:
             if p_world_soles is None or p_world_support is not None:
@@ -408,10 +408,16 @@ class StateEstimator:
             f"q ({n_names},), imu_quat (4,), imu_gyro (3,), fsr_left and fsr_right ({len(FSR_ORDER)},)"
         )
 
+    def _joint_order(self, record: SensorRecord) -> tuple[RecordJointOrder, bool]:
+        """The map of the record's joint order onto the robot's (kept in :attr:`_map`), and whether it is new (the
+        first record, or a record that names its joints otherwise)."""
+        if self._map is not None and self._map.names == tuple(record.joint_names):
+            return self._map, False
+        self._map = RecordJointOrder(self.robot, record.joint_names)
+        return self._map, True
+
     def _joints(self, record: SensorRecord) -> np.ndarray:
-        if self._map is None or self._map.names != tuple(record.joint_names):
-            self._map = RecordJointOrder(self.robot, record.joint_names)
-        return self._map(record.q)
+        return self._joint_order(record)[0](record.q)
 
     def update(
         self,

@@ -299,7 +299,6 @@ class WholeBodyIK:
         maps = {
             "cols": self._cols,
             "dep_red": self._dep_red,
-            "dep_cols": 6 + self._dependents,
             "expand_from": self._expand_from,
             "held": self._held,
             "held_value": self._held_value,
