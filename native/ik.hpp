@@ -54,7 +54,6 @@ class NativeIK {
 
   const Model& model() const { return model_; }
   const Data& data() const { return data_; }
-  int n_reduced() const { return n_red_; }
 
   // Pinocchio's integrate on the free flyer (M * exp6(v), quaternion sign kept, first-order normalised) and
   // q + v on one-dof joints.

@@ -171,11 +171,6 @@ PYBIND11_MODULE(_native, m) {
              const SE3 M = walker::frame_placement(k.model, k.data, fid);
              return py::make_tuple(array_of(M.R), array_of(M.p));
            })
-      .def("joint_placement",
-           [](const Kinematics& k, int j) {
-             const SE3& M = k.data.oMi.at(j);
-             return py::make_tuple(array_of(M.R), array_of(M.p));
-           })
       .def("frame_jacobian", &Kinematics::frame_jacobian, py::arg("fid"))
       .def("com_jacobian", &Kinematics::com_jacobian)
       .def("static_forces", &Kinematics::static_forces, py::arg("gravity"), py::arg("joints"), py::arg("forces"),
@@ -205,7 +200,6 @@ PYBIND11_MODULE(_native, m) {
              return walker::NativeIK(model, make_maps(maps));
            }),
            py::arg("model"), py::arg("maps"))
-      .def_property_readonly("n_reduced", &walker::NativeIK::n_reduced)
       .def(
           "integrate",
           [](const walker::NativeIK& ik, const Array& q, const Array& v) {
@@ -260,24 +254,6 @@ PYBIND11_MODULE(_native, m) {
           },
           py::arg("q"), py::arg("history"), py::arg("com"), py::arg("p_left"), py::arg("R_left"), py::arg("p_right"),
           py::arg("R_right"), py::arg("R_torso"), py::arg("iterations"), py::arg("extrapolate"))
-      .def(
-          "frame_placement",
-          [](const walker::NativeIK& ik, int fid) {
-            const SE3 M = walker::frame_placement(ik.model(), ik.data(), fid);
-            return py::make_tuple(array_of(M.R), array_of(M.p));
-          },
-          py::arg("fid"), "(R, p) of a frame at the configuration of the last solve")
-      .def(
-          "static_forces",
-          [](const walker::NativeIK& ik, const Array& gravity, const IntArray& joints, const Array& forces,
-             const Array& points) {
-            Array tau(ik.model().nv);
-            walker::static_forces(ik.model(), ik.data(), vec3(gravity, "gravity"), loads_of(joints, forces, points),
-                                  tau.mutable_data());
-            return tau;
-          },
-          py::arg("gravity"), py::arg("joints"), py::arg("forces"), py::arg("points"),
-          "tau = g(q) - sum J^T f at the configuration of the last solve (its last kinematics update)")
       .def(
           "ground_static_forces",
           [](const walker::NativeIK& ik, const Array& gravity, int fid_l, int fid_r, int support, double px,
