@@ -90,21 +90,25 @@ inline Mat3 exp3(const Vec3& w) {
 }
 
 // The rotation vector of R (Pinocchio's log3): theta / (2 sin theta) * vee(R - R^T), with its series at small
-// angles; near pi from the diagonal.
+// angles. Beyond a quarter turn, where vee shrinks towards a half turn and acos loses digits (3e-9 rad at 1e-7
+// from it), the angle comes from atan2(|vee| / 2, cos theta) and the axis from the symmetric part,
+// R_ij + R_ji = 2 (1 - cos theta) n_i n_j, taken off its largest diagonal entry; its sign from the skew part.
 inline Vec3 log3(const Mat3& R) {
   const double tr = R.m[0][0] + R.m[1][1] + R.m[2][2];
   const double c = clip(0.5 * (tr - 1.0), -1.0, 1.0);
-  const double theta = std::acos(c);
   const Vec3 v = {R.m[2][1] - R.m[1][2], R.m[0][2] - R.m[2][0], R.m[1][0] - R.m[0][1]};
-  if (theta < 1e-4) return scale(0.5 * (1.0 + theta * theta / 6.0), v);
-  if (M_PI - theta > 1e-6) return scale(0.5 * theta / std::sin(theta), v);
-  // near pi: the axis from the diagonal of R = I + 2 n n^T - ..., its signs from the skew part
+  if (c >= 0.0) {
+    const double theta = std::acos(c);
+    if (theta < 1e-4) return scale(0.5 * (1.0 + theta * theta / 6.0), v);
+    return scale(0.5 * theta / std::sin(theta), v);
+  }
+  const double theta = std::atan2(0.5 * std::sqrt(dot(v, v)), c);  // NaN in, NaN out
+  int big = (R.m[1][1] > R.m[0][0]) ? 1 : 0;
+  if (R.m[2][2] > R.m[big][big]) big = 2;
+  const double k = 1.0 - c;  // in [1, 2]
+  const double n_big = std::sqrt(std::fmax((R.m[big][big] - c) / k, 0.0));
   Vec3 n;
-  for (int i = 0; i < 3; ++i) n[i] = std::sqrt(std::fmax(0.5 * (R.m[i][i] + 1.0), 0.0));
-  int big = (n[1] > n[0]) ? 1 : 0;
-  if (n[2] > n[big]) big = 2;
-  for (int i = 0; i < 3; ++i)
-    if (i != big && (R.m[i][big] + R.m[big][i]) < 0) n[i] = -n[i];
+  for (int i = 0; i < 3; ++i) n[i] = i == big ? n_big : (R.m[i][big] + R.m[big][i]) / (2.0 * k * n_big);
   if (v[big] < 0) n = scale(-1.0, n);
   return scale(theta, n);
 }

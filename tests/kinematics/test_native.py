@@ -327,3 +327,34 @@ def test_a_non_finite_target_gives_non_finite_joints_not_a_hang(nao):
     # the closed loop turns that into a "diverged" run (walker.sim.closed_loop); a fresh warm start recovers
     nat.reset(nao.q_stand)
     assert nat.solve(target, 10).converged
+
+
+def test_log3_and_exp3_equal_pinocchio_at_small_ordinary_and_near_half_turn_angles():
+    mod = native.load()
+    rng = np.random.default_rng(17)
+    for angle in (
+        0.0,
+        1e-9,
+        1e-5,
+        1e-4,
+        0.3,
+        1.5707,
+        1.5709,
+        2.0,
+        3.0,
+        np.pi - 1e-3,
+        np.pi - 1e-5,
+        np.pi - 1e-7,
+        np.pi,
+    ):
+        for _ in range(6):
+            axis = rng.normal(size=3)
+            w = angle * axis / np.linalg.norm(axis)
+            R = pin.exp3(w)
+            assert np.abs(mod.exp3(w) - R).max() < 1e-15
+            v = mod.log3(R)
+            assert np.abs(pin.exp3(v) - R).max() < 1e-14
+            if angle < np.pi:  # at a half turn +w and -w are the same rotation
+                assert np.abs(v - w).max() < 1e-14  # the rotation vector itself, near a half turn too
+                assert np.abs(v - pin.log3(R)).max() < 1e-12
+    assert np.isnan(mod.log3(np.full((3, 3), np.nan))).all()
