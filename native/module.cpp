@@ -6,6 +6,7 @@
 
 #include "arrays.hpp"
 #include "bind_estimator.hpp"
+#include "bind_lipm.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
 
@@ -152,7 +153,9 @@ walker::IKMaps make_maps(const py::dict& d) {
 }  // namespace
 
 PYBIND11_MODULE(_native, m) {
-  m.doc() = "Compiled kernels of the walker's control tick (kinematics, whole-body IK, state estimator).";
+  m.doc() =
+      "Compiled kernels of the walker's control tick (kinematics, whole-body IK, state estimator, LIPM observer "
+      "and preview).";
   py::class_<walker::Model>(m, "Model")
       .def(py::init(&make_model), py::arg("nq"), py::arg("nv"), py::arg("parents"), py::arg("types"),
            py::arg("axes"), py::arg("rotations"), py::arg("translations"), py::arg("iq"), py::arg("iv"),
@@ -274,4 +277,5 @@ PYBIND11_MODULE(_native, m) {
           "static_forces with the ground force at the ZMP on the loaded soles (walker.control.compliance)");
 
   bind_estimator(m);
+  bind_lipm(m);
 }

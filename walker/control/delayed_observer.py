@@ -12,6 +12,10 @@ gains.) This tick's correction of the current state is e_now = A0^(d-1) L delta;
 k - 1 + 1 = k. With d = 0 this is exactly eq. 14: e(k) = L delta(k) enters x_hat(k + 1).
 
 Both planes at once: states are (3, P) arrays, rows (c, dc/dt, p), columns the planes; inputs (P,) jerks.
+
+Two backends: ``"python"`` (numpy, the reference) and ``"native"`` (the compiled tick of native/lipm.hpp, which
+sums in index order where numpy's matrix products go to BLAS: the two agree to rounding, not bit for bit). The
+state and the buffers of past inputs live in this object either way; with no delay both run the Python code.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from collections import deque
 
 import numpy as np
 
-from walker.errors import ConfigError
+from walker.errors import ConfigError, check_choice
 
 
 class DelayedObserver:
@@ -29,21 +33,39 @@ class DelayedObserver:
 
     Args:
         A0: (3, 3) cart-table state matrix; dt: [s] frame period (b = (0, 0, dt), the jerk integrates into p);
-        L: (3, 2) observer gain; delay: [frames] age d of the measurements; x0: (3, P) initial state.
+        L: (3, 2) observer gain; delay: [frames] age d of the measurements; x0: (3, P) initial state;
+        backend: ``"python"`` or ``"native"`` (module docstring).
     """
 
-    def __init__(self, A0: np.ndarray, dt: float, L: np.ndarray, delay: int, x0: np.ndarray) -> None:
+    def __init__(
+        self, A0: np.ndarray, dt: float, L: np.ndarray, delay: int, x0: np.ndarray, backend: str = "python"
+    ) -> None:
         if isinstance(delay, bool) or not isinstance(delay, int | np.integer) or delay < 0:
             raise ConfigError(f"observer delay = {delay!r}; valid range is integers >= 0 frames")
+        check_choice("observer backend", backend, ("python", "native"))
         self.A0, self.dt, self.L, self.delay = np.asarray(A0), float(dt), np.asarray(L), int(delay)
         self.x_hat = np.array(x0, dtype=float)  # current state x_hat(k)
         self.x_obs = self.x_hat.copy()  # state on the delayed time line, x_obs(k - d)
         planes = self.x_hat.shape[1]
-        self.inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
+        self._inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
         # b u = (0, 0, dt u) of each input above: dt u computed once, when the input is sent
         self._dt_inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
         self._A_pred = np.linalg.matrix_power(self.A0, max(self.delay - 1, 0))
         self._e = np.zeros_like(self.x_hat)
+        self._kernel = None  # the compiled tick (backend "native" with a delay); its input buffers (d, P) below
+        if backend == "native" and self.delay:
+            from walker.kinematics import native
+
+            self._kernel = native.load().LipmObserver(self.A0, self._A_pred, self.L, self.dt)
+            self._u_buffer = np.zeros((self.delay, planes))
+            self._dt_u_buffer = np.zeros((self.delay, planes))
+
+    @property
+    def inputs(self) -> tuple[np.ndarray, ...]:
+        """The last d inputs u(k - d .. k - 1) sent, oldest first (none without a delay)."""
+        if self._kernel is not None:
+            return tuple(self._u_buffer.copy())
+        return tuple(self._inputs) if self.delay else ()
 
     def error(self, c_meas: np.ndarray, p_meas: np.ndarray) -> np.ndarray:
         """delta (2, P) = y - C_m x_obs for measured CoM and ZMP rows (P,)."""
@@ -57,6 +79,9 @@ class DelayedObserver:
             does not read it) and the frame offset T - k of the frame whose next state e_now enters (-1 with a
             delay, 0 without).
         """
+        if self._kernel is not None:
+            e, self.x_obs, self.x_hat, e_now = self._kernel.correct(delta, self.x_obs, self._dt_u_buffer, now)
+            return e, e_now, -1
         e = self.L @ delta
         if not self.delay:
             self._e = e  # enters x_hat(k + 1) in advance()
@@ -73,6 +98,9 @@ class DelayedObserver:
 
     def advance(self, u: np.ndarray) -> np.ndarray:
         """x_hat(k + 1) = A0 x_hat(k) (+ e without delay) + b u(k); returns it."""
+        if self._kernel is not None:
+            self.x_hat = self._kernel.advance(self.x_hat, u, self._u_buffer, self._dt_u_buffer)
+            return self.x_hat
         x_next = self.A0 @ self.x_hat
         if not self.delay:
             x_next += self._e
@@ -80,7 +108,7 @@ class DelayedObserver:
         dt_u = self.dt * np.asarray(u, dtype=float)
         x_next[2] += dt_u
         if self.delay:
-            self.inputs.append(np.asarray(u, dtype=float).copy())
+            self._inputs.append(np.asarray(u, dtype=float).copy())
             self._dt_inputs.append(dt_u)
         else:
             self.x_obs = x_next

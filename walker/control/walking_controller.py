@@ -40,7 +40,6 @@ With a = 0 and servo_delay_frames = 0 this is the plain scheme above.
 from __future__ import annotations
 
 import itertools
-import operator
 from collections import deque
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
@@ -82,7 +81,6 @@ PATTERN_COLUMNS = (
 )
 """Log columns of the pattern (plan, observer, preview, feet): logged ``servo_lead_frames`` late, at the robot's
 time (see the module docstring)."""
-_pattern_of = operator.itemgetter(*PATTERN_COLUMNS)  # info -> the tuple of its pattern columns
 
 
 @dataclass(frozen=True)
@@ -220,7 +218,14 @@ class WalkingController:
         self.A0 = self.gains.model.A0
         # a measurement is sensor_delay_frames old (and taken to show the CoM servo_delay_frames behind the targets)
         self.delay = int(cfg.sensor_delay_frames) + int(cfg.servo_delay_frames)
-        self.observer = DelayedObserver(self.A0, self.dt, self.L, self.delay, x0)
+        self.observer = DelayedObserver(self.A0, self.dt, self.L, self.delay, x0, backend=cfg.kernels)
+        # the preview law over the window, compiled (kernels = "native": walker/lipm/preview.py's step on the
+        # window() rows, summed in index order, equal to rounding) or the numpy reference
+        self._preview_kernel = None
+        if cfg.kernels == "native":
+            from walker.kinematics import native
+
+            self._preview_kernel = native.load().LipmPreview(self.gains.GI, self.gains.Gx, self.gains.Gd)
         self.k = 0
         self.weight = kin.mass * cfg.gravity
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
@@ -344,11 +349,12 @@ class WalkingController:
         m, m_f, m_b = self.mass, self.m_foot, self.m_body
         return np.array([(m * cx - m_f * (0.0 + lx + rx)) / m_b, (m * cy - m_f * (0.0 + ly + ry)) / m_b])
 
-    def _whole_com(self, c_body: np.ndarray, feet_xy: np.ndarray | list[list[float]]) -> np.ndarray:
+    def _whole_com(self, c_body: np.ndarray, left: FootPose, right: FootPose) -> np.ndarray:
+        """Whole-body CoM from the LIPM body's and the feet at their poses."""
         if not self.m_foot:
             return c_body
-        (lx, ly), (rx, ry) = _rows(feet_xy)
-        cx, cy = float(c_body[0]), float(c_body[1])
+        lx, ly, rx, ry = left.x, left.y, right.x, right.y
+        cx, cy = c_body.tolist()
         m, m_f, m_b = self.mass, self.m_foot, self.m_body
         return np.array([(m_b * cx + m_f * (0.0 + lx + rx)) / m, (m_b * cy + m_f * (0.0 + ly + ry)) / m])
 
@@ -481,7 +487,10 @@ class WalkingController:
                 self.apply(mod)
             self._ensure_terms(k + self.N + 4)
         # 4-5. reference window and preview control (eq. 6)
-        if self.pattern is None:
+        if self.pattern is None and self._preview_kernel is not None:
+            scale = self.m_body * cfg.gravity if self.m_foot else 0.0  # window(): the body's reference, or ref
+            u, self.integral = self._preview_kernel.step(obs.x_hat, self.integral, self.ref, self.D, self.S, k, scale)
+        elif self.pattern is None:
             u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))
         else:
             u = self.pattern.control(self, k)  # type: ignore[attr-defined]  # e.g. the MPC
@@ -499,7 +508,7 @@ class WalkingController:
         # the phase just computed serves the feet too, unless a touch-down above changed the plan
         poses = self.feet.poses(t_next, phase=ph if self.plan is plan and self.feet.plan is plan else None)
         left, right = poses["left"], poses["right"]
-        com_xy = self._whole_com(x_next[0], [[left.x, left.y], [right.x, right.y]])
+        com_xy = self._whole_com(x_next[0], left, right)
         zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
         com_ref_x, com_ref_y = com_xy.tolist()
         com_target = np.array([com_ref_x, com_ref_y, self.com_z])
@@ -535,6 +544,28 @@ class WalkingController:
         obs_zmp_x, obs_zmp_y = zmp_next.tolist()
         e_com_x, e_com_y = e[0].tolist()
         mod_x, mod_y = self.step_shift.tolist()
+        # the pattern is ``lead`` frames ahead: log its columns (PATTERN_COLUMNS, in that order) at the robot's
+        # time, those of tick k - lead (the robot's ZMP now should be at the reference of pattern frame k - lead;
+        # the first ``lead`` ticks, still standing, log tick 0's)
+        history = self._pattern_history
+        history.append(
+            (
+                ref_x,
+                ref_y,
+                com_ref_x,
+                com_ref_y,
+                obs_zmp_x,
+                obs_zmp_y,
+                vel_x,
+                vel_y,
+                float(ph.index),
+                float(SUPPORT_CODES[support]),
+                mod_x,
+                mod_y,
+            )
+        )
+        ref_x, ref_y, com_ref_x, com_ref_y, obs_zmp_x, obs_zmp_y = history[0][:6]
+        vel_x, vel_y, step_index, support_code, mod_x, mod_y = history[0][6:]
         info = {
             "frame": float(k),
             "sensor_t": record.t,
@@ -557,17 +588,12 @@ class WalkingController:
             "obs_com_vel_y": vel_y,
             "e_com_x": e_com_x,
             "e_com_y": e_com_y,
-            "step_index": float(ph.index),
-            "support": float(SUPPORT_CODES[support]),
+            "step_index": step_index,
+            "support": support_code,
             "step_mod_x": mod_x,
             "step_mod_y": mod_y,
             "ik_iterations": float(result.iterations),
             "ik_com_error": result.com_error,
         }
-        # the pattern is ``lead`` frames ahead: log its columns at the robot's time, those of tick k - lead (the
-        # robot's ZMP now should be at the reference of pattern frame k - lead; the first ``lead`` ticks, still
-        # standing, log tick 0's)
-        self._pattern_history.append(_pattern_of(info))
-        info.update(zip(PATTERN_COLUMNS, self._pattern_history[0], strict=True))
         self.k += 1
         return JointCommand(self.joint_names, q_target, info)

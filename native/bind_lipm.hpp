@@ -1,0 +1,168 @@
+// pybind11 bindings of the LIPM pattern's tick (lipm.hpp): the delayed observer's correct / advance and the
+// preview law over the LIPM body's reference window. walker/control/delayed_observer.py and
+// walker/control/walking_controller.py call them with kernels = "native". Self-contained: module.cpp calls
+// bind_lipm(m) once.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "arrays.hpp"
+#include "lipm.hpp"
+
+namespace walker::lipm_bindings {
+
+namespace py = pybind11;
+
+using arrays::Array;
+using arrays::need;
+
+// A buffer the kernel writes into: float64, C-contiguous, writeable (no silent copy), of shape (rows, cols).
+using Buffer = py::array_t<double, py::array::c_style>;
+
+inline double* buffer(Buffer& a, py::ssize_t rows, py::ssize_t cols, const char* name) {
+  need(a, {rows, cols}, name);
+  if (!a.writeable()) throw py::value_error(std::string(name) + " must be writeable");
+  return a.mutable_data();
+}
+
+inline void copy_to(const Array& a, double* out, std::initializer_list<py::ssize_t> shape, const char* name) {
+  need(a, shape, name);
+  std::copy(a.data(), a.data() + a.size(), out);
+}
+
+}  // namespace walker::lipm_bindings
+
+inline void bind_lipm(pybind11::module_& m) {
+  namespace py = pybind11;
+  namespace lipm = walker::lipm;
+  using walker::arrays::Array;
+  using walker::arrays::need;
+  using walker::lipm_bindings::Buffer;
+  using walker::lipm_bindings::buffer;
+  using walker::lipm_bindings::copy_to;
+  py::class_<lipm::Observer>(m, "LipmObserver", "The delayed observer's tick (native/lipm.hpp)")
+      .def(py::init([](const Array& A0, const Array& A_pred, const Array& L, double dt) {
+             lipm::Observer o;
+             copy_to(A0, o.A0, {3, 3}, "A0");
+             copy_to(A_pred, o.A_pred, {3, 3}, "A_pred");
+             copy_to(L, o.L, {3, 2}, "L");
+             o.dt = dt;
+             return o;
+           }),
+           py::arg("A0"), py::arg("A_pred"), py::arg("L"), py::arg("dt"))
+      .def(py::pickle(  // constants only: a copy (deepcopy, pickle) of an observer takes them along
+          [](const lipm::Observer& o) {
+            return py::make_tuple(std::vector<double>(o.A0, o.A0 + 9), std::vector<double>(o.A_pred, o.A_pred + 9),
+                                  std::vector<double>(o.L, o.L + 6), o.dt);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 4) throw py::value_error("not a LipmObserver state");
+            lipm::Observer o;
+            const auto A0 = t[0].cast<std::vector<double>>(), Ap = t[1].cast<std::vector<double>>(),
+                       L = t[2].cast<std::vector<double>>();
+            if (A0.size() != 9 || Ap.size() != 9 || L.size() != 6)
+              throw py::value_error("not a LipmObserver state");
+            std::copy(A0.begin(), A0.end(), o.A0);
+            std::copy(Ap.begin(), Ap.end(), o.A_pred);
+            std::copy(L.begin(), L.end(), o.L);
+            o.dt = t[3].cast<double>();
+            return o;
+          }))
+      .def(
+          "correct",
+          [](const lipm::Observer& o, const Array& delta, const Array& x_obs, const Array& dt_inputs, bool now) {
+            need(delta, {2, -1}, "delta");
+            const py::ssize_t P = delta.shape(1);
+            need(x_obs, {3, P}, "x_obs");
+            need(dt_inputs, {-1, P}, "dt_inputs");
+            const int d = static_cast<int>(dt_inputs.shape(0));
+            if (d < 1) throw py::value_error("dt_inputs must hold at least one input (delay >= 1)");
+            Array e({py::ssize_t{3}, P}), x_next({py::ssize_t{3}, P}), x_hat({py::ssize_t{3}, P});
+            py::object e_now = py::none();
+            double* e_now_out = nullptr;
+            if (now) {
+              Array a({py::ssize_t{3}, P});
+              e_now_out = a.mutable_data();
+              e_now = a;
+            }
+            o.correct(delta.data(), x_obs.data(), dt_inputs.data(), d, static_cast<int>(P), e.mutable_data(),
+                      x_next.mutable_data(), x_hat.mutable_data(), e_now_out);
+            return py::make_tuple(e, x_next, x_hat, e_now);
+          },
+          py::arg("delta"), py::arg("x_obs"), py::arg("dt_inputs"), py::arg("now"),
+          "(e, x_obs(k - d + 1), x_hat(k), e_now or None) for delta (2, P), x_obs (3, P), dt u of the last d inputs")
+      .def(
+          "advance",
+          [](const lipm::Observer& o, const Array& x_hat, const Array& u, Buffer& inputs, Buffer& dt_inputs) {
+            need(x_hat, {3, -1}, "x_hat");
+            const py::ssize_t P = x_hat.shape(1);
+            need(u, {P}, "u");
+            const py::ssize_t d = inputs.ndim() == 2 ? inputs.shape(0) : 0;
+            if (d < 1) throw py::value_error("inputs must hold at least one input (delay >= 1)");
+            double* in = buffer(inputs, d, P, "inputs");
+            double* dt_in = buffer(dt_inputs, d, P, "dt_inputs");
+            Array x_next({py::ssize_t{3}, P});
+            o.advance(x_hat.data(), u.data(), static_cast<int>(d), static_cast<int>(P), in, dt_in,
+                      x_next.mutable_data());
+            return x_next;
+          },
+          py::arg("x_hat"), py::arg("u"), py::arg("inputs").noconvert(), py::arg("dt_inputs").noconvert(),
+          "x_hat(k + 1) = A0 x_hat(k) + b u(k); the buffers (d, P) shift by one input, in place");
+
+  py::class_<lipm::Preview>(m, "LipmPreview", "The preview control law of both planes (native/lipm.hpp)")
+      .def(py::init([](double GI, const Array& Gx, const Array& Gd) {
+             lipm::Preview pr;
+             pr.GI = GI;
+             copy_to(Gx, pr.Gx, {3}, "Gx");
+             need(Gd, {-1}, "Gd");
+             if (Gd.size() < 1) throw py::value_error("Gd must hold N + 1 >= 1 gains");
+             pr.Gd.assign(Gd.data(), Gd.data() + Gd.size());
+             return pr;
+           }),
+           py::arg("GI"), py::arg("Gx"), py::arg("Gd"))
+      .def(py::pickle(
+          [](const lipm::Preview& pr) {
+            return py::make_tuple(pr.GI, std::vector<double>(pr.Gx, pr.Gx + 3), pr.Gd);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 3) throw py::value_error("not a LipmPreview state");
+            lipm::Preview pr;
+            const auto Gx = t[1].cast<std::vector<double>>();
+            if (Gx.size() != 3) throw py::value_error("not a LipmPreview state");
+            pr.GI = t[0].cast<double>();
+            std::copy(Gx.begin(), Gx.end(), pr.Gx);
+            pr.Gd = t[2].cast<std::vector<double>>();
+            return pr;
+          }))
+      .def(
+          "step",
+          [](const lipm::Preview& pr, const Array& x, const Array& integral, const Array& ref, const Array& D,
+             const Array& S, long k, double scale) {
+            need(x, {3, -1}, "x");
+            const py::ssize_t P = x.shape(1);
+            need(integral, {P}, "integral");
+            need(ref, {-1, P}, "ref");
+            const py::ssize_t n = ref.shape(0);
+            const long N = static_cast<long>(pr.Gd.size()) - 1;
+            if (n < N + 2) throw py::value_error("ref must hold at least N + 2 = " + std::to_string(N + 2) + " frames");
+            if (k < 0) throw py::value_error("frame k must be >= 0");
+            if (scale > 0.0) {
+              need(D, {n}, "D");
+              need(S, {n, P}, "S");
+            }
+            Array u(P), integral_next(P);
+            pr.step(x.data(), integral.data(), ref.data(), D.data(), S.data(), static_cast<long>(n), k, scale,
+                    static_cast<int>(P), u.mutable_data(), integral_next.mutable_data());
+            return py::make_tuple(u, integral_next);
+          },
+          py::arg("x"), py::arg("integral"), py::arg("ref"), py::arg("D"), py::arg("S"), py::arg("k"),
+          py::arg("scale"),
+          "(u(k), the new integral) over the window of frames k .. k + N + 1 (scale = m_body g > 0: the body's "
+          "reference (D ref - S) / scale; 0: ref)");
+}
