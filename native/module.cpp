@@ -6,6 +6,7 @@
 
 #include "arrays.hpp"
 #include "bind_estimator.hpp"
+#include "bind_feet.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
 
@@ -274,4 +275,5 @@ PYBIND11_MODULE(_native, m) {
           "static_forces with the ground force at the ZMP on the loaded soles (walker.control.compliance)");
 
   bind_estimator(m);
+  bind_feet(m);
 }

@@ -17,16 +17,25 @@ foot's coordinate, z_i = sole height + h_f). So the body's LIPM must track
 and the whole-body CoM the IK is given is (m_b c_b + m_f sum_i x_i) / M. Both D and S depend only on the plan's
 feet, so they are computed once per plan for every frame (accelerations by central differences of the sampled
 trajectory). With m_f = 0 this is the plain whole-body LIPM.
+
+The walking controller fills the samples and terms lazily, a frame per control tick (:class:`FeetPositions`,
+:func:`foot_mass_terms_at`), and a preview window after a plan change. With ``WalkerConfig.kernels = "native"`` a
+compiled kernel does that filling (:func:`feet_terms_kernel`, native/feet.hpp): the same operations in the same
+order, so the same numbers bit for bit; this module's Python code is its reference.
 """
 
 from __future__ import annotations
 
 import bisect
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from walker.gait import FeetTrajectory, FootstepPlan, SwingPhase, phase_at, swing_of
 from walker.gait.swing import bump, min_jerk
+
+if TYPE_CHECKING:
+    from walker.control.config import WalkerConfig
 
 
 class FeetPositions:
@@ -136,3 +145,33 @@ def foot_mass_terms_at(
         for k in (0, 1)
     ]
     return D, S[0], S[1]
+
+
+def feet_terms_kernel(
+    samples: np.ndarray, D: np.ndarray, S: np.ndarray, t0: float, mass: float, config: WalkerConfig
+) -> Any:
+    """The compiled filling of the walking controller's foot-mass terms (``walker._native.FeetTerms``,
+    native/feet.hpp): it writes into ``samples`` (n, 2, 3), ``D`` (n,) and ``S`` (n, 2) in place, frame j at time
+    ``t0 + j dt`` (``dt = config.control_dt``), the numbers of :class:`FeetPositions` (``config.step_height``) and
+    of :func:`foot_mass_terms_at` (``config.foot_mass``, ``foot_mass_height``, ``gravity``) plus M g on D (M =
+    ``mass``), bit for bit; with ``foot_mass`` = 0 the samples alone.
+
+    ``set_plan(plan)`` makes it sample ``plan`` (it reads the footsteps once); ``fill(upto, valid, sampled)`` is
+    ``WalkingController._ensure_terms`` on the frames valid and sampled so far, and returns the new counts;
+    ``positions(t)`` is :meth:`FeetPositions.positions`. Where :class:`FeetPositions` raises for a plan, the kernel
+    has it raise the same error. Picklable (a copy writes into the arrays of the copy it is part of).
+
+    Raises:
+        ConfigError: if the compiled module is not built or older than its sources (:func:`walker.kinematics.
+            native.load`).
+    """
+    from walker.kinematics import native
+
+    c = config
+    args = (c.control_dt, c.step_height, mass, c.foot_mass, c.foot_mass_height, c.gravity)
+    return native.load().FeetTerms(samples, D, S, t0, *args, on_error=_sampling_error)
+
+
+def _sampling_error(plan: FootstepPlan, height: float, t: float) -> None:
+    """Raise the error of :class:`FeetPositions` for the sample of ``plan`` at ``t`` the compiled kernel refused."""
+    FeetPositions(plan, height).positions(t)

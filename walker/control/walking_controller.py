@@ -52,7 +52,7 @@ import pinocchio as pin
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import FeetPositions, foot_mass_terms, foot_mass_terms_at
+from walker.control.foot_masses import FeetPositions, feet_terms_kernel, foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
 from walker.errors import ConfigError
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
@@ -292,7 +292,13 @@ class WalkingController:
             self.S = np.zeros((n, 2))
             self._valid = 0
             self._sampled = 0  # samples are valid for frames < _sampled (_valid <= _sampled <= _valid + 1)
-        self._sampler = FeetPositions(plan, self.config.step_height)  # = FeetTrajectory(plan).poses, 10x cheaper
+            self._terms_kernel = None  # the compiled filling (WalkerConfig.kernels = "native"), the same numbers
+            if self.config.kernels == "native":
+                self._terms_kernel = feet_terms_kernel(self.samples, self.D, self.S, self.t0, self.mass, self.config)
+        if self._terms_kernel is not None:
+            self._terms_kernel.set_plan(plan)
+        else:
+            self._sampler = FeetPositions(plan, self.config.step_height)  # = FeetTrajectory(plan).poses, 10x cheaper
         self._valid = min(self._valid, max(from_frame, 0))
         self._sampled = min(self._sampled, max(from_frame, 0))
 
@@ -301,6 +307,9 @@ class WalkingController:
         n = len(self.ref)
         upto = min(upto, n)
         if upto <= self._valid:
+            return
+        if self._terms_kernel is not None:  # the code below, compiled (foot_masses.feet_terms_kernel)
+            self._valid, self._sampled = self._terms_kernel.fill(upto, self._valid, self._sampled)
             return
         cfg = self.config
         stop = min(upto + 1, n)  # one frame more: the feet accelerations need both neighbours
