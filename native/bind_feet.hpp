@@ -137,6 +137,10 @@ class FeetTerms {
     if (upto <= valid) return {valid, sampled};
     const feet::FillResult r = feet::fill(fplan_, height_, t0_, m_, n_, upto, valid, sampled, ps_, pD_, pS_);
     if (r.failed >= 0) python_error(t0_ + static_cast<double>(r.failed) * m_.dt);
+    if (r.zero_division) {
+      PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+      throw py::error_already_set();
+    }
     return {r.valid, r.sampled};
   }
 

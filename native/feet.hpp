@@ -142,10 +142,14 @@ inline void terms_at(const double* samples, long n, long j, const Masses& m, dou
                                   (b[3 + k] * (m.gravity + zdd[1]) - z[1] * acc[1][k]));
 }
 
-// Where a fill stopped: the frames valid and sampled after it, and the frame whose sample the Python path
-// cannot compute (-1 if none; then nothing but the samples before it was written and the counts are the old).
+// Where a fill stopped: the frames valid and sampled after it; the frame whose sample the Python path cannot take
+// (-1 if none; then the samples before it are written and the counts are the old ones); whether the Python path
+// raises ZeroDivisionError for dt * dt = 0 (its one-by-one branch divides Python floats; then the samples and the
+// terms before the first frame that divides are written, and the counts are the old ones, where the Python path
+// has counted the samples: the next fill takes them again, the same numbers).
 struct FillResult {
   long valid, sampled, failed;
+  bool zero_division;
 };
 
 // WalkingController._ensure_terms on n frames of samples (n, 2, 3), D (n,) and S (n, 2), frame j at time
@@ -159,13 +163,18 @@ inline FillResult fill(const Plan& plan, double height, double t0, const Masses&
   const long stop = std::min(upto + 1, n);
   const long fresh = sampled;
   for (long j = fresh; j < stop; ++j)
-    if (!positions(plan, height, t0 + static_cast<double>(j) * m.dt, samples + 6 * j)) return {valid, sampled, j};
+    if (!positions(plan, height, t0 + static_cast<double>(j) * m.dt, samples + 6 * j))
+      return {valid, sampled, j, false};
   if (m.foot_mass != 0.0) {
     const long first = std::max(std::min(valid, fresh - 1), 0L);
     const long last = stop == n ? stop : stop - 1;
-    for (long j = first; j < last; ++j) terms_at(samples, n, j, m, D, S);
+    const bool python_floats = last - first <= 4 && m.dt * m.dt == 0.0;  // the one-by-one branch, dividing by 0
+    for (long j = first; j < last; ++j) {
+      if (python_floats && 0 < j && j < n - 1) return {valid, sampled, -1, true};
+      terms_at(samples, n, j, m, D, S);
+    }
   }
-  return {upto, std::max(fresh, stop), -1};
+  return {upto, std::max(fresh, stop), -1, false};
 }
 
 }  // namespace walker::feet
