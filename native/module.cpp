@@ -6,6 +6,7 @@
 
 #include "arrays.hpp"
 #include "bind_estimator.hpp"
+#include "bind_feet.hpp"
 #include "bind_lipm.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
@@ -154,8 +155,8 @@ walker::IKMaps make_maps(const py::dict& d) {
 
 PYBIND11_MODULE(_native, m) {
   m.doc() =
-      "Compiled kernels of the walker's control tick (kinematics, whole-body IK, state estimator, LIPM observer "
-      "and preview).";
+      "Compiled kernels of the walker's control tick (kinematics, whole-body IK, state estimator, LIPM "
+      "observer and preview, foot-mass terms).";
   py::class_<walker::Model>(m, "Model")
       .def(py::init(&make_model), py::arg("nq"), py::arg("nv"), py::arg("parents"), py::arg("types"),
            py::arg("axes"), py::arg("rotations"), py::arg("translations"), py::arg("iq"), py::arg("iv"),
@@ -278,4 +279,5 @@ PYBIND11_MODULE(_native, m) {
 
   bind_estimator(m);
   bind_lipm(m);
+  bind_feet(m);
 }
