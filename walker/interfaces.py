@@ -32,6 +32,43 @@ class SensorRecord:
     fsr_right: np.ndarray  # [N] (4,) right-foot FSRs, FSR_ORDER
 
 
+_new_object, _set_attribute = object.__new__, object.__setattr__
+
+
+def new_sensor_record(
+    t: float,
+    joint_names: tuple[str, ...],
+    q: np.ndarray,
+    dq: np.ndarray,
+    imu_quat: np.ndarray,
+    imu_gyro: np.ndarray,
+    imu_acc: np.ndarray,
+    fsr_left: np.ndarray,
+    fsr_right: np.ndarray,
+) -> SensorRecord:
+    """``SensorRecord(t, joint_names, ...)``, the same record in half the time, for callers that make one every
+    control tick: the frozen dataclass's ``__init__`` stores each field with its own ``object.__setattr__`` call;
+    this sets the instance dictionary (the fields in their order) in one. It runs no ``__post_init__``, so
+    SensorRecord must not get one (tests/sim/test_sim_layer.py checks that and that both records are equal)."""
+    record = _new_object(SensorRecord)
+    _set_attribute(
+        record,
+        "__dict__",
+        {
+            "t": t,
+            "joint_names": joint_names,
+            "q": q,
+            "dq": dq,
+            "imu_quat": imu_quat,
+            "imu_gyro": imu_gyro,
+            "imu_acc": imu_acc,
+            "fsr_left": fsr_left,
+            "fsr_right": fsr_right,
+        },
+    )
+    return record
+
+
 @dataclass(frozen=True)
 class JointCommand:
     """Servo position targets for the named joints."""

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from walker.errors import ConfigError, ModelError
-from walker.interfaces import JointCommand, SensorRecord
+from walker.interfaces import JointCommand, SensorRecord, new_sensor_record
 from walker.sim.closed_loop import LoopConfig, run_closed_loop
 from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
 from walker.sim.mujoco_sensors import MujocoSensors
@@ -81,6 +81,20 @@ def _record(t: float) -> SensorRecord:
         np.full(4, 5.0),
         np.full(4, 5.0),
     )
+
+
+def test_new_sensor_record_equals_the_dataclass_construction():
+    # new_sensor_record sets the instance dictionary directly: it must name every field, in order, and there
+    # must be no __post_init__ it would skip
+    fields = [f.name for f in dataclasses.fields(SensorRecord)]
+    values = [0.25, ("A", "B"), *(np.arange(k, dtype=float) for k in (2, 2, 4, 3, 3, 4, 4))]
+    fast, plain = new_sensor_record(*values), SensorRecord(*values)
+    assert type(fast) is SensorRecord and not hasattr(SensorRecord, "__post_init__")
+    assert list(vars(fast)) == list(vars(plain)) == fields
+    assert all(getattr(fast, f) is v for f, v in zip(fields, values, strict=True))
+    assert repr(fast) == repr(plain) and dataclasses.replace(fast, t=1.0).t == 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.t = 1.0  # type: ignore[misc]
 
 
 def test_delay_returns_the_record_from_n_frames_ago():

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from walker.errors import ModelError
-from walker.interfaces import FSR_ORDER, SensorRecord
+from walker.interfaces import FSR_ORDER, SensorRecord, new_sensor_record
 
 _CONTACT_LAYOUT = {"found": 0, "force": slice(1, 4), "torque": slice(4, 7), "pos": slice(7, 10)}
 
@@ -91,10 +91,12 @@ class MujocoSensors:
         self._fields = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(bounds))
 
     def read(self, data: mujoco.MjData) -> SensorRecord:
-        # one gather of every reading, then views of the gathered copy
+        # one gather of every reading, then views of the gathered copy (the slices spelled out: no generator)
         v = data.sensordata[self._take]
-        q, dq, quat, gyro, acc, fsr_l, fsr_r = (v[sl] for sl in self._fields)
-        return SensorRecord(float(data.time), self.joint_names, q, dq, quat, gyro, acc, fsr_l, fsr_r)
+        q, dq, quat, gyro, acc, fsr_l, fsr_r = self._fields
+        return new_sensor_record(
+            float(data.time), self.joint_names, v[q], v[dq], v[quat], v[gyro], v[acc], v[fsr_l], v[fsr_r]
+        )
 
     def truth(self, data: mujoco.MjData) -> GroundTruth:
         (f_l, f_r), (cop_l, cop_r), zmp = self._contacts(data)

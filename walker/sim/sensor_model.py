@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from walker.errors import ConfigError, check_range
-from walker.interfaces import SensorRecord
+from walker.interfaces import SensorRecord, new_sensor_record
 from walker.model.joint_map import quat_product
 
 
@@ -73,7 +73,7 @@ def _rotated(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     half = angle / 2
     c, s = float(np.cos(half)), float(np.sin(half))
     x, y, z = v.tolist()
-    return quat_mul(quat, (c, s * (x / angle), s * (y / angle), s * (z / angle)))
+    return np.array(quat_product(quat.tolist(), (c, s * (x / angle), s * (y / angle), s * (z / angle))))
 
 
 def quat_mul(a: np.ndarray | Sequence[float], b: np.ndarray | Sequence[float]) -> np.ndarray:
@@ -137,21 +137,14 @@ class DelayedNoisySensors:
         if m.orientation_noise:
             quat = _rotated(quat, noise[i : i + 3])
             i += 3
-        return SensorRecord(
-            r.t,
-            r.joint_names,
-            q,
-            r.dq,
-            quat,
-            r.imu_gyro + noise[i : i + 3],
-            r.imu_acc + noise[i + 3 : i + 6],
-            _clipped_sum(r.fsr_left, noise[i + 6 : i + 10]),
-            _clipped_sum(r.fsr_right, noise[i + 10 : i + 14]),
-        )
+        # The gyro, accelerometer and FSRs, whose noise is the rest of the draw, in one new array: one addition
+        # and one clip for all 14 (each entry's own operations: a clip at -inf leaves the gyro and accelerometer
+        # as they are, NaN included), and the record's fields views of it.
+        rest = np.concatenate((r.imu_gyro, r.imu_acc, r.fsr_left, r.fsr_right))
+        rest += noise[i:]
+        np.maximum(rest, _REST_FLOOR, out=rest)
+        return new_sensor_record(r.t, r.joint_names, q, r.dq, quat, rest[:3], rest[3:6], rest[6:10], rest[10:])
 
 
-def _clipped_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """max(a + b, 0) elementwise, in one new array."""
-    out = a + b
-    np.maximum(out, 0.0, out=out)
-    return out
+# what the readings after the orientation are clipped at: gyro and accelerometer not at all, the FSRs at 0 N
+_REST_FLOOR = np.array([-np.inf] * 6 + [0.0] * 8)
