@@ -491,6 +491,36 @@ def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_va
         assert np.array_equal(col, expected, equal_nan=True) and np.array_equal(np.signbit(col), np.signbit(expected))
 
 
+def test_recorder_head_and_info_rows_equal_the_merged_dicts():
+    # add_parts(head, info) is add(dict(zip(head_keys, head)) | info): signals appearing and vanishing, an info
+    # key that repeats a head key (its value in the head key's place), and add and add_parts mixed
+    from walker.sim.closed_loop import _Recorder
+
+    head_keys = ("t", "x")
+    rng = np.random.default_rng(1)
+    parts = []
+    for i in range(30):
+        info = {"a": float(rng.normal()), "b": np.float64(rng.normal())}
+        if 5 <= i < 12:
+            info["late"] = float(rng.normal())
+        if 15 <= i < 18:
+            info = {"x": -0.0, **info}  # repeats the head key "x"
+        parts.append(((0.01 * i, float(rng.normal())), info))
+    fast, plain = _Recorder(40, head_keys), _Recorder(40)
+    for i, (head, info) in enumerate(parts):
+        row = dict(zip(head_keys, head, strict=True))
+        row.update(info)
+        plain.add(row)
+        if i in (20, 21):
+            fast.add(row)
+        else:
+            fast.add_parts(head, info)
+    a, b = fast.finish(), plain.finish()
+    assert list(a) == list(b)
+    for k in a:
+        assert np.array_equal(a[k], b[k], equal_nan=True) and np.array_equal(np.signbit(a[k]), np.signbit(b[k])), k
+
+
 def test_the_orientation_filter_reads_mujocos_gyro_in_the_imu_frame(tiny_model):
     """The estimator's complementary filter predicts with the gyro as a rate in the IMU frame; MuJoCo's ``gyro``
     and ``framequat`` sensors must agree with that: a body tumbling in the air at about 1 rad/s, read every 10 ms,

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from types import EllipsisType
 
 import mujoco
 import numpy as np
@@ -69,13 +70,16 @@ class _Recorder:
     conversion instead of a store per value and tick; the same float64 values).
     """
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, head_keys: tuple[str, ...] = ()) -> None:
         self.n = n
         self.i = 0
         self.cols: dict[str, np.ndarray] = {}
         self._keys: tuple[str, ...] = ()  # keys of the pending rows
         self._pending: list[tuple[float, ...]] = []
         self._first = 0  # row index of the first pending row
+        self._head_keys = head_keys  # the keys of add_parts' head values
+        self._info_keys: tuple[str, ...] | None = None  # add_parts: the info keys of the row before
+        self._merged: tuple[str, ...] = ()  # and that row's keys
 
     def add(self, values: dict[str, float]) -> None:
         keys = tuple(values)
@@ -83,6 +87,22 @@ class _Recorder:
             self._flush()
             self._keys = keys
         self._pending.append(tuple(values.values()))
+        self.i += 1
+
+    def add_parts(self, head: tuple[float, ...], info: dict[str, float]) -> None:
+        """``add(dict(zip(head_keys, head)) | info)`` without the dict: the row as the tuple of the head values
+        and the info values, its keys joined once while the info keys stay those of the row before. An info key
+        that repeats a head key is in the row twice; :meth:`_flush` stores the keys' values in order, so the info
+        value ends up in the head key's column, as in the dict."""
+        info_keys = tuple(info)
+        if info_keys != self._info_keys:
+            self._info_keys = info_keys
+            self._merged = self._head_keys + info_keys
+        keys = self._merged
+        if keys is not self._keys:  # the same tuple object while the keys stay (as add's comparison would find)
+            self._flush()
+            self._keys = keys
+        self._pending.append(head + tuple(info.values()))
         self.i += 1
 
     def _flush(self) -> None:
@@ -152,16 +172,29 @@ def run_closed_loop(
     injector = PushInjector(model, pushes)
     falls = FallDetector(model, fall or FallCriteria())
     divergence = DivergenceMonitor(data)
-    rec = _Recorder(config.ticks)
     l_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "l_sole")
     r_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "r_sole")
-    foot_keys = (
-        tuple(((f"foot_{k}_x", f"foot_{k}_y", f"foot_{k}_z"), sid) for k, sid in (("left", l_sole), ("right", r_sole)))
-        if l_sole >= 0 and r_sole >= 0
-        else ()
+    feet = l_sole >= 0 and r_sole >= 0
+    foot_keys = tuple(f"foot_{k}_{c}" for k in ("left", "right") for c in "xyz") if feet else ()
+    # a log row: these values, then the controller's info (_Recorder.add_parts)
+    rec = _Recorder(
+        config.ticks,
+        head_keys=(
+            "t",
+            "com_true_x",
+            "com_true_y",
+            "com_true_z",
+            "zmp_true_x",
+            "zmp_true_y",
+            "force_left",
+            "force_right",
+            *foot_keys,
+            "push_fx",
+            "push_fy",
+        ),
     )
     act_map: tuple[np.ndarray, np.ndarray] | None = None
-    act_ids: np.ndarray | slice = slice(0)
+    act_ids: np.ndarray | EllipsisType = Ellipsis
     previous = target = np.zeros(0)
     ramp = np.zeros((0, 0))
     substeps = config.substeps
@@ -173,15 +206,22 @@ def run_closed_loop(
     # per-tick work in locals: views into data are fixed for its life, bound methods looked up once
     ctrl, interpolate, no_pushes = data.ctrl, config.interpolate_targets, not pushes
     push_active, apply_pushes, clear_pushes = injector.active, injector.apply, injector.clear
-    mj_step = mujoco.mj_step
+    mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+    read, push_record, step, truth_values = sensors.read, delayed.push, controller.step, sensors.truth_values
+    add_row, check_divergence, check_fall = rec.add_parts, divergence.check, falls.check
     site_xpos = data.site_xpos
+    ones: np.ndarray = np.zeros(0)
+    no_push = (0.0, 0.0)  # without pushes the injector would return (0, 0): not called
     for tick in range(config.ticks):
         # The control tick's step: sensors of data.time (mj_step1), the controller, its targets into this step.
-        mujoco.mj_step1(model, data)
-        exact = sensors.read(data)
-        command = controller.step(delayed.push(exact))
+        mj_step1(model, data)
+        command = step(push_record(read(data)))
         q_target = command.q_target
-        if not np.isfinite(q_target).all():
+        # a sum is finite when every entry is (NaN and inf propagate), unless it overflows: then look entry by entry
+        # (the sum as a dot product with ones, as in DivergenceMonitor.check)
+        if len(ones) != len(q_target):
+            ones = np.ones(len(q_target))
+        if not math.isfinite(q_target.dot(ones)) and not np.isfinite(q_target).all():
             bad = [n for n, v in zip(command.joint_names, q_target, strict=True) if not np.isfinite(v)]
             status = "diverged"
             reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"
@@ -189,45 +229,43 @@ def run_closed_loop(
         if act_map is None:
             act_map = _actuator_map(model, command.joint_names)
             ids = act_map[0]
-            act_ids = slice(None) if np.array_equal(ids, np.arange(model.nu)) else ids
-            previous = q_target[act_map[1]].copy()
-        target = q_target[act_map[1]]
+            # ctrl[...] = row: numpy's cheapest whole-array store (a third cheaper than ctrl[:] = row)
+            act_ids = Ellipsis if np.array_equal(ids, np.arange(model.nu)) else ids
+            previous = q_target[act_map[1]]
+        target = q_target[act_map[1]]  # a new array (an index array gathers a copy): next tick's previous as is
         ramp = previous + fractions * (target - previous)
-        previous = target.copy()
-        (com_x, com_y, com_z), (zmp_x, zmp_y), (f_left, f_right) = sensors.truth_values(data)
-        row = {
-            "t": float(data.time),
-            "com_true_x": com_x,
-            "com_true_y": com_y,
-            "com_true_z": com_z,
-            "zmp_true_x": zmp_x,
-            "zmp_true_y": zmp_y,
-            "force_left": f_left,
-            "force_right": f_right,
-        }
-        for (kx, ky, kz), sid in foot_keys:
-            row[kx], row[ky], row[kz] = site_xpos[sid].tolist()
+        previous = target
+        com, zmp, forces = truth_values(data)
         ctrl[act_ids] = ramp[0] if interpolate else target
-        # without pushes the injector would return (0, 0): not called
-        row["push_fx"], row["push_fy"] = (0.0, 0.0) if no_pushes else apply_pushes(data).tolist()
-        row.update(command.info)
-        rec.add(row)
-        mujoco.mj_step2(model, data)
+        # the log row's values in the order of the recorder's head_keys
+        head = (
+            float(data.time),
+            *com,
+            *zmp,
+            *forces,
+            *(site_xpos[l_sole].tolist() + site_xpos[r_sole].tolist() if feet else ()),
+            *(no_push if no_pushes else apply_pushes(data).tolist()),
+        )
+        add_row(head, command.info)
+        mj_step2(model, data)
         # The tick's other steps. ctrl and xfrc_applied only enter the second half of a step, so without a push to
         # place one mj_step equals mj_step1, setting them, mj_step2 (bit for bit) and saves a call.
         if no_pushes:
-            for sub in range(1, substeps):
-                if interpolate:
+            if interpolate:
+                for sub in range(1, substeps):
                     ctrl[act_ids] = ramp[sub]
-                mj_step(model, data)
+                    mj_step(model, data)
+            else:
+                for _ in range(1, substeps):
+                    mj_step(model, data)
         else:
             for sub in range(1, substeps):
                 if push_active(data.time):
-                    mujoco.mj_step1(model, data)  # the push's point needs this step's positions
+                    mj_step1(model, data)  # the push's point needs this step's positions
                     if interpolate:
                         ctrl[act_ids] = ramp[sub]
                     apply_pushes(data)
-                    mujoco.mj_step2(model, data)
+                    mj_step2(model, data)
                 else:
                     if interpolate:
                         ctrl[act_ids] = ramp[sub]
@@ -235,12 +273,12 @@ def run_closed_loop(
                     mj_step(model, data)
         # Once per tick: a MuJoCo reset leaves its warning counted and time set back to zero, so a divergence in any
         # step of the tick still shows at its end (DivergenceMonitor); the steps after it ran from the reset state.
-        problem = divergence.check(data, min_advance)
+        problem = check_divergence(data, min_advance)
         if problem:
             status, reason = "diverged", problem
             break
         t_good = float(data.time)
-        problem = falls.check(data)
+        problem = check_fall(data)
         if problem:
             status, reason = "fell", problem
             break
