@@ -51,10 +51,11 @@ class DivergenceMonitor:
         else:
             number, qpos, qvel = data.warning.number, data.qpos, data.qvel
             ones_q, ones_v = np.ones(len(qpos)), np.ones(len(qvel))
+        counts = number.tolist()  # Python ints: compared without numpy scalars
         (_, w0, c0), (_, w1, c1), (_, w2, c2) = self._warnings
-        if number[w0] > c0 or number[w1] > c1 or number[w2] > c2:  # then name the first in order
+        if counts[w0] > c0 or counts[w1] > c1 or counts[w2] > c2:  # then name the first in order
             for name, w, count in self._warnings:
-                if number[w] > count:
+                if counts[w] > count:
                     return f"MuJoCo warning {name} at t = {data.time:.4f} s (state reset by the simulator)"
         t = data.time
         if t <= self._last_time + min_advance:
@@ -129,13 +130,15 @@ class FallDetector:
         if c.non_foot_contact and data.ncon:
             floor, allowed = self._floor, self._allowed
             for g1, g2 in data.contact.geom.tolist():
-                if floor in (g1, g2):
-                    other = g2 if g1 == floor else g1
-                    if not allowed[other]:
-                        body = mujoco.mj_id2name(
-                            self._model, mujoco.mjtObj.mjOBJ_BODY, int(self._model.geom_bodyid[other])
-                        )
-                        return f"body {body!r} touched the floor"
+                if g1 == floor:
+                    other = g2
+                elif g2 == floor:
+                    other = g1
+                else:
+                    continue
+                if not allowed[other]:
+                    body = mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, int(self._model.geom_bodyid[other]))
+                    return f"body {body!r} touched the floor"
         return None
 
 

@@ -116,16 +116,18 @@ class MujocoSensors:
     def _contacts(self, data: mujoco.MjData) -> tuple[list[float], list[list[float]], list[float]]:
         """Per-foot vertical contact forces, centres of pressure (NaN where no contact) and the ZMP, as floats."""
         # per foot: found, vertical force, CoP (x, y, z), gathered at once
-        (found_l, fz_l, *cop_l), (found_r, fz_r, *cop_r) = data.sensordata[self._contact_take].reshape(2, 5).tolist()
-        nan3 = [np.nan, np.nan, np.nan]
+        found_l, fz_l, x_l, y_l, z_l, found_r, fz_r, x_r, y_r, z_r = data.sensordata[self._contact_take].tolist()
         # the sensor reports the force on the first element (the foot): the floor pushes up, so -z
-        f_l, f_r = (-fz_l if found_l > 0 else 0.0), (-fz_r if found_r > 0 else 0.0)
-        cop_l, cop_r = (cop_l if found_l > 0 else nan3), (cop_r if found_r > 0 else nan3)
+        f_l, cop_l = (-fz_l, [x_l, y_l, z_l]) if found_l > 0 else (0.0, [np.nan, np.nan, np.nan])
+        f_r, cop_r = (-fz_r, [x_r, y_r, z_r]) if found_r > 0 else (0.0, [np.nan, np.nan, np.nan])
         total = f_l + f_r
         if total > 1e-6:
             # the force-weighted mean of the two feet's CoPs, a foot without contact counting zero (nansum)
             w_l, w_r = f_l / total, f_r / total
-            zmp = [_nan0(w_l * cop_l[j]) + _nan0(w_r * cop_r[j]) for j in (0, 1)]
+            zmp = [
+                _nan0(w_l * cop_l[0]) + _nan0(w_r * cop_r[0]),
+                _nan0(w_l * cop_l[1]) + _nan0(w_r * cop_r[1]),
+            ]
         else:
             zmp = [np.nan, np.nan]
         return [f_l, f_r], [cop_l, cop_r], zmp
