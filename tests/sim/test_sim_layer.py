@@ -428,7 +428,11 @@ def _noisy_reference(model: SensorModel, seed: int, records: list[SensorRecord])
     ids=["default", "joint-noise-no-orientation"],
 )
 def test_one_draw_per_record_equals_field_by_field_draws(model):
-    records = [dataclasses.replace(_record(0.01 * k), q=np.array([0.1 + 0.01 * k])) for k in range(5)]
+    # 250 records: the noise drawn ahead runs out twice (sensor_model._AHEAD = 100); from record 130 on there are
+    # two joints, so with encoder noise a record's draw gets longer in the middle of what was drawn ahead
+    records = [
+        dataclasses.replace(_record(0.01 * k), q=np.array([0.1 + 0.01 * k, -0.2][: 1 + (k >= 130)])) for k in range(250)
+    ]
     fast = DelayedNoisySensors(model, seed=11)
     seen = [fast.push(r) for r in records]
     for a, b in zip(seen, _noisy_reference(model, 11, records), strict=True):

@@ -95,8 +95,12 @@ class DelayedNoisySensors:
         self.model = model
         self._rng = np.random.default_rng(seed)
         self._buffer: collections.deque[SensorRecord] = collections.deque(maxlen=int(model.delay_frames) + 1)
-        self._scales: np.ndarray | None = None  # per-draw standard deviations, built on the first record
+        self._scales = np.zeros(0)  # per-draw standard deviations, built on the first record
         self._n_joints = -1
+        # the noise of the coming records, drawn ahead (_noise): the variates as drawn, the same scaled (one row
+        # per record), and the row of the next record
+        self._raw = self._rows = np.zeros((0, 0))
+        self._next = 0
 
     def push(self, exact: SensorRecord) -> SensorRecord:
         self._buffer.append(self._corrupt(exact))
@@ -114,16 +118,32 @@ class DelayedNoisySensors:
         parts += [np.full(3, m.gyro_noise), np.full(3, m.acc_noise), np.full(8, m.fsr_noise)]
         return np.concatenate(parts)
 
+    def _noise(self, n_joints: int) -> np.ndarray:
+        """The noise of one record with ``n_joints`` encoders, in :meth:`_draw_scales` order.
+
+        One draw for the whole record: Generator.normal(0, s) is 0 + s z with z its standard normal variates, so
+        scaling one call's variates gives the very numbers of one normal() call per field. And one draw for
+        :data:`_AHEAD` records: the generator fills an array one variate after the other from its state and keeps
+        nothing between calls, so one call's variates are those of consecutive calls, in order; a record whose
+        draw needs another length (another joint count) starts where the last one stopped (the unused variates
+        first)."""
+        if n_joints != self._n_joints or self._next == len(self._rows):
+            if n_joints != self._n_joints:
+                self._scales, self._n_joints = self._draw_scales(n_joints), n_joints
+            k = len(self._scales)
+            unused = self._raw[self._next :].ravel()
+            records = max(_AHEAD, -(-len(unused) // k))
+            raw = np.concatenate((unused, self._rng.standard_normal(records * k - len(unused)))).reshape(records, k)
+            self._raw, self._rows, self._next = raw, raw * self._scales, 0
+            self._rows += 0.0
+        row = self._rows[self._next]
+        self._next += 1
+        return row
+
     def _corrupt(self, r: SensorRecord) -> SensorRecord:
         m = self.model
         n = len(r.q)
-        if self._scales is None or n != self._n_joints:
-            self._scales, self._n_joints = self._draw_scales(n), n
-        # One draw for the whole record: Generator.normal(0, s) is 0 + s z with z its standard normal variates,
-        # so scaling one call's variates gives the very numbers of one normal() call per field.
-        noise = self._rng.standard_normal(len(self._scales))
-        noise *= self._scales
-        noise += 0.0
+        noise = self._noise(n)
         i = 0
         if m.joint_noise:
             q = r.q + noise[:n]
@@ -145,6 +165,8 @@ class DelayedNoisySensors:
         np.maximum(rest, _REST_FLOOR, out=rest)
         return new_sensor_record(r.t, r.joint_names, q, r.dq, quat, rest[:3], rest[3:6], rest[6:10], rest[10:])
 
+
+_AHEAD = 100  # records whose noise DelayedNoisySensors draws at once (1 s of control frames at 100 Hz)
 
 # what the readings after the orientation are clipped at: gyro and accelerometer not at all, the FSRs at 0 N
 _REST_FLOOR = np.array([-np.inf] * 6 + [0.0] * 8)
