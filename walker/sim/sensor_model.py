@@ -87,8 +87,9 @@ class DelayedNoisySensors:
     """Applies a :class:`SensorModel` to a stream of exact records, one per control frame.
 
     ``push(exact)`` returns the record the controller sees at this frame: the noisy version of the record from
-    ``delay_frames`` frames ago (the oldest one available during the first frames). Noise is drawn when a record
-    enters the buffer, so the sequence depends only on the seed and the records.
+    ``delay_frames`` frames ago (the oldest one available during the first frames). Each record takes the next
+    noise values of the seeded stream when it enters the buffer (drawn ahead, see :meth:`_noise`), so the sequence
+    depends only on the seed and the records.
     """
 
     def __init__(self, model: SensorModel, seed: int) -> None:
