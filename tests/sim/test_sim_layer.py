@@ -485,7 +485,7 @@ def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_va
     rec = _Recorder(40)
     plain: dict[str, np.ndarray] = {}
     for i, row in enumerate(rows):
-        rec.add(row)
+        rec.add((), row)
         for k, v in row.items():
             plain.setdefault(k, np.full(40, np.nan))[i] = v
     cols = rec.finish()
@@ -496,8 +496,8 @@ def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_va
 
 
 def test_recorder_head_and_info_rows_equal_the_merged_dicts():
-    # add_parts(head, info) is add(dict(zip(head_keys, head)) | info): signals appearing and vanishing, an info
-    # key that repeats a head key (its value in the head key's place), and add and add_parts mixed
+    # add(head, info) records the row dict(zip(head_keys, head)) | info: signals appearing and vanishing, and an
+    # info key that repeats a head key (its value in the head key's place)
     from walker.sim.closed_loop import _Recorder
 
     head_keys = ("t", "x")
@@ -511,18 +511,16 @@ def test_recorder_head_and_info_rows_equal_the_merged_dicts():
             info = {"x": -0.0, **info}  # repeats the head key "x"
         parts.append(((0.01 * i, float(rng.normal())), info))
     fast, plain = _Recorder(40, head_keys), _Recorder(40)
-    for i, (head, info) in enumerate(parts):
+    for head, info in parts:
+        fast.add(head, info)
         row = dict(zip(head_keys, head, strict=True))
         row.update(info)
-        plain.add(row)
-        if i in (20, 21):
-            fast.add(row)
-        else:
-            fast.add_parts(head, info)
+        plain.add((), row)
     a, b = fast.finish(), plain.finish()
-    assert list(a) == list(b)
+    assert list(a) == list(b) == ["t", "x", "a", "b", "late"]
     for k in a:
         assert np.array_equal(a[k], b[k], equal_nan=True) and np.array_equal(np.signbit(a[k]), np.signbit(b[k])), k
+    assert np.array_equal(np.signbit(a["x"][15:18]), [True] * 3)  # the info's -0.0
 
 
 def test_the_orientation_filter_reads_mujocos_gyro_in_the_imu_frame(tiny_model):

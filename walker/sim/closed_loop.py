@@ -65,7 +65,8 @@ class LoopResult:
 class _Recorder:
     """Preallocated per-tick columns; controller ``info`` keys become columns on the first tick.
 
-    Rows with the same keys in the same order as the row before (every tick of a run, in practice) are kept as
+    A row is the loop's own values (their keys ``head_keys``, the same every tick) and the controller's info. Rows
+    with the same keys in the same order as the row before (every tick of a run, in practice) are kept as
     value tuples and written into the columns in one go when the keys change or at :meth:`finish` (one numpy
     conversion instead of a store per value and tick; the same float64 values).
     """
@@ -77,29 +78,21 @@ class _Recorder:
         self._keys: tuple[str, ...] = ()  # keys of the pending rows
         self._pending: list[tuple[float, ...]] = []
         self._first = 0  # row index of the first pending row
-        self._head_keys = head_keys  # the keys of add_parts' head values
-        self._info_keys: tuple[str, ...] | None = None  # add_parts: the info keys of the row before
+        self._head_keys = head_keys  # the keys of add's head values
+        self._info_keys: tuple[str, ...] | None = None  # the info keys of the row before
         self._merged: tuple[str, ...] = ()  # and that row's keys
 
-    def add(self, values: dict[str, float]) -> None:
-        keys = tuple(values)
-        if keys != self._keys:
-            self._flush()
-            self._keys = keys
-        self._pending.append(tuple(values.values()))
-        self.i += 1
-
-    def add_parts(self, head: tuple[float, ...], info: dict[str, float]) -> None:
-        """``add(dict(zip(head_keys, head)) | info)`` without the dict: the row as the tuple of the head values
-        and the info values, its keys joined once while the info keys stay those of the row before. An info key
-        that repeats a head key is in the row twice; :meth:`_flush` stores the keys' values in order, so the info
-        value ends up in the head key's column, as in the dict."""
+    def add(self, head: tuple[float, ...], info: dict[str, float]) -> None:
+        """Add the row ``dict(zip(head_keys, head)) | info``, without building it: the row is kept as the tuple
+        of the head values and the info values, its keys joined once while the info keys stay those of the row
+        before. An info key that repeats a head key is in the row twice; :meth:`_flush` stores the keys' values
+        in order, so the info value ends up in the head key's column, as in the dict."""
         info_keys = tuple(info)
         if info_keys != self._info_keys:
             self._info_keys = info_keys
             self._merged = self._head_keys + info_keys
         keys = self._merged
-        if keys is not self._keys:  # the same tuple object while the keys stay (as add's comparison would find)
+        if keys is not self._keys:  # the same tuple object while the keys stay
             self._flush()
             self._keys = keys
         self._pending.append(head + tuple(info.values()))
@@ -176,7 +169,7 @@ def run_closed_loop(
     r_sole = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "r_sole")
     feet = l_sole >= 0 and r_sole >= 0
     foot_keys = tuple(f"foot_{k}_{c}" for k in ("left", "right") for c in "xyz") if feet else ()
-    # a log row: these values, then the controller's info (_Recorder.add_parts)
+    # a log row: these values, then the controller's info (_Recorder.add)
     rec = _Recorder(
         config.ticks,
         head_keys=(
@@ -195,11 +188,15 @@ def run_closed_loop(
     )
     act_map: tuple[np.ndarray, np.ndarray] | None = None
     act_ids: np.ndarray | EllipsisType = Ellipsis
-    previous = target = np.zeros(0)
+    previous = targets = np.zeros(0)
     ramp = np.zeros((0, 0))
     substeps = config.substeps
-    # ctrl fraction of each substep: (sub + 1) / substeps of the way from the last target to this one
-    fractions = (np.arange(1, substeps + 1) / substeps)[:, None]
+    # The ctrl ramp over a tick's substeps is built as one flat array, substep after substep: the actuators'
+    # targets gathered once per substep (q_target[ramp_idx]), so that its arithmetic runs over one contiguous
+    # array (numpy's broadcast of a column of fractions against a row of targets costs more than the arithmetic;
+    # the same numbers). fractions: (sub + 1) / substeps of the way from the last target to this one.
+    ramp_idx = fractions = np.zeros(0, dtype=int)
+    n_act = 0
     min_advance = (substeps - 0.5) * config.physics_dt  # a tick's steps move time on by substeps * physics_dt
     status, reason = "ok", ""
     t_good = float(data.time)
@@ -208,7 +205,7 @@ def run_closed_loop(
     push_active, apply_pushes, clear_pushes = injector.active, injector.apply, injector.clear
     mj_step, mj_step1, mj_step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
     read, push_record, step, truth_values = sensors.read, delayed.push, controller.step, sensors.truth_values
-    add_row, check_divergence, check_fall = rec.add_parts, divergence.check, falls.check
+    add_row, check_divergence, check_fall = rec.add, divergence.check, falls.check
     site_xpos = data.site_xpos
     ones: np.ndarray = np.zeros(0)
     no_push = (0.0, 0.0)  # without pushes the injector would return (0, 0): not called
@@ -231,12 +228,15 @@ def run_closed_loop(
             ids = act_map[0]
             # ctrl[...] = row: numpy's cheapest whole-array store (a third cheaper than ctrl[:] = row)
             act_ids = Ellipsis if np.array_equal(ids, np.arange(model.nu)) else ids
-            previous = q_target[act_map[1]]
-        target = q_target[act_map[1]]  # a new array (an index array gathers a copy): next tick's previous as is
-        ramp = previous + fractions * (target - previous)
-        previous = target
+            n_act = len(ids)
+            ramp_idx = np.tile(act_map[1], substeps)
+            fractions = np.repeat(np.arange(1, substeps + 1) / substeps, n_act)
+            previous = q_target[ramp_idx]
+        targets = q_target[ramp_idx]  # a new array (an index array gathers a copy): next tick's previous as is
+        ramp = (previous + fractions * (targets - previous)).reshape(substeps, n_act)
+        previous = targets
         com, zmp, forces = truth_values(data)
-        ctrl[act_ids] = ramp[0] if interpolate else target
+        ctrl[act_ids] = ramp[0] if interpolate else targets[:n_act]
         # the log row's values in the order of the recorder's head_keys
         head = (
             float(data.time),
