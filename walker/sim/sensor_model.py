@@ -136,7 +136,7 @@ class DelayedNoisySensors:
             records = max(_AHEAD, -(-len(unused) // k))
             raw = np.concatenate((unused, self._rng.standard_normal(records * k - len(unused)))).reshape(records, k)
             self._raw, self._rows, self._next = raw, raw * self._scales, 0
-            self._rows += 0.0
+            self._rows += 0.0  # the 0 + s z of normal(0, s) (it turns a -0.0 into 0.0)
         row = self._rows[self._next]
         self._next += 1
         return row
