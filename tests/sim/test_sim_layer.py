@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from walker.errors import ConfigError, ModelError
-from walker.interfaces import JointCommand, SensorRecord
+from walker.interfaces import JointCommand, SensorRecord, new_sensor_record
 from walker.sim.closed_loop import LoopConfig, run_closed_loop
 from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
 from walker.sim.mujoco_sensors import MujocoSensors
@@ -81,6 +81,20 @@ def _record(t: float) -> SensorRecord:
         np.full(4, 5.0),
         np.full(4, 5.0),
     )
+
+
+def test_new_sensor_record_equals_the_dataclass_construction():
+    # new_sensor_record sets the instance dictionary directly: it must name every field, in order, and there
+    # must be no __post_init__ it would skip
+    fields = [f.name for f in dataclasses.fields(SensorRecord)]
+    values = [0.25, ("A", "B"), *(np.arange(k, dtype=float) for k in (2, 2, 4, 3, 3, 4, 4))]
+    fast, plain = new_sensor_record(*values), SensorRecord(*values)
+    assert type(fast) is SensorRecord and not hasattr(SensorRecord, "__post_init__")
+    assert list(vars(fast)) == list(vars(plain)) == fields
+    assert all(getattr(fast, f) is v for f, v in zip(fields, values, strict=True))
+    assert repr(fast) == repr(plain) and dataclasses.replace(fast, t=1.0).t == 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        fast.t = 1.0  # type: ignore[misc]
 
 
 def test_delay_returns_the_record_from_n_frames_ago():
@@ -414,7 +428,11 @@ def _noisy_reference(model: SensorModel, seed: int, records: list[SensorRecord])
     ids=["default", "joint-noise-no-orientation"],
 )
 def test_one_draw_per_record_equals_field_by_field_draws(model):
-    records = [dataclasses.replace(_record(0.01 * k), q=np.array([0.1 + 0.01 * k])) for k in range(5)]
+    # 250 records: the noise drawn ahead runs out twice (sensor_model._AHEAD = 100); from record 130 on there are
+    # two joints, so with encoder noise a record's draw gets longer in the middle of what was drawn ahead
+    records = [
+        dataclasses.replace(_record(0.01 * k), q=np.array([0.1 + 0.01 * k, -0.2][: 1 + (k >= 130)])) for k in range(250)
+    ]
     fast = DelayedNoisySensors(model, seed=11)
     seen = [fast.push(r) for r in records]
     for a, b in zip(seen, _noisy_reference(model, 11, records), strict=True):
@@ -467,7 +485,7 @@ def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_va
     rec = _Recorder(40)
     plain: dict[str, np.ndarray] = {}
     for i, row in enumerate(rows):
-        rec.add(row)
+        rec.add((), row)
         for k, v in row.items():
             plain.setdefault(k, np.full(40, np.nan))[i] = v
     cols = rec.finish()
@@ -475,6 +493,34 @@ def test_recorder_blocks_equal_one_store_per_value_with_signals_appearing_and_va
     for k, col in cols.items():
         expected = plain[k][: len(rows)]
         assert np.array_equal(col, expected, equal_nan=True) and np.array_equal(np.signbit(col), np.signbit(expected))
+
+
+def test_recorder_head_and_info_rows_equal_the_merged_dicts():
+    # add(head, info) records the row dict(zip(head_keys, head)) | info: signals appearing and vanishing, and an
+    # info key that repeats a head key (its value in the head key's place)
+    from walker.sim.closed_loop import _Recorder
+
+    head_keys = ("t", "x")
+    rng = np.random.default_rng(1)
+    parts = []
+    for i in range(30):
+        info = {"a": float(rng.normal()), "b": np.float64(rng.normal())}
+        if 5 <= i < 12:
+            info["late"] = float(rng.normal())
+        if 15 <= i < 18:
+            info = {"x": -0.0, **info}  # repeats the head key "x"
+        parts.append(((0.01 * i, float(rng.normal())), info))
+    fast, plain = _Recorder(40, head_keys), _Recorder(40)
+    for head, info in parts:
+        fast.add(head, info)
+        row = dict(zip(head_keys, head, strict=True))
+        row.update(info)
+        plain.add((), row)
+    a, b = fast.finish(), plain.finish()
+    assert list(a) == list(b) == ["t", "x", "a", "b", "late"]
+    for k in a:
+        assert np.array_equal(a[k], b[k], equal_nan=True) and np.array_equal(np.signbit(a[k]), np.signbit(b[k])), k
+    assert np.array_equal(np.signbit(a["x"][15:18]), [True] * 3)  # the info's -0.0
 
 
 def test_the_orientation_filter_reads_mujocos_gyro_in_the_imu_frame(tiny_model):

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from walker.errors import ConfigError, check_range
-from walker.interfaces import SensorRecord
+from walker.interfaces import SensorRecord, new_sensor_record
 from walker.model.joint_map import quat_product
 
 
@@ -73,7 +73,7 @@ def _rotated(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     half = angle / 2
     c, s = float(np.cos(half)), float(np.sin(half))
     x, y, z = v.tolist()
-    return quat_mul(quat, (c, s * (x / angle), s * (y / angle), s * (z / angle)))
+    return np.array(quat_product(quat.tolist(), (c, s * (x / angle), s * (y / angle), s * (z / angle))))
 
 
 def quat_mul(a: np.ndarray | Sequence[float], b: np.ndarray | Sequence[float]) -> np.ndarray:
@@ -87,16 +87,21 @@ class DelayedNoisySensors:
     """Applies a :class:`SensorModel` to a stream of exact records, one per control frame.
 
     ``push(exact)`` returns the record the controller sees at this frame: the noisy version of the record from
-    ``delay_frames`` frames ago (the oldest one available during the first frames). Noise is drawn when a record
-    enters the buffer, so the sequence depends only on the seed and the records.
+    ``delay_frames`` frames ago (the oldest one available during the first frames). Each record takes the next
+    noise values of the seeded stream when it enters the buffer (drawn ahead, see :meth:`_noise`), so the sequence
+    depends only on the seed and the records.
     """
 
     def __init__(self, model: SensorModel, seed: int) -> None:
         self.model = model
         self._rng = np.random.default_rng(seed)
         self._buffer: collections.deque[SensorRecord] = collections.deque(maxlen=int(model.delay_frames) + 1)
-        self._scales: np.ndarray | None = None  # per-draw standard deviations, built on the first record
+        self._scales = np.zeros(0)  # per-draw standard deviations, built on the first record
         self._n_joints = -1
+        # the noise of the coming records, drawn ahead (_noise): the variates as drawn, the same scaled (one row
+        # per record), and the row of the next record
+        self._raw = self._rows = np.zeros((0, 0))
+        self._next = 0
 
     def push(self, exact: SensorRecord) -> SensorRecord:
         self._buffer.append(self._corrupt(exact))
@@ -114,16 +119,32 @@ class DelayedNoisySensors:
         parts += [np.full(3, m.gyro_noise), np.full(3, m.acc_noise), np.full(8, m.fsr_noise)]
         return np.concatenate(parts)
 
+    def _noise(self, n_joints: int) -> np.ndarray:
+        """The noise of one record with ``n_joints`` encoders, in :meth:`_draw_scales` order.
+
+        One draw for the whole record: Generator.normal(0, s) is 0 + s z with z its standard normal variates, so
+        scaling one call's variates gives the very numbers of one normal() call per field. And one draw for
+        :data:`_AHEAD` records: the generator fills an array one variate after the other from its state and keeps
+        nothing between calls, so one call's variates are those of consecutive calls, in order; a record whose
+        draw needs another length (another joint count) starts where the last one stopped (the unused variates
+        first)."""
+        if n_joints != self._n_joints or self._next == len(self._rows):
+            if n_joints != self._n_joints:
+                self._scales, self._n_joints = self._draw_scales(n_joints), n_joints
+            k = len(self._scales)
+            unused = self._raw[self._next :].ravel()
+            records = max(_AHEAD, -(-len(unused) // k))
+            raw = np.concatenate((unused, self._rng.standard_normal(records * k - len(unused)))).reshape(records, k)
+            self._raw, self._rows, self._next = raw, raw * self._scales, 0
+            self._rows += 0.0  # the 0 + s z of normal(0, s) (it turns a -0.0 into 0.0)
+        row = self._rows[self._next]
+        self._next += 1
+        return row
+
     def _corrupt(self, r: SensorRecord) -> SensorRecord:
         m = self.model
         n = len(r.q)
-        if self._scales is None or n != self._n_joints:
-            self._scales, self._n_joints = self._draw_scales(n), n
-        # One draw for the whole record: Generator.normal(0, s) is 0 + s z with z its standard normal variates,
-        # so scaling one call's variates gives the very numbers of one normal() call per field.
-        noise = self._rng.standard_normal(len(self._scales))
-        noise *= self._scales
-        noise += 0.0
+        noise = self._noise(n)
         i = 0
         if m.joint_noise:
             q = r.q + noise[:n]
@@ -137,21 +158,16 @@ class DelayedNoisySensors:
         if m.orientation_noise:
             quat = _rotated(quat, noise[i : i + 3])
             i += 3
-        return SensorRecord(
-            r.t,
-            r.joint_names,
-            q,
-            r.dq,
-            quat,
-            r.imu_gyro + noise[i : i + 3],
-            r.imu_acc + noise[i + 3 : i + 6],
-            _clipped_sum(r.fsr_left, noise[i + 6 : i + 10]),
-            _clipped_sum(r.fsr_right, noise[i + 10 : i + 14]),
-        )
+        # The gyro, accelerometer and FSRs, whose noise is the rest of the draw, in one new array: one addition
+        # and one clip for all 14 (each entry's own operations: a clip at -inf leaves the gyro and accelerometer
+        # as they are, NaN included), and the record's fields views of it.
+        rest = np.concatenate((r.imu_gyro, r.imu_acc, r.fsr_left, r.fsr_right))
+        rest += noise[i:]
+        np.maximum(rest, _REST_FLOOR, out=rest)
+        return new_sensor_record(r.t, r.joint_names, q, r.dq, quat, rest[:3], rest[3:6], rest[6:10], rest[10:])
 
 
-def _clipped_sum(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """max(a + b, 0) elementwise, in one new array."""
-    out = a + b
-    np.maximum(out, 0.0, out=out)
-    return out
+_AHEAD = 100  # records whose noise DelayedNoisySensors draws at once (1 s of control frames at 100 Hz)
+
+# what the readings after the orientation are clipped at: gyro and accelerometer not at all, the FSRs at 0 N
+_REST_FLOOR = np.array([-np.inf] * 6 + [0.0] * 8)
