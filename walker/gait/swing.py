@@ -52,6 +52,21 @@ class FootPose:
             check_finite("FootPose", (self.x, self.y, self.z, self.yaw))
 
     @classmethod
+    def _finite(cls, x: float, y: float, z: float, yaw: float) -> FootPose:
+        """``FootPose(x, y, z, yaw)`` for values the caller knows finite, without the dataclass ``__init__``.
+
+        A swing builds a new pose every control tick, and the frozen ``__init__`` (an ``object.__setattr__`` per
+        field, then ``__post_init__``) costs more than the swing's arithmetic. The pose is the same: the fields
+        land in the instance ``__dict__`` in field order, as ``__init__`` puts them, so equality, hash, repr,
+        pickling and the frozen ``__setattr__`` are those of ``FootPose(x, y, z, yaw)``. Only the finiteness
+        check is skipped: the caller must have made it (see :meth:`SwingTrajectory.pose`).
+        """
+        pose = object.__new__(cls)
+        fields = pose.__dict__
+        fields["x"], fields["y"], fields["z"], fields["yaw"] = x, y, z, yaw
+        return pose
+
+    @classmethod
     def of(cls, footstep: Footstep, z: float = 0.0) -> FootPose:
         return cls(footstep.x, footstep.y, z, footstep.yaw)
 
@@ -107,6 +122,10 @@ def _delta(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     d = b - a
     d[3] = _wrap(float(d[3]))
     return d
+
+
+_Pose4 = tuple[float, float, float, float]  # (x, y, z, yaw)
+_Terms = tuple[float, float, _Pose4, _Pose4, float, tuple[tuple[float, float, list[float]], ...]]
 
 
 @dataclass(frozen=True)
@@ -185,6 +204,48 @@ class SwingTrajectory:
                 acc = [a + di * ddsg / Tc2 for a, di in zip(acc, delta, strict=True)]
         return pos, vel, acc
 
+    @cached_property
+    def _position_terms(
+        self,
+    ) -> tuple[float, float, _Pose4, _Pose4, float, tuple[tuple[float, float, list[float]], ...]]:
+        """What :meth:`_position` needs besides ``t``: (t_liftoff, duration, p0, p1 - p0 with the yaw wrapped,
+        height, and per correction (t_from, t_touchdown - t_from, delta as floats)).
+
+        None of it depends on ``t`` and the trajectory is immutable (retargets and touch-downs make new ones, whose
+        caches start empty), so it is computed on the first call instead of at every control tick. The values are
+        those :meth:`_evaluate` computes per call, by the same operations.
+        """
+        p0 = self.start
+        p1 = self._target0 or self.target
+        d = (p1.x - p0.x, p1.y - p0.y, p1.z - p0.z, _wrap(p1.yaw - p0.yaw))
+        corrections = tuple((c.t_from, self.t_touchdown - c.t_from, c.delta.tolist()) for c in self.corrections)
+        return self.t_liftoff, self.duration, (p0.x, p0.y, p0.z, p0.yaw), d, self.height, corrections
+
+    def _position(self, t: float) -> _Pose4:
+        """``_evaluate(t, derivatives=False)[0]``, bit for bit, as a tuple: the per-tick path of :meth:`pose`.
+
+        The same IEEE operations in the same order, with the t-independent terms cached (:attr:`_position_terms`)
+        and only the values of sigma and b (:func:`min_jerk`, :func:`bump`, inlined: same expressions, same
+        clamping; a nan ``s`` reaches the polynomials in both).
+        """
+        t0, T, (x, y, z, yaw), (dx, dy, dz, dyaw), height, corrections = self._position_terms
+        s = (t - t0) / T
+        if s <= 0.0:
+            sg = b = 0.0
+        elif s >= 1.0:
+            sg, b = 1.0, 0.0
+        else:
+            u = 1.0 - s
+            sg = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+            b = 64.0 * s**3 * u**3
+        x, y, z, yaw = x + dx * sg, y + dy * sg, z + dz * sg, yaw + dyaw * sg
+        z += height * b
+        for t_from, Tc, delta in corrections:
+            s = (t - t_from) / Tc
+            sg = 0.0 if s <= 0.0 else 1.0 if s >= 1.0 else s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+            x, y, z, yaw = x + delta[0] * sg, y + delta[1] * sg, z + delta[2] * sg, yaw + delta[3] * sg
+        return x, y, z, yaw
+
     def state(self, t: float) -> SwingState:
         """Pose, velocity and acceleration at ``t`` (start before lift-off, target after touch-down)."""
         if self.t_contact is not None and t >= self.t_contact:
@@ -197,8 +258,13 @@ class SwingTrajectory:
         """The pose of :meth:`state` (without its derivatives)."""
         if self.t_contact is not None and t >= self.t_contact:
             t = self.t_contact
-        pos, _, _ = self._evaluate(t, derivatives=False)
-        return FootPose(*pos)
+        x, y, z, yaw = self._position(t)
+        # A sum of floats is finite only if every term is (an inf or nan term makes it inf or nan; an overflow of
+        # finite terms only sends a valid pose the checked way): one test admits exactly the finite poses to the
+        # unchecked construction, and anything else (a nan t) gets FootPose's own error.
+        if math.isfinite(x + y + z + yaw):
+            return FootPose._finite(x, y, z, yaw)
+        return FootPose(x, y, z, yaw)
 
     def is_descending(self, t: float) -> bool:
         """True in the second half of the swing, where a ground contact is an early touch-down."""
