@@ -140,6 +140,69 @@ def plans() -> dict[str, FootstepPlan]:
 PLANS = plans()
 
 
+# ------------------------------------------------------------------------------------------ phases
+
+
+@pytest.mark.parametrize("name", sorted(PLANS))
+def test_phase_at_is_the_definition_bit_for_bit(name):
+    plan = PLANS[name]
+    ts = times(plan)
+    ts += [int(plan.t_start), np.float64(plan.t_start + 0.77), np.float64(plan.t_final)]
+    for t in ts:
+        new, ref = phase_at(plan, t), ref_phase_at(plan, t)
+        assert new == ref and new.t is t
+        assert list(vars(new)) == list(vars(ref))  # field order, as the dataclass __init__ writes them
+        assert all(
+            getattr(new, f.name) is getattr(ref, f.name) for f in dataclasses.fields(GaitPhase)[1:] if f.name != "swing"
+        )
+        assert hash(new) == hash(ref) and repr(new) == repr(ref)
+    nan = phase_at(plan, math.nan)
+    assert math.isnan(nan.t) and vars(nan) | {"t": 0} == vars(ref_phase_at(plan, math.nan)) | {"t": 0}
+
+
+def test_phase_at_keeps_the_errors_of_the_definition():
+    bad = FootstepPlan(
+        (
+            Footstep("left", 0.0, 0.05, 0.0, 0.0, 1.0),
+            Footstep("right", 0.0, -0.05, 0.0, 1.0, 2.0, 0.2),
+            Footstep("right", 0.1, -0.05, 0.0, 2.0, 3.0, 0.2),
+        )
+    )
+    for t in (0.5, 1.1, 1.5):
+        assert outcome(phase_at, bad, t) == outcome(ref_phase_at, bad, t)
+    lefts = FootstepPlan((Footstep("left", 0.0, 0.0, 0.0, 0.0, 1.0), Footstep("left", 0.0, 0.1, 0.0, 1.0, 2.0)))
+    assert outcome(phase_at, lefts, 0.5)[0] == "raised"
+    assert outcome(phase_at, lefts, 0.5) == outcome(ref_phase_at, lefts, 0.5)
+
+
+def test_a_fast_built_phase_is_a_gait_phase():
+    plan = PLANS["forward"]
+    sw = swing_phases(plan)[1]
+    t = sw.t_liftoff + 0.25
+    new, ref = phase_at(plan, t), ref_phase_at(plan, t)
+    assert type(new) is GaitPhase and new.swing == sw and not new.double_support
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        new.t = 0.0  # type: ignore[misc]
+    assert pickle.loads(pickle.dumps(new)) == ref and copy.deepcopy(new) == ref
+    assert dataclasses.replace(new, t=0.0) == dataclasses.replace(ref, t=0.0)
+    assert dataclasses.asdict(new) == dataclasses.asdict(ref)
+
+
+def test_progress_is_the_clamped_ratio_bit_for_bit():
+    plan = PLANS["turn"]
+    zero = SwingPhase("left", 2, 1.0, 1.0, plan[0], plan[2])
+    backwards = SwingPhase("left", 2, 1.0, 0.5, plan[0], plan[2])
+    for sw in (*swing_phases(plan), zero, backwards):
+        for t in [*times(plan), math.nan, sw.t_liftoff, sw.t_touchdown, np.float64(sw.t_liftoff + 0.1), 3]:
+            new, ref = sw.progress(t), ref_progress(sw, t)
+            assert bits(new) == bits(ref), (sw, t)
+    # the clamps keep a -0.0 (t - t_liftoff = -0.0 - 0.0) and a numpy scalar at the bounds as min/max do
+    at0 = SwingPhase("left", 2, 0.0, 1.0, plan[0], plan[2])
+    for t in (-0.0, 0.0, np.float64(0.0), np.float64(-0.0), np.float64(1.0), np.float64(2.0), np.float64(-1.0)):
+        assert bits(at0.progress(t)) == bits(ref_progress(at0, t)), t
+    assert bits(at0.progress(-0.0)) == (float, struct.pack("<d", -0.0))
+
+
 # ------------------------------------------------------------------------------------------ swing poses
 
 

@@ -114,6 +114,13 @@ class FootstepPlan:
         """Memo of :func:`walker.gait.phases.phase_at` (a plan is immutable)."""
         return {}
 
+    @cached_property
+    def _phase_lookup(self) -> tuple[list[float], list[float], int, float, dict]:
+        """What :func:`walker.gait.phases.phase_at` reads at every call, fetched as one attribute: each footstep's
+        ``t_end`` (:attr:`_ends`) and ``t_single``, the last index, :attr:`t_start` and the :attr:`_phases` memo
+        (the same floats the properties compute: a plan is immutable)."""
+        return self._ends, [s.t_single for s in self.steps], len(self.steps) - 1, self.t_start, self._phases
+
     def index_at(self, t: float) -> int:
         """Index of the support footstep at time ``t`` (clamped to the plan)."""
         return min(bisect.bisect_right(self._ends, t), len(self.steps) - 1)

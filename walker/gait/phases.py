@@ -9,7 +9,9 @@ after ``t_final``, have both feet on the ground.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
+from typing import Any
 
 from walker.errors import ConfigError
 from walker.gait.footsteps import Footstep, FootstepPlan, Side
@@ -32,9 +34,18 @@ class SwingPhase:
 
     def progress(self, t: float) -> float:
         """Phase in [0, 1]: 0 at lift-off, 1 at touch-down (clamped)."""
-        if self.duration <= 0.0:
+        # Asked at every tick of a swing: the duration property and the min/max calls written out. The two ifs
+        # are min(max(s, 0.0), 1.0) exactly: max keeps s unless 0.0 > s, min keeps it unless 1.0 < s (so a nan,
+        # a -0.0 and s's own type pass through as they did).
+        duration = self.t_touchdown - self.t_liftoff
+        if duration <= 0.0:
             return 1.0
-        return min(max((t - self.t_liftoff) / self.duration, 0.0), 1.0)
+        s = (t - self.t_liftoff) / duration
+        if 0.0 > s:
+            s = 0.0
+        if 1.0 < s:
+            s = 1.0
+        return s
 
 
 @dataclass(frozen=True)
@@ -53,6 +64,21 @@ class GaitPhase:
     @property
     def double_support(self) -> bool:
         return self.support is None
+
+    @classmethod
+    def _at(cls, t: float, parts: dict[str, Any]) -> GaitPhase:
+        """``GaitPhase(t, **parts)`` without the dataclass ``__init__`` (``parts``: the other fields, in field order).
+
+        :func:`phase_at` builds a phase per call, several per control tick, and the frozen ``__init__`` sets each of
+        the eight fields through ``object.__setattr__``; there is nothing to validate, so writing them into the
+        instance ``__dict__`` in field order, as ``__init__`` does, gives the same object (equality, hash, repr,
+        pickling, frozen ``__setattr__``) at a third of the cost.
+        """
+        phase = object.__new__(cls)
+        fields = phase.__dict__
+        fields["t"] = t
+        fields.update(parts)
+        return phase
 
 
 def swing_of(plan: FootstepPlan, i: int) -> SwingPhase | None:
@@ -82,21 +108,37 @@ def _standing_on(plan: FootstepPlan, side: Side, upto: int) -> int:
     raise ConfigError(f"the plan has no {side} footstep among its first {upto + 1}")
 
 
+def _phase_parts(plan: FootstepPlan, i: int, swinging: bool) -> dict[str, Any]:
+    """The fields of ``phase_at(plan, t)`` but ``t``, for support footstep ``i`` and whether a foot swings."""
+    swing = swing_of(plan, i) if swinging else None
+    support = plan[i].side if swing is not None else None
+    # While a foot swings, it is still reported at its lift-off footstep (i - 1), never at its target.
+    upto = max(i, 1)  # footsteps 0 and 1 are both standing feet
+    il, ir = _standing_on(plan, "left", upto), _standing_on(plan, "right", upto)
+    return {
+        "index": i,
+        "support": support,
+        "swing": swing,
+        "left": plan[il],
+        "right": plan[ir],
+        "left_index": il,
+        "right_index": ir,
+    }
+
+
 def phase_at(plan: FootstepPlan, t: float) -> GaitPhase:
     """The gait phase at time ``t`` (see the module docstring)."""
-    i = plan.index_at(t)
-    step = plan[i]
-    swinging = step.t_single <= t < step.t_end
-    if t < plan.t_start:
+    # Called several times per control tick: the plan's per-footstep times come as one cached tuple, and the
+    # plan.index_at(t), plan[i].t_single, plan[i].t_end and plan.t_start of the definition are read from it.
+    ends, singles, last, t_start, memo = plan._phase_lookup
+    i = bisect.bisect_right(ends, t)  # plan.index_at(t): clamped to the last footstep
+    if i > last:
+        i = last
+    swinging = singles[i] <= t < ends[i]
+    if t < t_start:
         i, swinging = 0, False
     # everything but t depends on (i, swinging) only: computed once per plan and phase
-    parts = plan._phases.get((i, swinging))
+    parts = memo.get((i, swinging))
     if parts is None:
-        swing = swing_of(plan, i) if swinging else None
-        support = step.side if swing is not None else None
-        # While a foot swings, it is still reported at its lift-off footstep (i - 1), never at its target.
-        upto = max(i, 1)  # footsteps 0 and 1 are both standing feet
-        il, ir = _standing_on(plan, "left", upto), _standing_on(plan, "right", upto)
-        parts = plan._phases[(i, swinging)] = (i, support, swing, plan[il], plan[ir], il, ir)
-    i, support, swing, left, right, il, ir = parts
-    return GaitPhase(t, i, support, swing, left, right, il, ir)
+        parts = memo[(i, swinging)] = _phase_parts(plan, i, swinging)
+    return GaitPhase._at(t, parts)
