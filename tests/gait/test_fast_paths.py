@@ -264,3 +264,49 @@ def test_a_fast_built_foot_pose_is_a_foot_pose():
     assert pickle.loads(pickle.dumps(new)) == ref and copy.copy(new) == ref and copy.deepcopy(new) == ref
     assert dataclasses.replace(new, z=0.5) == FootPose(0.1, -0.0, 0.5, 3.0)
     assert np.array_equal(new.array(), ref.array()) and dataclasses.astuple(new) == dataclasses.astuple(ref)
+
+
+# ------------------------------------------------------------------------------------------ both feet
+
+
+def check_feet(feet: FeetTrajectory, ts) -> None:
+    for t in ts:
+        ph = phase_at(feet.plan, t)
+        for phase in (None, ph):
+            new, ref = feet.poses(t, phase), ref_poses(feet, t, phase)
+            assert list(new) == ["left", "right"]
+            assert {s: pose_bits(p) for s, p in new.items()} == {s: pose_bits(p) for s, p in ref.items()}, t
+            for side in ("left", "right"):
+                one = feet.pose(side, t, phase)  # type: ignore[arg-type]
+                assert pose_bits(one) == pose_bits(ref[side])
+                if ph.swing is None or ph.swing.side != side:
+                    assert one is ref[side]  # a standing foot keeps its very pose object
+
+
+@pytest.mark.parametrize("name", sorted(PLANS))
+def test_feet_poses_are_the_definition_bit_for_bit(name):
+    plan = PLANS[name]
+    check_feet(FeetTrajectory(plan, height=0.025, ground_z=0.01), times(plan))
+
+
+def test_feet_poses_through_a_lunge_and_an_early_touch_down():
+    plan = PLANS["forward"]
+    feet = FeetTrajectory(plan)
+    swings = swing_phases(plan)
+    check_feet(feet, np.arange(plan.t_start, swings[1].t_liftoff + 0.3, 0.01).tolist())
+    t = swings[1].t_liftoff + 0.3
+    lunged = plan.shifted(swings[1].index, 0.03, -0.02)
+    feet.replan(lunged, t)
+    check_feet(feet, np.arange(t, swings[2].t_liftoff + 0.4, 0.0071).tolist())
+    t = swings[2].t_liftoff + 0.6 * swings[2].duration
+    feet.touch_down(swings[2].side, t)
+    check_feet(feet, [*np.arange(t - 0.1, lunged.t_final + 0.3, 0.0071).tolist(), math.nan, math.inf])
+
+
+def test_feet_poses_keep_the_errors_of_the_definition():
+    plan = PLANS["forward"]
+    sw = swing_phases(plan)[0]
+    feet = FeetTrajectory(plan, ground_z=math.nan)
+    for t in (plan.t_start + 0.1, sw.t_liftoff + 0.1):
+        assert outcome(feet.poses, t)[0] == "raised"
+        assert outcome(feet.poses, t) == outcome(ref_poses, feet, t)

@@ -96,25 +96,26 @@ class FeetTrajectory:
         """The poses of :meth:`states` (without their derivatives); ``phase``: ``phase_at(self.plan, t)`` if the
         caller has it already."""
         ph = phase_at(self._plan, t) if phase is None else phase
-        out: dict[Side, FootPose] = {}
-        sides: tuple[tuple[Side, int], ...] = (("left", ph.left_index), ("right", ph.right_index))
-        for side, index in sides:
-            if ph.swing is not None and ph.swing.side == side:
-                out[side] = self._swing(ph.swing).pose(t)
-            elif index in self._swings:
-                out[side] = self._swings[index].landing_pose
-            else:
-                out[side] = self._stance_pose(index)
-        return out
+        # Once per control tick: the loop over both sides written out (left evaluated first, as in that loop).
+        sw = ph.swing
+        if sw is not None and sw.side == "left":
+            return {"left": self._swing(sw).pose(t), "right": self._standing(ph.right_index)}
+        if sw is not None and sw.side == "right":
+            return {"left": self._standing(ph.left_index), "right": self._swing(sw).pose(t)}
+        return {"left": self._standing(ph.left_index), "right": self._standing(ph.right_index)}
 
     def pose(self, side: Side, t: float, phase: GaitPhase | None = None) -> FootPose:
         """``poses(t, phase)[side]`` without the other foot's."""
         ph = phase_at(self._plan, t) if phase is None else phase
         if ph.swing is not None and ph.swing.side == side:
             return self._swing(ph.swing).pose(t)
-        index = ph.left_index if side == "left" else ph.right_index
-        if index in self._swings:
-            return self._swings[index].landing_pose
+        return self._standing(ph.left_index if side == "left" else ph.right_index)
+
+    def _standing(self, index: int) -> FootPose:
+        """The pose of a foot that stands on footstep ``index``: where its swing there put it, if it had one."""
+        tr = self._swings.get(index)
+        if tr is not None:  # a swing that ended: stand where it put the foot
+            return tr.landing_pose
         return self._stance_pose(index)
 
     def replan(self, plan: FootstepPlan, t: float) -> None:
