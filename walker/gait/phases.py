@@ -72,7 +72,8 @@ class GaitPhase:
         :func:`phase_at` builds a phase per call, several per control tick, and the frozen ``__init__`` sets each of
         the eight fields through ``object.__setattr__``; there is nothing to validate, so writing them into the
         instance ``__dict__`` in field order, as ``__init__`` does, gives the same object (equality, hash, repr,
-        pickling, frozen ``__setattr__``) at a third of the cost.
+        pickling, frozen ``__setattr__``) at a third of the cost (its attributes then read some 10-20 ns slower each,
+        see :meth:`FootPose._finite <walker.gait.swing.FootPose._finite>`; a phase is read a few times).
         """
         phase = object.__new__(cls)
         fields = phase.__dict__

@@ -59,7 +59,9 @@ class FootPose:
         field, then ``__post_init__``) costs more than the swing's arithmetic. The pose is the same: the fields
         land in the instance ``__dict__`` in field order, as ``__init__`` puts them, so equality, hash, repr,
         pickling and the frozen ``__setattr__`` are those of ``FootPose(x, y, z, yaw)``. Only the finiteness
-        check is skipped: the caller must have made it (see :meth:`SwingTrajectory.pose`).
+        check is skipped: the caller must have made it (see :meth:`SwingTrajectory.pose`). (Its attributes read
+        from that materialised dict, some 10-20 ns slower each than from the inline values ``__init__`` leaves;
+        setting them through ``object.__setattr__`` instead costs more than the few reads per tick save.)
         """
         pose = object.__new__(cls)
         fields = pose.__dict__
