@@ -234,6 +234,7 @@ class WalkingController:
         self._lag = None  # kv / kp per joint [s]: a servo's steady lag behind a moving target
         if cfg.velocity_feedforward and robot.servo_stiffness is not None and robot.servo_damping is not None:
             self._lag = robot.servo_lags()
+            self._lag_gain = cfg.velocity_feedforward * self._lag  # the feedforward's per-joint gain [s]
         self._q_ik_prev: np.ndarray | None = None
         # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
         self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)
@@ -372,8 +373,9 @@ class WalkingController:
             return p_body
         w = self.m_body * self.config.gravity
         s_x, s_y = self.S[j].tolist()
-        d = float(self.D[j])
-        return np.array([(w * float(p_body[0]) + s_x) / d, (w * float(p_body[1]) + s_y) / d])
+        d = self.D.item(j)
+        p_x, p_y = p_body.tolist()
+        return np.array([(w * p_x + s_x) / d, (w * p_y + s_y) / d])
 
     def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
         if not self.m_foot:
@@ -389,13 +391,13 @@ class WalkingController:
         obs = self.observer
         if not self.m_foot or obs.x_obs.shape != (3, 2):
             return obs.error(self._body_com(com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp[:2]), j))
-        (lx, ly), (rx, ry) = self.samples[j, :, :2].tolist()
-        cx, cy = com[:2].tolist()
-        px, py = zmp[:2].tolist()
+        (lx, ly, _), (rx, ry, _) = self.samples[j].tolist()
+        cx, cy = com.tolist()[:2]
+        px, py = zmp.tolist()[:2]
         m, m_f, m_b = self.mass, self.m_foot, self.m_body
         w = m_b * self.config.gravity
         s_x, s_y = self.S[j].tolist()
-        d = float(self.D[j])
+        d = self.D.item(j)
         (o_cx, o_cy), _, (o_px, o_py) = obs.x_obs.tolist()
         return np.array(
             [
@@ -530,7 +532,7 @@ class WalkingController:
         if self._lag is not None:
             if self._q_ik_prev is not None:
                 rate = (result.joint_targets - self._q_ik_prev) / self.dt
-                q_target = q_target + cfg.velocity_feedforward * self._lag * rate
+                q_target = q_target + self._lag_gain * rate
             self._q_ik_prev = result.joint_targets.copy()
         if self.compliance is not None:
             # the IK's last kinematics update was at its result: its placements serve the feedforward too
@@ -541,10 +543,10 @@ class WalkingController:
             q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
         support = "double" if ph.support is None else ph.support
         if self.pattern is None:
-            ref_now = self.ref[min(k, len(self.ref) - 1)]
+            ref_x, ref_y = self.ref[min(k, len(self.ref) - 1)].tolist()
         else:
             ref_now = self.pattern.zmp_ref_now  # type: ignore[attr-defined]  # the MPC's ZMP for frame k
-        ref_x, ref_y = float(ref_now[0]), float(ref_now[1])
+            ref_x, ref_y = float(ref_now[0]), float(ref_now[1])
         zmp_x, zmp_y = (np.nan, np.nan) if zmp_measured is None else zmp_measured[:2].tolist()
         odo = est.com if est.com_odometry is None else est.com_odometry
         com_x, com_y, com_z = est.com.tolist()
