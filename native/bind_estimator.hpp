@@ -1,7 +1,7 @@
 // pybind11 bindings of the estimator's kernels (estimator.hpp): the orientation filter and the floating-base
-// reconstruction on their own (the tests hold them to the Python classes), and the state estimator's tick as two
-// calls, begin (up to the support foot) and finish (the rest), or one, update. walker/estimation/estimator.py
-// builds them and turns their results into an Estimate. Self-contained: module.cpp includes it before its own
+// reconstruction on their own (the tests hold them to the Python classes), and the state estimator's tick in one
+// call, update (begin and finish of estimator.hpp, with the support sole's lookup by side between them).
+// walker/estimation/estimator.py builds them and turns their results into an Estimate. Self-contained: module.cpp includes it before its own
 // helpers and calls bind_estimator(m) once.
 #pragma once
 
@@ -10,6 +10,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,50 @@ inline PyObject*& input_error_type() {
 
 inline Values values(const Array& a) { return Values{a.data(), static_cast<long>(a.size()), a.ndim() == 1}; }
 
+// A float64 array argument of a per-tick binding (this file's and the IK's in module.cpp), read without pybind11's
+// array caster, which builds an empty array for every such parameter and then converts through numpy's
+// PyArray_FromAny even an argument that needs no conversion. An array of doubles is read in place: in C order only
+// when `contiguous` (the kernel takes a pointer), in any layout otherwise (read through at(), e.g. the
+// column-major rotations of Pinocchio's SE3). Anything else is converted into a copy held here, as an Array
+// parameter converts it (numpy's rules: any numbers, any layout).
+class Doubles {
+ public:
+  Doubles(py::handle h, bool contiguous) {
+    using AnyLayout = py::array_t<double, py::array::forcecast>;
+    if (contiguous ? Array::check_(h) : AnyLayout::check_(h)) {
+      held_ = py::reinterpret_borrow<py::object>(h);
+    } else {
+      held_ = Array::ensure(h);
+      if (!held_) throw py::type_error("expected an array of numbers");
+    }
+    const auto a = py::reinterpret_borrow<py::array>(held_);  // (py::array's own default is an empty array)
+    data_ = static_cast<const char*>(a.data());
+    ndim_ = a.ndim();
+    size_ = a.size();
+    for (py::ssize_t k = 0; k < std::min<py::ssize_t>(ndim_, 2); ++k) {
+      shape_[k] = a.shape(k);
+      strides_[k] = a.strides(k);
+    }
+  }
+  py::array array() const { return py::reinterpret_borrow<py::array>(held_); }  // the array read
+  py::ssize_t ndim() const { return ndim_; }
+  py::ssize_t size() const { return size_; }
+  py::ssize_t shape(int k) const { return shape_[k]; }
+  // the entries in C order (`contiguous`, or a converted copy)
+  const double* data() const { return reinterpret_cast<const double*>(data_); }
+  Values values() const { return Values{data(), static_cast<long>(size_), ndim_ == 1}; }
+  // entry i of a 1-D, (i, j) of a 2-D array, through the strides
+  double at(py::ssize_t i) const { return *reinterpret_cast<const double*>(data_ + i * strides_[0]); }
+  double at(py::ssize_t i, py::ssize_t j) const {
+    return *reinterpret_cast<const double*>(data_ + i * strides_[0] + j * strides_[1]);
+  }
+
+ private:
+  py::object held_;  // the array read (a converted copy: its owner)
+  const char* data_ = nullptr;
+  py::ssize_t ndim_ = 0, size_ = 0, shape_[2] = {0, 0}, strides_[2] = {0, 0};
+};
+
 // 4 x 4 homogeneous matrix of a placement (pin.SE3.homogeneous)
 inline Array homogeneous(const SE3& M) {
   Array out({4, 4});
@@ -54,6 +99,14 @@ inline Array points_array(const std::vector<Vec3>& pts) {
 }
 
 inline const char* side_name(int s) { return s == kLeft ? "left" : "right"; }
+
+// "left" / "right" as interned Python strings, made once with the module (a tick hands one out and looks one up;
+// interned, they compare by identity with the literals of the Python code)
+inline PyObject*& side_object(int s) {
+  static PyObject* names[2] = {nullptr, nullptr};
+  return names[s == kLeft ? 0 : 1];
+}
+inline py::object side_str(int s) { return py::reinterpret_borrow<py::object>(side_object(s)); }
 
 inline int side_index(const std::string& s) {
   if (s == "left") return kLeft;
@@ -105,17 +158,18 @@ inline py::tuple result_tuple(const EstimateResult& r) {
     z.mutable_data()[1] = r.zmp[1];
     zmp = z;
   }
-  return py::make_tuple(side_name(r.support), r.changed, array_of(r.base.R), array_of(r.base.p),
+  return py::make_tuple(side_str(r.support), r.changed, array_of(r.base.R), array_of(r.base.p),
                         array_of(r.base.com), joints, homogeneous(r.base.soles[0]), homogeneous(r.base.soles[1]),
                         array_of(r.com_velocity), array_of(r.com_odometry), r.force[0], r.force[1], cop(0), cop(1),
                         zmp);
 }
 
-inline const double* support_position(const py::object& p, Array& held, bool& shape_ok) {
+// The support sole's position given to a tick: nullptr for None; `shape_ok` false if it is not (x, y, z).
+inline const double* support_position(const py::object& p, std::optional<Doubles>& held, bool& shape_ok) {
   if (p.is_none()) return nullptr;
-  held = p.cast<Array>();
-  shape_ok = held.ndim() == 1 && held.size() == 3;
-  return held.data();
+  held.emplace(p, true);
+  shape_ok = held->ndim() == 1 && held->size() == 3;
+  return held->data();
 }
 
 // The state as Python values, in the Python objects' own forms: (orientation q (w, x, y, z) | None, its t, its
@@ -126,7 +180,7 @@ inline py::tuple state_tuple(const EstimatorState& s) {
   py::object q = py::none();
   if (o.started) q = py::make_tuple(o.q[0], o.q[1], o.q[2], o.q[3]);
   py::object support = py::none();
-  if (s.support != kNoSide) support = py::str(side_name(s.support));
+  if (s.support != kNoSide) support = side_str(s.support);
   py::object vt = py::none(), vx = py::none(), vv = py::none();
   if (s.velocity_started) {
     vt = py::float_(s.velocity_t);
@@ -183,6 +237,10 @@ inline void bind_estimator(pybind11::module_& m) {
   PyObject* type = PyErr_NewException("walker._native.EstimatorInputError", PyExc_ValueError, nullptr);
   if (type == nullptr) throw py::error_already_set();
   input_error_type() = type;  // held for the module's lifetime
+  for (int s : {walker::kLeft, walker::kRight}) {
+    side_object(s) = PyUnicode_InternFromString(side_name(s));  // held for the module's lifetime
+    if (side_object(s) == nullptr) throw py::error_already_set();
+  }
   m.attr("EstimatorInputError") = py::handle(type);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
@@ -257,34 +315,24 @@ inline void bind_estimator(pybind11::module_& m) {
           },
           py::arg("take"), py::arg("n_record"), "robot joint i is record entry take[i] of n_record")
       .def(
-          "begin",
-          [](StateEstimator& e, double t, const Array& q, const Array& quat, const Array& gyro, const Array& fl,
-             const Array& fr) {
-            return side_name(e.begin(t, values(q), values(quat), values(gyro), values(fl), values(fr)));
-          },
-          py::arg("t"), py::arg("q"), py::arg("quat"), py::arg("gyro"), py::arg("fsr_left"), py::arg("fsr_right"),
-          "first half of a tick: the support foot")
-      .def(
-          "finish",
-          [](StateEstimator& e, const py::object& p) {
-            Array held;
-            bool shape_ok = true;
-            const double* ps = support_position(p, held, shape_ok);
-            return result_tuple(e.finish(ps, shape_ok));
-          },
-          py::arg("p_support"), "second half of a tick, the support sole at p_support (None: its anchor)")
-      .def(
           "update",
-          [](StateEstimator& e, double t, const Array& q, const Array& quat, const Array& gyro, const Array& fl,
-             const Array& fr, const py::object& p) {
-            Array held;
+          [](StateEstimator& e, double t, py::handle q, py::handle quat, py::handle gyro, py::handle fl,
+             py::handle fr, const py::object& p_support, const py::object& soles) {
+            const Doubles q_(q, true), quat_(quat, true), gyro_(gyro, true), fl_(fl, true), fr_(fr, true);
+            const int side = e.begin(t, q_.values(), quat_.values(), gyro_.values(), fl_.values(), fr_.values());
+            py::object p = p_support;
+            // the support sole's position looked up by side: a lookup that raises leaves the state as it was
+            // (begin works on a copy)
+            if (p.is_none() && !soles.is_none()) p = soles[side_str(side)];
+            std::optional<Doubles> held;
             bool shape_ok = true;
             const double* ps = support_position(p, held, shape_ok);
-            e.begin(t, values(q), values(quat), values(gyro), values(fl), values(fr));
             return result_tuple(e.finish(ps, shape_ok));
           },
           py::arg("t"), py::arg("q"), py::arg("quat"), py::arg("gyro"), py::arg("fsr_left"), py::arg("fsr_right"),
-          py::arg("p_support"), "a whole tick (begin and finish)")
+          py::arg("p_support"), py::arg("soles"),
+          "a whole tick, the support sole at p_support, else at soles[support side] (a mapping), else at its "
+          "anchor (both None); the result tuple of result_tuple")
       .def("state", [](const StateEstimator& e) { return state_tuple(e.state()); })
       .def(
           "set_state", [](StateEstimator& e, const py::tuple& t) { e.set_state(state_from(t)); }, py::arg("state"))

@@ -31,9 +31,10 @@ no load on the feet there is no ZMP and the measurement is ``None``: the observe
 
 Two backends (``EstimatorConfig.backend``). ``"python"`` is the reference above, on numpy and Pinocchio.
 ``"native"`` runs the whole tick, steps 1-5 with the anchors and the odometry, in the compiled kernels
-(native/estimator.hpp, on their own kinematics) in one call, or two when the support sole's position is looked up
-by side (``p_world_soles``): the same arithmetic in the same order, so its estimates equal the reference's to a few
-units in the last place (numpy's BLAS rounds its small products differently), about a fifth of its cost. It leaves
+(native/estimator.hpp, on their own kinematics) in one call, which also looks the support sole up by side
+(``p_world_soles``) once it knows the support foot: the same arithmetic in the same order, so its estimates equal
+the reference's to a few units in the last place (numpy's BLAS rounds its small products differently), about a
+fifth of its cost. It leaves
 the robot's Pinocchio data alone. Its state lives in the kernel: :attr:`StateEstimator.anchors` and
 :attr:`StateEstimator.odometry` are snapshots, :meth:`StateEstimator.set_anchor` changes it, and a copy carries it.
 A record it refuses raises the reference's error and leaves the state as it was (the reference may have updated
@@ -57,6 +58,7 @@ from walker.estimation.velocity import FilteredDifference, time_error
 from walker.estimation.zmp import FootPressure, ZMPMeasurement, _clipped, measure_zmp, measure_zmp_clipped
 from walker.gait.footsteps import Side, other_side
 from walker.interfaces import FSR_ORDER, SensorRecord
+from walker.kinematics.native import frozen_result, make
 from walker.kinematics.robot import RobotKinematics
 
 
@@ -131,6 +133,7 @@ class EstimatorConfig:
         check_choice("EstimatorConfig.backend", self.backend, ("python", "native"))
 
 
+@frozen_result  # the native backend builds it with walker.kinematics.native.make
 @dataclass(frozen=True)
 class Estimate:
     """Everything estimated at one tick (world frame)."""
@@ -343,17 +346,18 @@ class StateEstimator:
         p_world_support: Sequence[float] | np.ndarray | None,
         p_world_soles: Mapping[str, np.ndarray] | None,
     ) -> Estimate:
-        """:meth:`update` by the compiled tick: one kernel call, two when the support sole's position depends on
-        the support foot (``p_world_soles``). The checks are the kernel's; a record it refuses gets the error the
-        Python backend raises for it (:meth:`_input_error`), and leaves the state as it was."""
-        kernel = self._kernel
+        """:meth:`update` by the compiled tick, in one kernel call (which looks the support sole up in
+        ``p_world_soles`` itself, once it knows the support foot). The checks are the kernel's; a record it refuses
+        gets the error the Python backend raises for it (:meth:`_input_error`), and leaves the state as it was."""
         order, new = self._joint_order(record)
         if new:
-            kernel.set_joint_order(order.take, len(order.names))
+            self._kernel.set_joint_order(order.take, len(order.names))
         t = record.t
+        if p_world_support is not None:
+            p_world_soles = None
         try:
-            if p_world_soles is None or p_world_support is not None:
-                out = kernel.update(
+            support, changed, R, p, com, joints, sole_l, sole_r, v, odo, f_l, f_r, cop_l, cop_r, zmp = (
+                self._kernel.update(
                     t,
                     record.q,
                     record.imu_quat,
@@ -361,18 +365,32 @@ class StateEstimator:
                     record.fsr_left,
                     record.fsr_right,
                     p_world_support,
+                    p_world_soles,
                 )
-            else:
-                side = kernel.begin(t, record.q, record.imu_quat, record.imu_gyro, record.fsr_left, record.fsr_right)
-                p_world_support = p_world_soles[side]
-                out = kernel.finish(p_world_support)
+            )
         except _native_input_error() as exc:
+            code, values = exc.args
+            if code == "anchor" and p_world_soles is not None:  # the position the kernel looked up and refused
+                p_world_support = p_world_soles[("left", "right")[int(values[0])]]
             error = self._input_error(exc.args, record, p_world_support)
         else:
-            support, changed, R, p, com, joints, sole_l, sole_r, v, odo, f_l, f_r, cop_l, cop_r, zmp = out
-            pressure = ZMPMeasurement(zmp, FootPressure(f_l, cop_l), FootPressure(f_r, cop_r))
-            base = BaseEstimate(R, p, com, joints)
-            return Estimate(t, support, changed, base, com, v, pressure, {"left": sole_l, "right": sole_r}, odo)
+            # the frozen dataclasses built whole (native.make): this runs on every control tick
+            left = make(FootPressure, {"force": f_l, "cop": cop_l})
+            right = make(FootPressure, {"force": f_r, "cop": cop_r})
+            return make(
+                Estimate,
+                {
+                    "t": t,
+                    "support": support,
+                    "support_changed": changed,
+                    "base": make(BaseEstimate, {"R_world_base": R, "p_world_base": p, "com": com, "joints": joints}),
+                    "com": com,
+                    "com_velocity": v,
+                    "zmp": make(ZMPMeasurement, {"zmp": zmp, "left": left, "right": right}),
+                    "soles": {"left": sole_l, "right": sole_r},
+                    "com_odometry": odo,
+                },
+            )
         raise error
 
     def _input_error(
@@ -411,8 +429,10 @@ class StateEstimator:
     def _joint_order(self, record: SensorRecord) -> tuple[RecordJointOrder, bool]:
         """The map of the record's joint order onto the robot's (kept in :attr:`_map`), and whether it is new (the
         first record, or a record that names its joints otherwise)."""
-        if self._map is not None and self._map.names == tuple(record.joint_names):
-            return self._map, False
+        order, names = self._map, record.joint_names
+        # the very tuple of the last record (a simulator hands out one), or the same names
+        if order is not None and (names is order.names or order.names == tuple(names)):
+            return order, False
         self._map = RecordJointOrder(self.robot, record.joint_names)
         return self._map, True
 
