@@ -54,6 +54,12 @@ class NativeIK {
 
   const Model& model() const { return model_; }
   const Data& data() const { return data_; }
+  int n_posture() const { return static_cast<int>(maps_.posture_q.size()); }
+
+  // The posture joints' errors posture_target - q at configuration q (WholeBodyIK._posture_errors).
+  void posture_errors(const double* q, double* out) const {
+    for (size_t k = 0; k < maps_.posture_q.size(); ++k) out[k] = maps_.posture_target[k] - q[maps_.posture_q[k]];
+  }
 
   // Pinocchio's integrate on the free flyer (M * exp6(v), quaternion sign kept, first-order normalised) and
   // q + v on one-dof joints.

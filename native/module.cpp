@@ -222,38 +222,65 @@ PYBIND11_MODULE(_native, m) {
           py::arg("q0"), py::arg("q1"), "Pinocchio's difference(model, q0, q1)")
       .def(
           "solve",
-          [](walker::NativeIK& ik, const Array& q, const std::vector<Array>& history, const Array& com,
-             const Array& p_left, const Array& R_left, const Array& p_right, const Array& R_right,
-             const py::object& R_torso, int iterations, bool extrapolate) {
+          [](walker::NativeIK& ik, py::handle q, const py::list& history, py::handle com, py::handle left,
+             py::handle right, py::handle R_torso, int iterations, bool extrapolate) {
+            // the arguments read in place where they are float64 arrays (Doubles: no copies, no conversions)
+            using walker::estimator_bindings::Doubles;
             const int nq = ik.model().nq;
-            need(q, {nq}, "q");
+            auto config = [&](py::handle h, const char* name) {
+              const Doubles a(h, true);
+              if (a.ndim() != 1 || a.shape(0) != nq) need(a.array(), {nq}, name);
+              return vec<double>(a);
+            };
+            auto point = [](const Doubles& a, const char* name) {
+              if (a.ndim() != 1 || a.shape(0) != 3) need(a.array(), {3}, name);
+              return Vec3{a.at(0), a.at(1), a.at(2)};
+            };
+            auto rotation = [](const Doubles& a, const char* name) {
+              if (a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3) need(a.array(), {3, 3}, name);
+              Mat3 R;
+              for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j) R.m[i][j] = a.at(i, j);
+              return R;
+            };
+            // a sole's 4 x 4 placement (pin.SE3.homogeneous): its rotation and translation
+            auto placement = [](py::handle h, Mat3& R, Vec3& p, const char* name) {
+              const Doubles a(h, false);
+              if (a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) need(a.array(), {4, 4}, name);
+              for (int i = 0; i < 3; ++i) {
+                for (int j = 0; j < 3; ++j) R.m[i][j] = a.at(i, j);
+                p[i] = a.at(i, 3);
+              }
+            };
+            const std::vector<double> q0 = config(q, "q");
             std::vector<std::vector<double>> hist;
-            for (const Array& h : history) {
-              need(h, {nq}, "history entry");
-              hist.push_back(vec<double>(h));
-            }
+            for (py::handle h : history) hist.push_back(config(h, "history entry"));
             walker::IKGoal goal;
-            goal.com = vec3(com, "com");
-            goal.p_left = vec3(p_left, "left sole position");
-            goal.p_right = vec3(p_right, "right sole position");
-            goal.R_left = mat3(R_left, "left sole rotation");
-            goal.R_right = mat3(R_right, "right sole rotation");
+            goal.com = point(Doubles(com, false), "com");
+            placement(left, goal.R_left, goal.p_left, "left sole placement");
+            placement(right, goal.R_right, goal.p_right, "right sole placement");
             goal.torso_free_yaw = R_torso.is_none();
-            if (!goal.torso_free_yaw) goal.R_torso = mat3(R_torso.cast<Array>(), "torso rotation");
+            if (!goal.torso_free_yaw) goal.R_torso = rotation(Doubles(R_torso, false), "torso rotation");
             if (iterations < 0) throw py::value_error("iterations must be >= 0");
-            const std::vector<double> q0 = vec<double>(q);
             walker::IKOutcome out;
             {
               py::gil_scoped_release release;
               out = ik.solve(q0, hist, goal, iterations, extrapolate);
             }
-            Array q_out(nq), e(18);
+            // the warm start and the result's own copy of it, the joint targets, the task and posture errors
+            Array q_out(nq), q_result(nq), joints(nq - 7), e(18), e_p(ik.n_posture());
             std::copy(out.q.begin(), out.q.end(), q_out.mutable_data());
+            std::copy(out.q.begin(), out.q.end(), q_result.mutable_data());
+            std::copy(out.q.begin() + 7, out.q.end(), joints.mutable_data());
             std::copy(out.e, out.e + 18, e.mutable_data());
-            return py::make_tuple(q_out, e, out.taken, out.constrained, out.converged);
+            ik.posture_errors(out.q.data(), e_p.mutable_data());
+            return py::make_tuple(q_out, q_result, joints, e, e_p, out.taken, out.constrained, out.converged);
           },
-          py::arg("q"), py::arg("history"), py::arg("com"), py::arg("p_left"), py::arg("R_left"), py::arg("p_right"),
-          py::arg("R_right"), py::arg("R_torso"), py::arg("iterations"), py::arg("extrapolate"))
+          py::arg("q"), py::arg("history"), py::arg("com"), py::arg("left_sole"), py::arg("right_sole"),
+          py::arg("R_torso"), py::arg("iterations"), py::arg("extrapolate"),
+          "WholeBodyIK.solve from the warm start q (history: the last converged solutions, at most two), the soles "
+          "as 4 x 4 placements, R_torso None for upright with the yaw free: (q, a copy of q, its joints, the 18 "
+          "task errors, the posture errors, iterations, constrained iterations, converged)")
       .def(
           "ground_static_forces",
           [](const walker::NativeIK& ik, const Array& gravity, int fid_l, int fid_r, int support, double px,

@@ -51,6 +51,7 @@ import pinocchio as pin
 from scipy.linalg.lapack import dposv as _dposv
 
 from walker.errors import ConfigError, check_choice, check_range
+from walker.kinematics.native import frozen_result, make
 from walker.kinematics.robot import RobotKinematics
 
 _INF = 1e30  # DAQP's infinity
@@ -150,6 +151,7 @@ class IKReport:
     at_limits: tuple[str, ...] = field(default=())  # joints within 1e-9 rad of a limit
 
 
+@frozen_result  # the native backend builds it with walker.kinematics.native.make
 @dataclass(frozen=True)
 class IKResult:
     q: np.ndarray  # full configuration (base pose + joints), the warm start of the next call
@@ -557,6 +559,8 @@ class WholeBodyIK:
         iters = self.config.max_iterations if max_iterations is None else max_iterations
         if isinstance(iters, bool) or not isinstance(iters, int) or iters < 0:
             raise ConfigError(f"max_iterations = {iters!r}; valid range is integers >= 0")
+        if self.kernel is not None:
+            return self._solve_native(target, iters)
         goal = (
             np.asarray(target.com, dtype=float),
             target.left_sole.translation,
@@ -565,8 +569,6 @@ class WholeBodyIK:
             target.right_sole.rotation,
             target.torso(),
         )
-        if self.kernel is not None:
-            return self._solve_native(goal, iters)
         model = self.robot.model
         if self.config.extrapolate and len(self._history) == 2:
             # Targets move smoothly tick to tick: start from the solution extrapolated at constant velocity,
@@ -599,16 +601,38 @@ class WholeBodyIK:
         self._history = [*self._history[-1:], result.q] if converged else []
         return result
 
-    def _solve_native(self, goal: tuple, iters: int) -> IKResult:
+    def _solve_native(self, target: IKTarget, iters: int) -> IKResult:
         """:meth:`solve` by the compiled loop (the same steps; the robot's Pinocchio data is not updated: the
-        kinematics of the result are the kernel's, see :attr:`kernel`)."""
-        c, pl, Rl, pr, Rr, Rt = goal
-        q, e, taken, constrained, converged = self.kernel.solve(  # type: ignore[attr-defined]
-            self._q, self._history, c, pl, Rl, pr, Rr, Rt, iters, self.config.extrapolate
+        kinematics of the result are the kernel's, see :attr:`kernel`). One call: it reads the target's arrays in
+        place and hands back every array of the result (its own copies), the posture errors too."""
+        q, q_result, joints, e, e_p, taken, constrained, converged = self.kernel.solve(  # type: ignore[attr-defined]
+            self._q,
+            self._history,
+            target.com,
+            target.left_sole.homogeneous,
+            target.right_sole.homogeneous,
+            target.torso(),
+            iters,
+            self.config.extrapolate,
         )
         self._q = q
-        result = self._result(e, self._posture_errors(), taken, constrained, converged)
-        self._history = [*self._history[-1:], result.q] if converged else []
+        rb = self.robot
+        result = make(
+            IKResult,
+            {
+                "q": q_result,
+                "joint_names": rb.joint_names,
+                "joint_targets": joints,
+                "converged": converged,
+                "iterations": taken,
+                "constrained_steps": constrained,
+                "task_errors": e,
+                "posture_errors": e_p,
+                "lower_limits": rb.lower_limits,
+                "upper_limits": rb.upper_limits,
+            },
+        )
+        self._history = [*self._history[-1:], q_result] if converged else []
         return result
 
     def _result(self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int, converged: bool) -> IKResult:
