@@ -283,22 +283,31 @@ PYBIND11_MODULE(_native, m) {
           "task errors, the posture errors, iterations, constrained iterations, converged)")
       .def(
           "ground_static_forces",
-          [](const walker::NativeIK& ik, const Array& gravity, int fid_l, int fid_r, int support, double px,
-             double py, const Array& force) {
+          [](const walker::NativeIK& ik, py::handle gravity_vector, int fid_l, int fid_r, int support, py::handle zmp,
+             py::handle com, double gravity, double com_height, double mass) {
+            using walker::estimator_bindings::Doubles;
             const walker::Model& model = ik.model();
             if (support < 0 || support > 2) throw py::value_error("support must be 0 (double), 1 (left) or 2 (right)");
+            const Doubles g(gravity_vector, false), z(zmp, false), c(com, false);
+            if (g.ndim() != 1 || g.shape(0) != 3) need(g.array(), {3}, "gravity");
+            if (z.ndim() != 1 || z.shape(0) < 2) need(z.array(), {2}, "zmp");
+            if (c.ndim() != 1 || c.shape(0) < 2) need(c.array(), {2}, "com");
+            // the LIPM's ground force m (omega^2 (c - p), g) (ComplianceFeedforward._ground_force)
+            const double w2 = gravity / com_height, px = z.at(0), py = z.at(1);
+            const Vec3 force = {mass * (w2 * (c.at(0) - px)), mass * (w2 * (c.at(1) - py)), mass * gravity};
             const walker::Frame &Fl = model.frames.at(fid_l), &Fr = model.frames.at(fid_r);
             const Vec3 o_l = walker::frame_placement(model, ik.data(), fid_l).p;
             const Vec3 o_r = walker::frame_placement(model, ik.data(), fid_r).p;
             std::vector<walker::PointForce> loads;
-            walker::ground_loads(o_l, o_r, Fl.parent, Fr.parent, support, px, py, vec3(force, "force"), loads);
+            walker::ground_loads(o_l, o_r, Fl.parent, Fr.parent, support, px, py, force, loads);
             Array tau(model.nv);
-            walker::static_forces(model, ik.data(), vec3(gravity, "gravity"), loads, tau.mutable_data());
+            walker::static_forces(model, ik.data(), {g.at(0), g.at(1), g.at(2)}, loads, tau.mutable_data());
             return tau;
           },
-          py::arg("gravity"), py::arg("fid_l"), py::arg("fid_r"), py::arg("support"), py::arg("px"), py::arg("py"),
-          py::arg("force"),
-          "static_forces with the ground force at the ZMP on the loaded soles (walker.control.compliance)");
+          py::arg("gravity_vector"), py::arg("fid_l"), py::arg("fid_r"), py::arg("support"), py::arg("zmp"),
+          py::arg("com"), py::arg("gravity"), py::arg("com_height"), py::arg("mass"),
+          "static_forces with the LIPM's ground force (mass, gravity, com_height; CoM com and ZMP zmp, their first "
+          "two entries) at the ZMP on the loaded soles (walker.control.compliance)");
 
   bind_estimator(m);
 }

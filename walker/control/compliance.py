@@ -77,6 +77,7 @@ class ComplianceFeedforward:
         self.model = robot.model
         self.data = robot.model.createData()
         self.sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
+        self._fid_l, self._fid_r = self.sole["left"], self.sole["right"]
         self.pairs = [(robot.joint_index(a), robot.joint_index(b)) for a, b in coupled_joints]
         for a, b in self.pairs:
             if kp[a] <= 0.0:
@@ -119,9 +120,20 @@ class ComplianceFeedforward:
                 out[side] = (share * force, np.array([o[0] + off_x, o[1] + off_y, o[2]]))
         return out
 
-    def torques(self, *args: Any, **kwargs: Any) -> np.ndarray:
+    def torques(
+        self,
+        q: np.ndarray,
+        support: str | None,
+        zmp: np.ndarray,
+        com: np.ndarray,
+        gravity: float,
+        com_height: float,
+        placed: pin.Data | None = None,
+    ) -> np.ndarray:
         """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`, which takes the same arguments."""
-        return self.generalized(*args, **kwargs)[6:]
+        if placed is not None and not isinstance(placed, pin.Data):  # a native kernel: the tick's usual path
+            return self._generalized_native(placed, support, zmp, com, gravity, com_height)[6:]
+        return self.generalized(q, support, zmp, com, gravity, com_height, placed)[6:]
 
     def generalized(
         self,
@@ -198,11 +210,11 @@ class ComplianceFeedforward:
         self, kernel: Any, support: str | None, zmp: np.ndarray, com: np.ndarray, gravity: float, com_height: float
     ) -> np.ndarray:
         """:meth:`generalized` on a native kernel's kinematics (walker.kinematics.native): g(q) - sum J^T f with
-        each foot's force at its centre of pressure, the feet's shares as :meth:`wrenches` has them."""
-        force = np.array(self._ground_force(zmp, com, gravity, com_height))
+        each foot's force at its centre of pressure, the feet's shares as :meth:`wrenches` has them, and the ground
+        force as :meth:`_ground_force` has it (the kernel computes it, by the same products)."""
         code = 0 if support is None else (1 if support == "left" else 2)
         return kernel.ground_static_forces(
-            self._gravity, self.sole["left"], self.sole["right"], code, float(zmp[0]), float(zmp[1]), force
+            self._gravity, self._fid_l, self._fid_r, code, zmp, com, gravity, com_height, self.mass
         )
 
     @staticmethod
