@@ -34,9 +34,9 @@ Two backends (``EstimatorConfig.backend``). ``"python"`` is the reference above,
 (native/estimator.hpp, on their own kinematics) in one call, which also looks the support sole up by side
 (``p_world_soles``) once it knows the support foot: the same arithmetic in the same order, so its estimates equal
 the reference's to a few units in the last place (numpy's BLAS rounds its small products differently), about a
-fifth of its cost. It leaves
-the robot's Pinocchio data alone. Its state lives in the kernel: :attr:`StateEstimator.anchors` and
-:attr:`StateEstimator.odometry` are snapshots, :meth:`StateEstimator.set_anchor` changes it, and a copy carries it.
+fifth of its cost. It leaves the robot's Pinocchio data alone. Its state lives in the kernel:
+:attr:`StateEstimator.anchors` and :attr:`StateEstimator.odometry` are snapshots, :meth:`StateEstimator.set_anchor`
+changes it, and a copy carries it.
 A record it refuses raises the reference's error and leaves the state as it was (the reference may have updated
 part of its state before raising).
 """

@@ -61,6 +61,9 @@ def frozen_result(cls: type[_T]) -> type[_T]:
     return cls
 
 
+_set = object.__setattr__
+
+
 def make(cls: type[_T], fields: dict[str, Any]) -> _T:
     """An instance of the frozen dataclass ``cls`` (checked by :func:`frozen_result`) with ``fields``, every field
     by name, in field order: what ``cls(**fields)`` builds, without its ``__init__``, which sets the fields one by
@@ -69,9 +72,6 @@ def make(cls: type[_T], fields: dict[str, Any]) -> _T:
     obj = object.__new__(cls)
     _set(obj, "__dict__", fields)
     return obj
-
-
-_set = object.__setattr__
 
 
 def available() -> bool:
