@@ -16,7 +16,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 SOURCES = sorted((ROOT / "native").glob("*.[ch]pp"))
-FLAGS = ["-O3", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall", "-Wextra"]
+# -O3 without fast-math reorders no floating-point operation; -DNDEBUG drops pybind11's debug checks (its GIL
+# check on every reference count change)
+FLAGS = ["-O3", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall"]
+FLAGS += ["-Wextra"]
 
 
 def target() -> Path:

@@ -1,4 +1,4 @@
-// NumPy arrays in and out of the kernels' types, for the bindings (module.cpp, bind_estimator.hpp).
+// NumPy arrays in and out of the kernels' types, for the bindings (module.cpp, bind_*.hpp).
 #pragma once
 
 #include <pybind11/numpy.h>
@@ -66,5 +66,48 @@ template <typename T, typename A>
 std::vector<T> vec(const A& a) {
   return std::vector<T>(a.data(), a.data() + a.size());
 }
+
+// A float64 array argument of a per-tick binding (the estimator's, the IK's, the LIPM's), read without pybind11's
+// array caster, which builds an empty array for every such parameter and then converts through numpy's
+// PyArray_FromAny even an argument that needs no conversion. An array of doubles is read in place: in C order only
+// when `contiguous` (the kernel takes a pointer), in any layout otherwise (read through at(), e.g. the
+// column-major rotations of Pinocchio's SE3). Anything else is converted into a copy held here, as an Array
+// parameter converts it (numpy's rules: any numbers, any layout).
+class Doubles {
+ public:
+  Doubles(py::handle h, bool contiguous) {
+    using AnyLayout = py::array_t<double, py::array::forcecast>;
+    if (contiguous ? Array::check_(h) : AnyLayout::check_(h)) {
+      held_ = py::reinterpret_borrow<py::object>(h);
+    } else {
+      held_ = Array::ensure(h);
+      if (!held_) throw py::type_error("expected an array of numbers");
+    }
+    const auto a = py::reinterpret_borrow<py::array>(held_);  // (py::array's own default is an empty array)
+    data_ = static_cast<const char*>(a.data());
+    ndim_ = a.ndim();
+    size_ = a.size();
+    for (py::ssize_t k = 0; k < std::min<py::ssize_t>(ndim_, 2); ++k) {
+      shape_[k] = a.shape(k);
+      strides_[k] = a.strides(k);
+    }
+  }
+  py::array array() const { return py::reinterpret_borrow<py::array>(held_); }  // the array read
+  py::ssize_t ndim() const { return ndim_; }
+  py::ssize_t size() const { return size_; }
+  py::ssize_t shape(int k) const { return shape_[k]; }
+  // the entries in C order (`contiguous`, or a converted copy)
+  const double* data() const { return reinterpret_cast<const double*>(data_); }
+  // entry i of a 1-D, (i, j) of a 2-D array, through the strides
+  double at(py::ssize_t i) const { return *reinterpret_cast<const double*>(data_ + i * strides_[0]); }
+  double at(py::ssize_t i, py::ssize_t j) const {
+    return *reinterpret_cast<const double*>(data_ + i * strides_[0] + j * strides_[1]);
+  }
+
+ private:
+  py::object held_;  // the array read (a converted copy: its owner)
+  const char* data_ = nullptr;
+  py::ssize_t ndim_ = 0, size_ = 0, shape_[2] = {0, 0}, strides_[2] = {0, 0};
+};
 
 }  // namespace walker::arrays

@@ -34,49 +34,9 @@ inline PyObject*& input_error_type() {
 
 inline Values values(const Array& a) { return Values{a.data(), static_cast<long>(a.size()), a.ndim() == 1}; }
 
-// A float64 array argument of a per-tick binding (this file's and the IK's in module.cpp), read without pybind11's
-// array caster, which builds an empty array for every such parameter and then converts through numpy's
-// PyArray_FromAny even an argument that needs no conversion. An array of doubles is read in place: in C order only
-// when `contiguous` (the kernel takes a pointer), in any layout otherwise (read through at(), e.g. the
-// column-major rotations of Pinocchio's SE3). Anything else is converted into a copy held here, as an Array
-// parameter converts it (numpy's rules: any numbers, any layout).
-class Doubles {
- public:
-  Doubles(py::handle h, bool contiguous) {
-    using AnyLayout = py::array_t<double, py::array::forcecast>;
-    if (contiguous ? Array::check_(h) : AnyLayout::check_(h)) {
-      held_ = py::reinterpret_borrow<py::object>(h);
-    } else {
-      held_ = Array::ensure(h);
-      if (!held_) throw py::type_error("expected an array of numbers");
-    }
-    const auto a = py::reinterpret_borrow<py::array>(held_);  // (py::array's own default is an empty array)
-    data_ = static_cast<const char*>(a.data());
-    ndim_ = a.ndim();
-    size_ = a.size();
-    for (py::ssize_t k = 0; k < std::min<py::ssize_t>(ndim_, 2); ++k) {
-      shape_[k] = a.shape(k);
-      strides_[k] = a.strides(k);
-    }
-  }
-  py::array array() const { return py::reinterpret_borrow<py::array>(held_); }  // the array read
-  py::ssize_t ndim() const { return ndim_; }
-  py::ssize_t size() const { return size_; }
-  py::ssize_t shape(int k) const { return shape_[k]; }
-  // the entries in C order (`contiguous`, or a converted copy)
-  const double* data() const { return reinterpret_cast<const double*>(data_); }
-  Values values() const { return Values{data(), static_cast<long>(size_), ndim_ == 1}; }
-  // entry i of a 1-D, (i, j) of a 2-D array, through the strides
-  double at(py::ssize_t i) const { return *reinterpret_cast<const double*>(data_ + i * strides_[0]); }
-  double at(py::ssize_t i, py::ssize_t j) const {
-    return *reinterpret_cast<const double*>(data_ + i * strides_[0] + j * strides_[1]);
-  }
+using arrays::Doubles;
 
- private:
-  py::object held_;  // the array read (a converted copy: its owner)
-  const char* data_ = nullptr;
-  py::ssize_t ndim_ = 0, size_ = 0, shape_[2] = {0, 0}, strides_[2] = {0, 0};
-};
+inline Values values(const Doubles& d) { return Values{d.data(), static_cast<long>(d.size()), d.ndim() == 1}; }
 
 // 4 x 4 homogeneous matrix of a placement (pin.SE3.homogeneous)
 inline Array homogeneous(const SE3& M) {
@@ -319,7 +279,7 @@ inline void bind_estimator(pybind11::module_& m) {
           [](StateEstimator& e, double t, py::handle q, py::handle quat, py::handle gyro, py::handle fl,
              py::handle fr, const py::object& p_support, const py::object& soles) {
             const Doubles q_(q, true), quat_(quat, true), gyro_(gyro, true), fl_(fl, true), fr_(fr, true);
-            const int side = e.begin(t, q_.values(), quat_.values(), gyro_.values(), fl_.values(), fr_.values());
+            const int side = e.begin(t, values(q_), values(quat_), values(gyro_), values(fl_), values(fr_));
             py::object p = p_support;
             // the support sole's position looked up by side: a lookup that raises leaves the state as it was
             // (begin works on a copy)

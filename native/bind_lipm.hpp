@@ -1,7 +1,8 @@
 // pybind11 bindings of the LIPM pattern's tick (lipm.hpp): the delayed observer's correct / advance and the
 // preview law over the LIPM body's reference window. walker/control/delayed_observer.py and
 // walker/control/walking_controller.py call them with kernels = "native". Self-contained: module.cpp calls
-// bind_lipm(m) once.
+// bind_lipm(m) once. The per-tick arguments are read in place (arrays::Doubles), the buffers the observer
+// shifts written in place.
 #pragma once
 
 #include <pybind11/numpy.h>
@@ -42,6 +43,7 @@ inline void bind_lipm(pybind11::module_& m) {
   namespace py = pybind11;
   namespace lipm = walker::lipm;
   using walker::arrays::Array;
+  using walker::arrays::Doubles;
   using walker::arrays::need;
   using walker::lipm_bindings::Buffer;
   using walker::lipm_bindings::buffer;
@@ -76,11 +78,13 @@ inline void bind_lipm(pybind11::module_& m) {
           }))
       .def(
           "correct",
-          [](const lipm::Observer& o, const Array& delta, const Array& x_obs, const Array& dt_inputs, bool now) {
-            need(delta, {2, -1}, "delta");
+          [](const lipm::Observer& o, const py::object& delta_, const py::object& x_obs_, const py::object& dt_inputs_,
+             bool now) {
+            const Doubles delta(delta_, true), x_obs(x_obs_, true), dt_inputs(dt_inputs_, true);
+            need(delta.array(), {2, -1}, "delta");
             const py::ssize_t P = delta.shape(1);
-            need(x_obs, {3, P}, "x_obs");
-            need(dt_inputs, {-1, P}, "dt_inputs");
+            need(x_obs.array(), {3, P}, "x_obs");
+            need(dt_inputs.array(), {-1, P}, "dt_inputs");
             const int d = static_cast<int>(dt_inputs.shape(0));
             if (d < 1) throw py::value_error("dt_inputs must hold at least one input (delay >= 1)");
             Array e({py::ssize_t{3}, P}), x_next({py::ssize_t{3}, P}), x_hat({py::ssize_t{3}, P});
@@ -99,10 +103,12 @@ inline void bind_lipm(pybind11::module_& m) {
           "(e, x_obs(k - d + 1), x_hat(k), e_now or None) for delta (2, P), x_obs (3, P), dt u of the last d inputs")
       .def(
           "advance",
-          [](const lipm::Observer& o, const Array& x_hat, const Array& u, Buffer& inputs, Buffer& dt_inputs) {
-            need(x_hat, {3, -1}, "x_hat");
+          [](const lipm::Observer& o, const py::object& x_hat_, const py::object& u_, Buffer& inputs,
+             Buffer& dt_inputs) {
+            const Doubles x_hat(x_hat_, true), u(u_, true);
+            need(x_hat.array(), {3, -1}, "x_hat");
             const py::ssize_t P = x_hat.shape(1);
-            need(u, {P}, "u");
+            need(u.array(), {P}, "u");
             const py::ssize_t d = inputs.ndim() == 2 ? inputs.shape(0) : 0;
             if (d < 1) throw py::value_error("inputs must hold at least one input (delay >= 1)");
             double* in = buffer(inputs, d, P, "inputs");
@@ -142,19 +148,20 @@ inline void bind_lipm(pybind11::module_& m) {
           }))
       .def(
           "step",
-          [](const lipm::Preview& pr, const Array& x, const Array& integral, const Array& ref, const Array& D,
-             const Array& S, long k, double scale) {
-            need(x, {3, -1}, "x");
+          [](const lipm::Preview& pr, const py::object& x_, const py::object& integral_, const py::object& ref_,
+             const py::object& D_, const py::object& S_, long k, double scale) {
+            const Doubles x(x_, true), integral(integral_, true), ref(ref_, true), D(D_, true), S(S_, true);
+            need(x.array(), {3, -1}, "x");
             const py::ssize_t P = x.shape(1);
-            need(integral, {P}, "integral");
-            need(ref, {-1, P}, "ref");
+            need(integral.array(), {P}, "integral");
+            need(ref.array(), {-1, P}, "ref");
             const py::ssize_t n = ref.shape(0);
             const long N = static_cast<long>(pr.Gd.size()) - 1;
             if (n < N + 2) throw py::value_error("ref must hold at least N + 2 = " + std::to_string(N + 2) + " frames");
             if (k < 0) throw py::value_error("frame k must be >= 0");
             if (scale > 0.0) {
-              need(D, {n}, "D");
-              need(S, {n, P}, "S");
+              need(D.array(), {n}, "D");
+              need(S.array(), {n, P}, "S");
             }
             Array u(P), integral_next(P);
             pr.step(x.data(), integral.data(), ref.data(), D.data(), S.data(), static_cast<long>(n), k, scale,

@@ -229,7 +229,7 @@ PYBIND11_MODULE(_native, m) {
           [](walker::NativeIK& ik, py::handle q, const py::list& history, py::handle com, py::handle left,
              py::handle right, py::handle R_torso, int iterations, bool extrapolate) {
             // the arguments read in place where they are float64 arrays (Doubles: no copies, no conversions)
-            using walker::estimator_bindings::Doubles;
+            using walker::arrays::Doubles;
             const int nq = ik.model().nq;
             auto config = [&](py::handle h, const char* name) {
               const Doubles a(h, true);
@@ -289,7 +289,7 @@ PYBIND11_MODULE(_native, m) {
           "ground_static_forces",
           [](const walker::NativeIK& ik, py::handle gravity_vector, int fid_l, int fid_r, int support, py::handle zmp,
              py::handle com, double gravity, double com_height, double mass) {
-            using walker::estimator_bindings::Doubles;
+            using walker::arrays::Doubles;
             const walker::Model& model = ik.model();
             if (support < 0 || support > 2) throw py::value_error("support must be 0 (double), 1 (left) or 2 (right)");
             const Doubles g(gravity_vector, false), z(zmp, false), c(com, false);
