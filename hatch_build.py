@@ -18,8 +18,10 @@ ROOT = Path(__file__).resolve().parent
 SOURCES = sorted((ROOT / "native").glob("*.[ch]pp"))
 # -O3 without fast-math reorders no floating-point operation; -DNDEBUG drops pybind11's debug checks (its GIL
 # check on every reference count change)
-FLAGS = ["-O3", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off", "-Wall"]
-FLAGS += ["-Wextra"]
+FLAGS = [
+    *("-O3", "-DNDEBUG", "-ffp-contract=off"),
+    *("-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra"),
+]
 
 
 def target() -> Path:
