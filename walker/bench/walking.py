@@ -43,7 +43,11 @@ _STAGES: tuple[tuple[str, str, str], ...] = (
     ("  `StateEstimator.update`", "walker.estimation.estimator:StateEstimator", "update"),
     ("  `WholeBodyIK.solve`", "walker.kinematics.ik:WholeBodyIK", "solve"),
     ("  `ComplianceFeedforward.torques`", "walker.control.compliance:ComplianceFeedforward", "torques"),
-    ("  `PreviewController.step`", "walker.lipm.preview:PreviewController", "step"),
+    (
+        "  reference window + preview law (`_preview_control`)",
+        "walker.control.walking_controller:WalkingController",
+        "_preview_control",
+    ),
     ("  `DelayedObserver.correct` + `advance`", "walker.control.delayed_observer:DelayedObserver", "correct advance"),
     (
         "  foot-mass terms (`_ensure_terms`, one new frame)",

@@ -344,6 +344,16 @@ class WalkingController:
                 self.S[first:last] = S[first - lo : last - lo]
         self._valid = upto
 
+    def _preview_control(self, k: int) -> np.ndarray:
+        """u(k) of the preview law (eq. 6) on the window of frame ``k`` (the integral moves on): compiled with
+        kernels = "native" (the body's window formed inside), else :class:`PreviewController` on :meth:`window`."""
+        if self._preview_kernel is not None:
+            scale = self.m_body * self.config.gravity if self.m_foot else 0.0  # window(): the body's reference, or ref
+            u, self.integral = self._preview_kernel.step(self.x_hat, self.integral, self.ref, self.D, self.S, k, scale)
+        else:
+            u, self.integral = self.preview.step(self.x_hat, self.integral, self.window(k))
+        return u
+
     def _frame(self, t: float) -> int:
         return min(max(round((t - self.t0) / self.dt), 0), len(self.ref) - 1)
 
@@ -498,11 +508,8 @@ class WalkingController:
                 self.apply(mod)
             self._ensure_terms(k + self.N + 4)
         # 4-5. reference window and preview control (eq. 6)
-        if self.pattern is None and self._preview_kernel is not None:
-            scale = self.m_body * cfg.gravity if self.m_foot else 0.0  # window(): the body's reference, or ref
-            u, self.integral = self._preview_kernel.step(obs.x_hat, self.integral, self.ref, self.D, self.S, k, scale)
-        elif self.pattern is None:
-            u, self.integral = self.preview.step(obs.x_hat, self.integral, self.window(k))
+        if self.pattern is None:
+            u = self._preview_control(k)
         else:
             u = self.pattern.control(self, k)  # type: ignore[attr-defined]  # e.g. the MPC
         x_next = obs.advance(u)
