@@ -30,8 +30,10 @@ keyframe over the same number of physics steps, replaying the closed loop's serv
 contacts are those of the walk). *loop alone*: `run_closed_loop` again, the same sensor model and seed, with a
 controller that only hands back the closed loop's recorded commands (servo targets and info row) tick by tick: the
 loop's own cost (sensor reading, delay and noise, truth columns, logging, fall and divergence checks) on the same
-physics, without estimation or control. All three run in this process, one after the other; the IK time is the
-time inside `WholeBodyIK.solve` per tick. Each repeat also runs the closed loop with the other kernel set
+physics, without estimation or control. All three run in this process: each repeat runs the bare loop right
+before and right after the closed loop and the loop alone, and takes the mean of the two as the bare time (these
+shared cores change speed over seconds; the mean cancels a steady drift). The IK time is the time inside
+`WholeBodyIK.solve` per tick. Each repeat also runs the closed loop with the other kernel set
 (`WalkerConfig.kernels`: the compiled kernels `native`, or their Python reference `python`) right after, so the
 two are compared on the same machine state."""
 
@@ -203,25 +205,32 @@ def _bare(targets: list[np.ndarray], substeps: int, joint_names: tuple[str, ...]
     return time.perf_counter() - t0, n
 
 
-REPEATS = 5  # closed loop / loop alone / bare triples, one after the other in this process; the table gives the
-# median triple by ratio
+REPEATS = 9  # repeats of (bare, closed loop, loop alone, bare, the other kernels' closed loop) in this process;
+# the table gives the repeat with the median ratio
 
 
 def run() -> str:
-    triples = []
+    repeats = []
     default = WalkerConfig().kernels
     other = "python" if default == "native" else "native"
     others = []  # the closed loop with the other kernels: (ratio to this repeat's bare loop, IK us per tick)
-    for _ in range(REPEATS):  # the first triple also pays the first calls' costs (caches, lazy set-up)
+    # A first closed loop pays the first calls' costs (caches, lazy set-up) and gives the servo targets the bare
+    # loops replay (every closed loop of the same walk sends the same ones).
+    _, first, _, cfg = _closed_loop()
+    for _ in range(REPEATS):
+        # the bare loop right before and right after the closed loop and its replay: their mean cancels a drift
+        # of the machine's speed over the repeat (these shared cores change speed over seconds)
+        bare_before, steps = _bare(first.targets, cfg.substeps, first.controller.joint_names)
         res, rec, wall, cfg = _closed_loop()
         alone_wall, replayed_com = _loop_alone(rec, cfg)
         if not np.array_equal(replayed_com, res.columns["com_true_x"]):
             raise RuntimeError("the loop-alone replay did not run the closed loop's physics (true CoM differs)")
-        bare_wall, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
-        triples.append((wall / bare_wall, wall, bare_wall, alone_wall, rec, res))
+        bare_after, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
+        bare_wall = 0.5 * (bare_before + bare_after)
+        repeats.append((wall / bare_wall, wall, bare_wall, alone_wall, rec, res))
         _, rec_other, wall_other, _ = _closed_loop(other)
-        others.append((wall_other / bare_wall, 1e6 * float(np.median(rec_other.ik_seconds))))
-    ratio, wall, bare_wall, alone_wall, rec, res = sorted(triples, key=lambda p: p[0])[REPEATS // 2]
+        others.append((wall_other / bare_after, 1e6 * float(np.median(rec_other.ik_seconds))))
+    ratio, wall, bare_wall, alone_wall, rec, res = sorted(repeats, key=lambda p: p[0])[REPEATS // 2]
     other_ratio, other_ik = sorted(others)[REPEATS // 2]
     ticks = len(rec.targets)
     alone, controller = alone_wall / bare_wall, (wall - alone_wall) / bare_wall
@@ -233,8 +242,9 @@ def run() -> str:
         [
             DESCRIPTION,
             "",
-            f"{REPEATS} triples (closed loop, loop alone, bare) in this run; the rows are the triple with the median "
-            f"ratio, the ratios of all triples in run order: {', '.join(f'{p[0]:.2f}' for p in triples)}.",
+            f"{REPEATS} repeats (bare, closed loop, loop alone, bare; the bare time is the mean of the two) in this "
+            f"run; the rows are the repeat with the median ratio, the ratios of all repeats in run order: "
+            f"{', '.join(f'{p[0]:.2f}' for p in repeats)}.",
             "",
             "| quantity | value |",
             "|---|---|",
@@ -252,7 +262,7 @@ def run() -> str:
             f"| controller and loop per tick (closed loop - bare) | {1e6 * (wall - bare_wall) / ticks:.0f} us, of "
             f"which the controller (closed loop - loop alone) {1e6 * (wall - alone_wall) / ticks:.0f} us |",
             f"| the same closed loop with kernels = {other} (median of its {REPEATS} runs, each against its "
-            f"repeat's bare loop) | ratio {other_ratio:.2f}, IK per tick median {other_ik:.0f} us |",
+            f"repeat's second bare loop) | ratio {other_ratio:.2f}, IK per tick median {other_ik:.0f} us |",
             "",
             f"The goal leaves the loop and the controller together {GOAL_RATIO - 1:g} x bare = "
             f"{1e6 * (GOAL_RATIO - 1) * bare_wall / ticks:.0f} us per tick; the loop alone takes "
