@@ -80,10 +80,11 @@ class WalkerConfig:
     # 5.7 -> 3.8 mm, p99 at 10 cm/s 18.9-19.3 -> 16.0-16.3 mm; CoM error relative to the support sole 2.1-2.4 ->
     # 0.6-1.7 mm, in the world (leg odometry) 2.6-8.6 -> 0.9-3.7 mm
     ik_iterations: int = 2  # [-] IK iterations per control tick (warm started)
-    kernels: str = "native"  # the IK, the servo-compliance feedforward and the state estimator: "native", compiled
-    # (walker.kinematics.native, walker._native); "python", their reference in Python on Pinocchio and numpy, equal
-    # to the compiled ones within rounding (a few units in the last place). Why native: the same tick at about half
-    # the controller's cost (results/bench.md: 10 s walk, closed loop / bare physics 2.47 -> 1.83)
+    kernels: str = "native"  # the state estimator, the observer and preview law, the feet point masses' terms,
+    # the IK and the servo-compliance feedforward: "native", compiled (walker.kinematics.native, walker._native);
+    # "python", their reference in Python on Pinocchio and numpy, equal to the compiled ones within rounding (a few
+    # units in the last place; the feet terms bit for bit). Why native: the same tick at about a third of the
+    # controller's cost (results/bench.md: 10 s walk, closed loop / bare physics 2.52 -> 1.51)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
     plan_anchors: bool = True  # estimation references the support sole to its planned (or early-landed) pose

@@ -6,7 +6,11 @@ or prismatic (every humanoid the walker supports). They are built from the Pinoc
 the tests hold them to Pinocchio's results. The whole-body IK runs its solve loop on them
 (``IKConfig.backend = "native"``): the loop's numerics are the Python class's, without the cost of a Python
 call per small operation. So does the state estimator's tick (``EstimatorConfig.backend = "native"``,
-native/estimator.hpp).
+native/estimator.hpp). Two more kernels need no robot model: the LIPM pattern's observer and preview law
+(native/lipm.hpp, ``DelayedObserver(..., backend="native")`` and the walking controller's preview step; they sum
+in index order where numpy's products go to BLAS) and the feet point masses' terms (native/feet.hpp,
+``walker.control.foot_masses.feet_terms_kernel``, bit for bit the Python code's). ``WalkerConfig.kernels``
+selects all of them at once.
 
 The module is compiled when the package is installed (``pip install -e .``, the Makefile's set-up) by the build
 hook ``hatch_build.py``; ``make native`` rebuilds it after an edit of ``native/``.
