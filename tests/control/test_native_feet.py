@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 import pickle
 import types
 
@@ -258,7 +257,7 @@ def test_the_kernel_refuses_what_it_cannot_write_into_or_read(setup):
         kernel.positions(0.5)
 
 
-def test_a_missing_or_stale_module_is_refused_clearly(tmp_path, monkeypatch):
+def test_a_missing_or_stale_module_is_refused_clearly(monkeypatch, stale_native_module):
     plan_arrays = np.zeros((3, 2, 3)), np.zeros(3), np.zeros((3, 2))
 
     def missing(name):
@@ -267,14 +266,7 @@ def test_a_missing_or_stale_module_is_refused_clearly(tmp_path, monkeypatch):
     monkeypatch.setattr(native.importlib, "import_module", missing)
     with pytest.raises(ConfigError, match=r"not built: run `make native`"):
         feet_terms_kernel(*plan_arrays, 0.0, 5.0, WalkerConfig())
-    (tmp_path / "walker").mkdir()
-    (tmp_path / "native").mkdir()
-    built, source = tmp_path / "walker" / "_native.so", tmp_path / "native" / "feet.hpp"
-    built.write_text("")
-    source.write_text("")
-    os.utime(built, (1000.0, 1000.0))
-    os.utime(source, (2000.0, 2000.0))
-    monkeypatch.setattr(native.importlib, "import_module", lambda name: types.SimpleNamespace(__file__=str(built)))
+    stale_native_module("feet.hpp")
     with pytest.raises(ConfigError, match=r"older than their sources \(feet.hpp\).*make native"):
         feet_terms_kernel(*plan_arrays, 0.0, 5.0, WalkerConfig())
 

@@ -255,19 +255,10 @@ def test_bad_backends_and_models_and_a_missing_module_get_clear_errors(talos, mo
         WholeBodyIK(talos.kinematics, _config(talos, backend="native"), talos.q_stand)
 
 
-def test_a_module_older_than_its_sources_is_refused(tmp_path, monkeypatch):
+def test_a_module_older_than_its_sources_is_refused(stale_native_module):
     import os
-    import types
 
-    (tmp_path / "walker").mkdir()
-    (tmp_path / "native").mkdir()
-    built, source = tmp_path / "walker" / "_native.so", tmp_path / "native" / "ik.hpp"
-    built.write_text("")
-    source.write_text("")
-    os.utime(built, (1000.0, 1000.0))
-    os.utime(source, (2000.0, 2000.0))
-    fake = types.SimpleNamespace(__file__=str(built))
-    monkeypatch.setattr(native.importlib, "import_module", lambda name: fake)
+    built, fake = stale_native_module("ik.hpp")
     with pytest.raises(ConfigError, match=r"older than their sources \(ik.hpp\).*make native"):
         native.load()
     os.utime(built, (3000.0, 3000.0))
