@@ -14,9 +14,12 @@ from typing import Protocol
 
 import numpy as np
 
+from walker.frozen import frozen_result, make
+
 FSR_ORDER: tuple[str, str, str, str] = ("FL", "FR", "RL", "RR")
 
 
+@frozen_result  # built by new_sensor_record
 @dataclass(frozen=True)
 class SensorRecord:
     """What the robot's sensors read at time ``t`` (possibly delayed and noisy)."""
@@ -32,9 +35,6 @@ class SensorRecord:
     fsr_right: np.ndarray  # [N] (4,) right-foot FSRs, FSR_ORDER
 
 
-_new_object, _set_attribute = object.__new__, object.__setattr__
-
-
 def new_sensor_record(
     t: float,
     joint_names: tuple[str, ...],
@@ -48,12 +48,11 @@ def new_sensor_record(
 ) -> SensorRecord:
     """``SensorRecord(t, joint_names, ...)``, the same record in half the time, for callers that make one every
     control tick: the frozen dataclass's ``__init__`` stores each field with its own ``object.__setattr__`` call;
-    this sets the instance dictionary (the fields in their order) in one. It runs no ``__post_init__``, so
-    SensorRecord must not get one (tests/sim/test_sim_layer.py checks that and that both records are equal)."""
-    record = _new_object(SensorRecord)
-    _set_attribute(
-        record,
-        "__dict__",
+    this sets the instance dictionary (the fields in their order) in one (:func:`walker.frozen.make`; SensorRecord
+    is checked to have no ``__post_init__`` it would skip, and tests/sim/test_sim_layer.py that both records are
+    equal)."""
+    return make(
+        SensorRecord,
         {
             "t": t,
             "joint_names": joint_names,
@@ -66,7 +65,6 @@ def new_sensor_record(
             "fsr_right": fsr_right,
         },
     )
-    return record
 
 
 @dataclass(frozen=True)

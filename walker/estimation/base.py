@@ -24,8 +24,8 @@ import numpy as np
 import pinocchio as pin
 
 from walker.errors import ConfigError
+from walker.frozen import frozen_result
 from walker.gait.footsteps import Side
-from walker.kinematics.native import frozen_result
 from walker.kinematics.robot import RobotKinematics
 from walker.model.joint_map import unit_quat_matrix
 
@@ -73,7 +73,7 @@ class RecordJointOrder:
         return v[self.take]
 
 
-@frozen_result  # the native estimator builds it with walker.kinematics.native.make
+@frozen_result  # the native estimator builds it with walker.frozen.make
 @dataclass(frozen=True)
 class BaseEstimate:
     """The reconstructed floating base and what follows from it, world frame."""

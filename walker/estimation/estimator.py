@@ -56,9 +56,9 @@ from walker.estimation.orientation import OrientationFilter, imu_shape_error, im
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference, time_error
 from walker.estimation.zmp import FootPressure, ZMPMeasurement, _clipped, measure_zmp, measure_zmp_clipped
+from walker.frozen import frozen_result, make
 from walker.gait.footsteps import Side, other_side
 from walker.interfaces import FSR_ORDER, SensorRecord
-from walker.kinematics.native import frozen_result, make
 from walker.kinematics.robot import RobotKinematics
 
 
@@ -133,7 +133,7 @@ class EstimatorConfig:
         check_choice("EstimatorConfig.backend", self.backend, ("python", "native"))
 
 
-@frozen_result  # the native backend builds it with walker.kinematics.native.make
+@frozen_result  # the native backend builds it with walker.frozen.make
 @dataclass(frozen=True)
 class Estimate:
     """Everything estimated at one tick (world frame)."""
@@ -374,7 +374,7 @@ class StateEstimator:
                 p_world_support = p_world_soles[("left", "right")[int(values[0])]]
             error = self._input_error(exc.args, record, p_world_support)
         else:
-            # the frozen dataclasses built whole (native.make): this runs on every control tick
+            # the frozen dataclasses built whole (walker.frozen.make): this runs on every control tick
             left = make(FootPressure, {"force": f_l, "cop": cop_l})
             right = make(FootPressure, {"force": f_r, "cop": cop_r})
             return make(

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from walker.errors import ConfigError
+from walker.frozen import frozen_result, make
 from walker.gait.footsteps import Footstep, FootstepPlan, Side
 
 
@@ -48,6 +49,7 @@ class SwingPhase:
         return s
 
 
+@frozen_result  # built by GaitPhase._at
 @dataclass(frozen=True)
 class GaitPhase:
     """The state of the gait at one instant."""
@@ -71,15 +73,11 @@ class GaitPhase:
 
         :func:`phase_at` builds a phase per call, several per control tick, and the frozen ``__init__`` sets each of
         the eight fields through ``object.__setattr__``; there is nothing to validate, so writing them into the
-        instance ``__dict__`` in field order, as ``__init__`` does, gives the same object (equality, hash, repr,
-        pickling, frozen ``__setattr__``) at a third of the cost (its attributes then read some 10-20 ns slower each,
-        see :meth:`FootPose._finite <walker.gait.swing.FootPose._finite>`; a phase is read a few times).
-        """
-        phase = object.__new__(cls)
-        fields = phase.__dict__
-        fields["t"] = t
-        fields.update(parts)
-        return phase
+        instance ``__dict__`` in field order, as ``__init__`` does (:func:`walker.frozen.make`), gives the same
+        object (equality, hash, repr, pickling, frozen ``__setattr__``) at a third of the cost (its attributes then
+        read some 10-20 ns slower each, see :meth:`FootPose._finite <walker.gait.swing.FootPose._finite>`; a phase
+        is read a few times)."""
+        return make(cls, {"t": t, **parts})
 
 
 def swing_of(plan: FootstepPlan, i: int) -> SwingPhase | None:

@@ -31,6 +31,7 @@ from functools import cached_property
 import numpy as np
 
 from walker.errors import ConfigError, check_finite, check_range
+from walker.frozen import make
 from walker.gait.footsteps import Footstep
 
 
@@ -56,17 +57,15 @@ class FootPose:
         """``FootPose(x, y, z, yaw)`` for values the caller knows finite, without the dataclass ``__init__``.
 
         A swing builds a new pose every control tick, and the frozen ``__init__`` (an ``object.__setattr__`` per
-        field, then ``__post_init__``) costs more than the swing's arithmetic. The pose is the same: the fields
-        land in the instance ``__dict__`` in field order, as ``__init__`` puts them, so equality, hash, repr,
-        pickling and the frozen ``__setattr__`` are those of ``FootPose(x, y, z, yaw)``. Only the finiteness
-        check is skipped: the caller must have made it (see :meth:`SwingTrajectory.pose`). (Its attributes read
-        from that materialised dict, some 10-20 ns slower each than from the inline values ``__init__`` leaves;
-        setting them through ``object.__setattr__`` instead costs more than the few reads per tick save.)
+        field, then ``__post_init__``) costs more than the swing's arithmetic. The pose is the same: the fields land
+        in the instance ``__dict__`` in field order, as ``__init__`` puts them (:func:`walker.frozen.make`), so
+        equality, hash, repr, pickling and the frozen ``__setattr__`` are those of ``FootPose(x, y, z, yaw)``. Only
+        the finiteness check is skipped: the caller must have made it (see :meth:`SwingTrajectory.pose`). (Its
+        attributes read from that materialised dict, some 10-20 ns slower each than from the inline values
+        ``__init__`` leaves; setting them through ``object.__setattr__`` instead costs more than the few reads per
+        tick save.)
         """
-        pose = object.__new__(cls)
-        fields = pose.__dict__
-        fields["x"], fields["y"], fields["z"], fields["yaw"] = x, y, z, yaw
-        return pose
+        return make(cls, {"x": x, "y": y, "z": z, "yaw": yaw})
 
     @classmethod
     def of(cls, footstep: Footstep, z: float = 0.0) -> FootPose:

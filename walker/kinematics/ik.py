@@ -51,7 +51,7 @@ import pinocchio as pin
 from scipy.linalg.lapack import dposv as _dposv
 
 from walker.errors import ConfigError, check_choice, check_range
-from walker.kinematics.native import frozen_result, make
+from walker.frozen import frozen_result, make
 from walker.kinematics.robot import RobotKinematics
 
 _INF = 1e30  # DAQP's infinity
@@ -151,7 +151,7 @@ class IKReport:
     at_limits: tuple[str, ...] = field(default=())  # joints within 1e-9 rad of a limit
 
 
-@frozen_result  # the native backend builds it with walker.kinematics.native.make
+@frozen_result  # the native backend builds it with walker.frozen.make
 @dataclass(frozen=True)
 class IKResult:
     q: np.ndarray  # full configuration (base pose + joints), the warm start of the next call

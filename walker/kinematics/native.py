@@ -21,14 +21,12 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 from types import ModuleType
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from walker.errors import ConfigError, ModelError
-
-_T = TypeVar("_T")
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 _FREE_FLYER, _REVOLUTE, _PRISMATIC = 0, 1, 2
@@ -54,28 +52,6 @@ def load() -> ModuleType:
                 "run `make native`"
             )
     return module
-
-
-def frozen_result(cls: type[_T]) -> type[_T]:
-    """Check that ``cls`` is a frozen dataclass :func:`make` may build (one whose instances keep their fields in
-    their ``__dict__`` and that has no ``__post_init__`` to run); returns it."""
-    params = getattr(cls, "__dataclass_params__", None)
-    if params is None or not params.frozen or hasattr(cls, "__post_init__") or hasattr(cls, "__slots__"):
-        raise TypeError(f"{cls.__name__} is not a frozen dataclass without __post_init__ and slots")
-    return cls
-
-
-_set = object.__setattr__
-
-
-def make(cls: type[_T], fields: dict[str, Any]) -> _T:
-    """An instance of the frozen dataclass ``cls`` (checked by :func:`frozen_result`) with ``fields``, every field
-    by name, in field order: what ``cls(**fields)`` builds, without its ``__init__``, which sets the fields one by
-    one through ``object.__setattr__`` (the frozen guard's way round) and costs about twice as much. For the
-    results the wrappers of the kernels build on every control tick."""
-    obj = object.__new__(cls)
-    _set(obj, "__dict__", fields)
-    return obj
 
 
 def available() -> bool:
