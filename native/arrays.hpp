@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "kinematics.hpp"
@@ -31,6 +32,16 @@ inline void need(const py::array& a, std::vector<py::ssize_t> shape, const char*
     const std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
     throw py::value_error(std::string(name) + " must have shape " + shape_text(shape) + ", got " + shape_text(got));
   }
+}
+
+// `a` as an array the kernel writes into: float64, C-contiguous, writeable (no silent copy) and of `shape` (-1: any
+// length there), else a ValueError naming it.
+inline py::array written(const py::array& a, std::vector<py::ssize_t> shape, const char* name) {
+  if (!py::isinstance<py::array_t<double>>(a)) throw py::value_error(std::string(name) + " must be a float64 array");
+  if (!(a.flags() & py::array::c_style)) throw py::value_error(std::string(name) + " must be C-contiguous");
+  if (!a.writeable()) throw py::value_error(std::string(name) + " must be writeable");
+  need(a, std::move(shape), name);
+  return a;
 }
 
 inline Vec3 vec3(const Array& a, const char* name) {

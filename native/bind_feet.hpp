@@ -93,22 +93,15 @@ inline feet::Plan plan_of(const py::object& plan, py::object& held, const py::ob
   return out;
 }
 
-// A float64, C-contiguous, writeable array of `shape` (-1: any length there): the kernel writes into it.
-inline py::array target(const py::array& a, std::vector<py::ssize_t> shape, const char* name) {
-  if (!py::isinstance<py::array_t<double>>(a)) throw py::value_error(std::string(name) + " must be a float64 array");
-  if (!(a.flags() & py::array::c_style)) throw py::value_error(std::string(name) + " must be C-contiguous");
-  if (!a.writeable()) throw py::value_error(std::string(name) + " must be writeable");
-  arrays::need(a, std::move(shape), name);
-  return a;
-}
+using arrays::written;
 
 class FeetTerms {
  public:
   FeetTerms(const py::array& samples, const py::array& D, const py::array& S, double t0, double dt, double height,
             double mass, double foot_mass, double mass_height, double gravity, py::object on_error)
-      : samples_(target(samples, {-1, 2, 3}, "samples")),
-        D_(target(D, {samples.shape(0)}, "D")),
-        S_(target(S, {samples.shape(0), 2}, "S")),
+      : samples_(written(samples, {-1, 2, 3}, "samples")),
+        D_(written(D, {samples.shape(0)}, "D")),
+        S_(written(S, {samples.shape(0), 2}, "S")),
         n_(static_cast<long>(samples.shape(0))),
         t0_(t0),
         height_(height),

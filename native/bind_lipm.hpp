@@ -27,9 +27,7 @@ using arrays::need;
 using Buffer = py::array_t<double, py::array::c_style>;
 
 inline double* buffer(Buffer& a, py::ssize_t rows, py::ssize_t cols, const char* name) {
-  need(a, {rows, cols}, name);
-  if (!a.writeable()) throw py::value_error(std::string(name) + " must be writeable");
-  return a.mutable_data();
+  return static_cast<double*>(arrays::written(a, {rows, cols}, name).mutable_data());
 }
 
 inline void copy_to(const Array& a, double* out, std::initializer_list<py::ssize_t> shape, const char* name) {
