@@ -20,7 +20,7 @@ import numpy as np
 
 from walker.errors import ConfigError, ModelError, check_range
 from walker.interfaces import Controller
-from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector
+from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector, all_finite
 from walker.sim.mujoco_sensors import MujocoSensors
 from walker.sim.push import Push, PushInjector
 from walker.sim.sensor_model import DelayedNoisySensors, SensorModel
@@ -214,11 +214,9 @@ def run_closed_loop(
         mj_step1(model, data)
         command = step(push_record(read(data)))
         q_target = command.q_target
-        # a sum is finite when every entry is (NaN and inf propagate), unless it overflows: then look entry by entry
-        # (the sum as a dot product with ones, as in DivergenceMonitor.check)
         if len(ones) != len(q_target):
             ones = np.ones(len(q_target))
-        if not math.isfinite(q_target.dot(ones)) and not np.isfinite(q_target).all():
+        if not all_finite(q_target, ones):
             bad = [n for n, v in zip(command.joint_names, q_target, strict=True) if not np.isfinite(v)]
             status = "diverged"
             reason = f"controller returned non-finite targets at t = {data.time:.3f} s for {bad}"

@@ -61,13 +61,16 @@ class DivergenceMonitor:
         if t <= self._last_time + min_advance:
             return f"simulation time ran backwards or stalled ({self._last_time:.4f} s -> {t:.4f} s)"
         self._last_time = float(t)
-        # a sum is finite when every entry is (NaN and inf propagate), unless it overflows: then look entry by entry
-        # (the sums as dot products with ones: no Python-level reduction machinery)
-        if not math.isfinite(qpos.dot(ones_q) + qvel.dot(ones_v)) and not (
-            np.isfinite(qpos).all() and np.isfinite(qvel).all()
-        ):
+        if not (all_finite(qpos, ones_q) and all_finite(qvel, ones_v)):
             return f"NaN or inf in the state at t = {t:.4f} s"
         return None
+
+
+def all_finite(values: np.ndarray, ones: np.ndarray) -> bool:
+    """Whether every entry of the 1-D ``values`` is finite; ``ones``: ``np.ones(len(values))``, kept by a caller
+    that asks every tick. A sum is finite when every entry is (NaN and inf propagate), unless it overflows: then
+    entry by entry (the sum as a dot product with ones: no Python-level reduction machinery)."""
+    return math.isfinite(values.dot(ones)) or bool(np.isfinite(values).all())
 
 
 @dataclass(frozen=True)

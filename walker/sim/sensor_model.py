@@ -73,7 +73,7 @@ def _rotated(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
     half = angle / 2
     c, s = float(np.cos(half)), float(np.sin(half))
     x, y, z = v.tolist()
-    return np.array(quat_product(quat.tolist(), (c, s * (x / angle), s * (y / angle), s * (z / angle))))
+    return quat_mul(quat, (c, s * (x / angle), s * (y / angle), s * (z / angle)))
 
 
 def quat_mul(a: np.ndarray | Sequence[float], b: np.ndarray | Sequence[float]) -> np.ndarray:
