@@ -131,8 +131,6 @@ class ComplianceFeedforward:
         placed: pin.Data | None = None,
     ) -> np.ndarray:
         """Joint torques [N m] (n_joints,): the joint rows of :meth:`generalized`, which takes the same arguments."""
-        if placed is not None and not isinstance(placed, pin.Data):  # a native kernel: the tick's usual path
-            return self._generalized_native(placed, support, zmp, com, gravity, com_height)[6:]
         return self.generalized(q, support, zmp, com, gravity, com_height, placed)[6:]
 
     def generalized(
