@@ -597,7 +597,8 @@ class WholeBodyIK:
             self._project(q[7:])
             self._q = q
             taken += 1
-        result = self._result(e, self._posture_errors(), taken, constrained, converged)
+        e_p = self._posture_errors()
+        result = self._make_result(self._q.copy(), self._q[7:].copy(), e, e_p, taken, constrained, converged)
         self._history = [*self._history[-1:], result.q] if converged else []
         return result
 
@@ -616,11 +617,27 @@ class WholeBodyIK:
             self.config.extrapolate,
         )
         self._q = q
+        result = self._make_result(q_result, joints, e, e_p, taken, constrained, converged)
+        self._history = [*self._history[-1:], q_result] if converged else []
+        return result
+
+    def _make_result(
+        self,
+        q: np.ndarray,
+        joints: np.ndarray,
+        e: np.ndarray,
+        e_p: np.ndarray,
+        taken: int,
+        constrained: int,
+        converged: bool,
+    ) -> IKResult:
+        """The IKResult of a solve, either backend's (``q``, ``joints``: its own arrays), built whole
+        (walker.frozen.make: once per control tick)."""
         rb = self.robot
-        result = make(
+        return make(
             IKResult,
             {
-                "q": q_result,
+                "q": q,
                 "joint_names": rb.joint_names,
                 "joint_targets": joints,
                 "converged": converged,
@@ -631,23 +648,6 @@ class WholeBodyIK:
                 "lower_limits": rb.lower_limits,
                 "upper_limits": rb.upper_limits,
             },
-        )
-        self._history = [*self._history[-1:], q_result] if converged else []
-        return result
-
-    def _result(self, e: np.ndarray, e_p: np.ndarray, taken: int, constrained: int, converged: bool) -> IKResult:
-        rb = self.robot
-        return IKResult(
-            self._q.copy(),
-            rb.joint_names,
-            self._q[7:].copy(),
-            converged,
-            taken,
-            constrained,
-            e,
-            e_p,
-            rb.lower_limits,
-            rb.upper_limits,
         )
 
 
