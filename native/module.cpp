@@ -8,8 +8,10 @@
 #include "bind_estimator.hpp"
 #include "bind_feet.hpp"
 #include "bind_lipm.hpp"
+#include "bind_servo.hpp"
 #include "ik.hpp"
 #include "kinematics.hpp"
+#include "servo.hpp"
 
 namespace py = pybind11;
 using walker::Mat3;
@@ -296,16 +298,9 @@ PYBIND11_MODULE(_native, m) {
             if (g.ndim() != 1 || g.shape(0) != 3) need(g.array(), {3}, "gravity");
             if (z.ndim() != 1 || z.shape(0) < 2) need(z.array(), {2}, "zmp");
             if (c.ndim() != 1 || c.shape(0) < 2) need(c.array(), {2}, "com");
-            // the LIPM's ground force m (omega^2 (c - p), g) (ComplianceFeedforward._ground_force)
-            const double w2 = gravity / com_height, px = z.at(0), py = z.at(1);
-            const Vec3 force = {mass * (w2 * (c.at(0) - px)), mass * (w2 * (c.at(1) - py)), mass * gravity};
-            const walker::Frame &Fl = model.frames.at(fid_l), &Fr = model.frames.at(fid_r);
-            const Vec3 o_l = walker::frame_placement(model, ik.data(), fid_l).p;
-            const Vec3 o_r = walker::frame_placement(model, ik.data(), fid_r).p;
-            std::vector<walker::PointForce> loads;
-            walker::ground_loads(o_l, o_r, Fl.parent, Fr.parent, support, px, py, force, loads);
             Array tau(model.nv);
-            walker::static_forces(model, ik.data(), {g.at(0), g.at(1), g.at(2)}, loads, tau.mutable_data());
+            walker::servo::lipm_static_forces(ik, {g.at(0), g.at(1), g.at(2)}, fid_l, fid_r, support, z.at(0), z.at(1),
+                                              c.at(0), c.at(1), gravity, com_height, mass, tau.mutable_data());
             return tau;
           },
           py::arg("gravity_vector"), py::arg("fid_l"), py::arg("fid_r"), py::arg("support"), py::arg("zmp"),
@@ -316,4 +311,5 @@ PYBIND11_MODULE(_native, m) {
   bind_estimator(m);
   bind_lipm(m);
   bind_feet(m);
+  bind_servo(m);
 }

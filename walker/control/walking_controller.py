@@ -21,7 +21,7 @@ One tick at frame k (time ``t0 + k dt``) flows one way:
 6. **swing feet + IK**: sole targets at t(k + 1) from the plan (with early touch-down: the plan and the reference
    follow the landed foot, and with ``WalkerConfig.early_transfer`` its support begins at once), whole-body CoM
    target (body x_hat(k + 1) and the feet, constant height), torso upright; the IK solution's joint angles plus
-   the servo-compliance feedforward tau / kp (:mod:`walker.control.compliance`) are the servo targets.
+   the velocity and servo-compliance feedforwards (:mod:`walker.control.servo_targets`) are the servo targets.
 
 The controller keeps the tick count itself (the robot's clock); it never reads MuJoCo.
 
@@ -53,6 +53,7 @@ from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import FeetPositions, feet_terms_kernel, foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
+from walker.control.servo_targets import ServoTargets
 from walker.errors import ConfigError
 from walker.estimation import Estimate, EstimatorConfig, StateEstimator
 from walker.gait import FeetTrajectory, FootPose, FootstepPlan, phase_at
@@ -231,11 +232,10 @@ class WalkingController:
         self.step_shift = np.zeros(2)  # total footstep modification so far (x, y)
         self.joint_names = kin.joint_names
         self.last_ik: IKResult | None = None
-        self._lag = None  # kv / kp per joint [s]: a servo's steady lag behind a moving target
+        lag_gain = None  # the velocity feedforward's per-joint gain [s]: a servo's steady lag kv / kp behind a moving
+        # target, times the feedforward's share
         if cfg.velocity_feedforward and robot.servo_stiffness is not None and robot.servo_damping is not None:
-            self._lag = robot.servo_lags()
-            self._lag_gain = cfg.velocity_feedforward * self._lag  # the feedforward's per-joint gain [s]
-        self._q_ik_prev: np.ndarray | None = None
+            lag_gain = cfg.velocity_feedforward * robot.servo_lags()
         # the pattern's log columns of the last lead + 1 ticks: the oldest are the robot's present ones (logged)
         self._pattern_history: deque[tuple[float, ...]] = deque(maxlen=self.lead + 1)
         self._sole_targets: list[tuple[tuple[float, ...], pin.SE3, FootPose] | None] = [None, None]
@@ -245,6 +245,15 @@ class WalkingController:
             self.compliance = ComplianceFeedforward(
                 kin, robot.servo_stiffness, robot.frames.left_sole, robot.frames.right_sole, robot.coupled_joints
             )
+        self.servo = ServoTargets(
+            self.dt,
+            lag_gain,
+            self.compliance,
+            cfg.servo_feedforward,
+            cfg.gravity,
+            cfg.com_height,
+            native=cfg.kernels == "native",
+        )
 
     @property
     def x_hat(self) -> np.ndarray:
@@ -535,19 +544,9 @@ class WalkingController:
         target = IKTarget(com=com_target, left_sole=self._sole_target(0, left), right_sole=self._sole_target(1, right))
         result = self.ik.solve(target)
         self.last_ik = result
-        q_target = result.joint_targets
-        if self._lag is not None:
-            if self._q_ik_prev is not None:
-                rate = (result.joint_targets - self._q_ik_prev) / self.dt
-                q_target = q_target + self._lag_gain * rate
-            self._q_ik_prev = result.joint_targets.copy()
-        if self.compliance is not None:
-            # the IK's last kinematics update was at its result: its placements serve the feedforward too
-            placed = self.ik.robot.data if self.ik.kernel is None else self.ik.kernel
-            tau = self.compliance.torques(
-                result.q, ph.support, zmp_next, com_xy, cfg.gravity, cfg.com_height, placed=placed
-            )
-            q_target = q_target + cfg.servo_feedforward * self.compliance.offsets(tau)
+        # the IK's last kinematics update was at its result: its placements serve the compliance feedforward too
+        placed = self.ik.robot.data if self.ik.kernel is None else self.ik.kernel
+        q_target = self.servo.targets(result.q, result.joint_targets, ph.support, zmp_next, com_xy, placed)
         support = "double" if ph.support is None else ph.support
         if self.pattern is None:
             ref_x, ref_y = self.ref[min(k, len(self.ref) - 1)].tolist()
