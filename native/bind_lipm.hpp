@@ -100,6 +100,44 @@ inline void bind_lipm(pybind11::module_& m) {
           py::arg("delta"), py::arg("x_obs"), py::arg("dt_inputs"), py::arg("now"),
           "(e, x_obs(k - d + 1), x_hat(k), e_now or None) for delta (2, P), x_obs (3, P), dt u of the last d inputs")
       .def(
+          "correct_whole",
+          [](const lipm::Observer& o, const py::object& com_, const py::object& zmp_, const py::object& feet_,
+             const py::object& S_, const py::object& D_, long j, double m, double m_foot, double gravity,
+             const py::object& x_obs_, const py::object& dt_inputs_, bool now) {
+            const Doubles com(com_, true), zmp(zmp_, true), feet(feet_, true), S(S_, true), D(D_, true),
+                x_obs(x_obs_, true), dt_inputs(dt_inputs_, true);
+            if (com.ndim() != 1 || com.shape(0) < 2) need(com.array(), {2}, "com");
+            if (zmp.ndim() != 1 || zmp.shape(0) < 2) need(zmp.array(), {2}, "zmp");
+            const py::ssize_t n = D.shape(0);
+            need(D.array(), {-1}, "D");
+            need(feet.array(), {n, 2, 3}, "feet");
+            need(S.array(), {n, 2}, "S");
+            need(x_obs.array(), {3, 2}, "x_obs");
+            need(dt_inputs.array(), {-1, 2}, "dt_inputs");
+            if (j < 0 || j >= n) throw py::index_error("frame " + std::to_string(j) + " outside [0, " + std::to_string(n) + ")");
+            const int d = static_cast<int>(dt_inputs.shape(0));
+            if (d < 1) throw py::value_error("dt_inputs must hold at least one input (delay >= 1)");
+            Array delta({2, 2});
+            lipm::body_error(com.data(), zmp.data(), feet.data() + 6 * j, S.data() + 2 * j, D.data()[j], m, m_foot,
+                             m - 2.0 * m_foot, gravity, x_obs.data(), delta.mutable_data());
+            Array e({3, 2}), x_next({3, 2}), x_hat({3, 2});
+            py::object e_now = py::none();
+            double* e_now_out = nullptr;
+            if (now) {
+              Array a({3, 2});
+              e_now_out = a.mutable_data();
+              e_now = a;
+            }
+            o.correct(delta.data(), x_obs.data(), dt_inputs.data(), d, 2, e.mutable_data(), x_next.mutable_data(),
+                      x_hat.mutable_data(), e_now_out);
+            return py::make_tuple(delta, e, x_next, x_hat, e_now);
+          },
+          py::arg("com"), py::arg("zmp"), py::arg("feet"), py::arg("S"), py::arg("D"), py::arg("j"), py::arg("m"),
+          py::arg("m_foot"), py::arg("gravity"), py::arg("x_obs"), py::arg("dt_inputs"), py::arg("now"),
+          "(delta, then correct's four results) for the delta of whole-body measurements com, zmp (first two entries) of a body carrying point-"
+          "mass feet (mass m, each foot m_foot): feet (n, 2, 3), S (n, 2), D (n,) the feet's positions and terms, "
+          "row j the measurement's frame; two planes")
+      .def(
           "advance",
           [](const lipm::Observer& o, const py::object& x_hat_, const py::object& u_, Buffer& inputs,
              Buffer& dt_inputs) {

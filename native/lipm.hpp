@@ -67,6 +67,19 @@ struct Observer {
   }
 };
 
+// The observer's delta (2, 2) (rows CoM, ZMP; columns x, y) of whole-body measurements of a LIPM body that
+// carries the feet as point masses m_f (walker/control/foot_masses.py): the body's CoM (m c - m_f (l + r)) / m_b
+// and ZMP (D p - S) / (m_b g) from the whole-body CoM c and ZMP p (their first two entries), the feet's positions
+// feet (2, 3) (left, right) and the terms D, S (2) of the measurement's frame, less x_obs's (3, 2) CoM and ZMP.
+inline void body_error(const double* c, const double* p, const double* feet, const double* S, double D, double m,
+                       double m_f, double m_b, double g, const double* x_obs, double* delta) {
+  const double w = m_b * g;
+  for (int k = 0; k < 2; ++k) {
+    delta[k] = (m * c[k] - m_f * (0.0 + feet[k] + feet[3 + k])) / m_b - x_obs[k];
+    delta[2 + k] = (D * p[k] - S[k]) / w - x_obs[4 + k];
+  }
+}
+
 // The preview law u(k) = -GI sum_{i<=k} [p(i) - p_ref(i)] - Gx x(k) - sum_j Gd(j) p_ref(k + 1 + j), j = 0 .. N.
 struct Preview {
   double GI;

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
+from walker.control.foot_masses import body_error
 from walker.experiments.scenario import Scenario
 
 
@@ -14,19 +15,63 @@ def setup():
     return nao_like_setup()
 
 
-@pytest.mark.parametrize("foot_mass", [1.2, 0.0])
-def test_measurement_error_equals_the_observer_error_of_the_body_conversions(setup, foot_mass):
+def _controller(setup, **kw):
     soles = setup.sole_positions()
     plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
-    ctrl = WalkingController(setup, plan, WalkerConfig(foot_mass=foot_mass))
+    ctrl = WalkingController(setup, plan, WalkerConfig(**kw))
     ctrl._ensure_terms(len(ctrl.ref))
+    return ctrl
+
+
+def test_the_body_error_equals_the_observer_error_of_the_body_conversions(setup):
+    ctrl = _controller(setup, foot_mass=1.2)
     rng = np.random.default_rng(7)
     for _ in range(200):
         j = int(rng.integers(0, len(ctrl.ref)))
         com, zmp = rng.normal(scale=0.1, size=3), rng.normal(scale=0.1, size=2)
-        ctrl.observer.x_obs = rng.normal(scale=0.1, size=(3, 2))
+        x_obs = rng.normal(scale=0.1, size=(3, 2))
+        ctrl.observer.x_obs = x_obs
         plain = ctrl.observer.error(ctrl._body_com(com[:2], ctrl.samples[j, :, :2]), ctrl._body_zmp(zmp, j))
-        assert np.array_equal(ctrl._measurement_error(com, zmp, j), plain)
+        fast = body_error(com, zmp, ctrl.samples[j], ctrl.S[j], ctrl.D.item(j), ctrl.mass, ctrl.m_foot, 9.81, x_obs)
+        assert np.array_equal(fast, plain)
+
+
+@pytest.mark.parametrize("now", [True, False])
+def test_the_compiled_whole_body_correction_equals_the_compiled_correction_of_the_body_error(setup, now):
+    a, b = (_controller(setup, foot_mass=1.2, kernels="native").observer for _ in range(2))
+    ctrl = _controller(setup, foot_mass=1.2)
+    rng = np.random.default_rng(8)
+    for _ in range(100):
+        j = int(rng.integers(0, len(ctrl.ref)))
+        com, zmp = rng.normal(scale=0.1, size=3), rng.normal(scale=0.1, size=2)
+        args = ctrl.samples, ctrl.S, ctrl.D, j, ctrl.mass, ctrl.m_foot, 9.81
+        delta = body_error(com, zmp, ctrl.samples[j], ctrl.S[j], ctrl.D.item(j), ctrl.mass, ctrl.m_foot, 9.81, b.x_obs)
+        delta_a, e_a, now_a, dt_a = a.correct_whole(com, zmp, *args, now=now)
+        e_b, now_b, dt_b = b.correct(delta, now=now)
+        assert delta_a.tobytes() == delta.tobytes()
+        assert e_a.tobytes() == e_b.tobytes() and dt_a == dt_b == -1
+        assert (now_a is None and now_b is None) if not now else now_a.tobytes() == now_b.tobytes()
+        assert a.x_obs.tobytes() == b.x_obs.tobytes() and a.x_hat.tobytes() == b.x_hat.tobytes()
+        u = rng.normal(size=2)
+        a.advance(u), b.advance(u)
+
+
+def test_bad_arrays_for_the_compiled_whole_body_correction_are_refused_by_name(setup):
+    ctrl = _controller(setup, foot_mass=1.2, kernels="native")
+    kernel, obs, n = ctrl.observer._kernel, ctrl.observer, len(ctrl.D)
+    args = (ctrl.samples, ctrl.S, ctrl.D)
+    good = dict(m=ctrl.mass, m_foot=ctrl.m_foot, gravity=9.81, x_obs=obs.x_obs, dt_inputs=obs._dt_u_buffer, now=True)
+    z = np.zeros(2)
+    with pytest.raises(IndexError, match=rf"frame {n} outside \[0, {n}\)"):
+        kernel.correct_whole(z, z, *args, n, **good)
+    with pytest.raises(ValueError, match=r"feet must have shape \(\d+, 2, 3\)"):
+        kernel.correct_whole(z, z, ctrl.samples[:, :, :2], ctrl.S, ctrl.D, 0, **good)
+    with pytest.raises(ValueError, match=r"S must have shape"):
+        kernel.correct_whole(z, z, ctrl.samples, ctrl.S[:-1], ctrl.D, 0, **good)
+    with pytest.raises(ValueError, match=r"com must have shape \(2,\)"):
+        kernel.correct_whole(np.zeros(1), z, *args, 0, **good)
+    with pytest.raises(ValueError, match=r"x_obs must have shape \(3, 2\)"):
+        kernel.correct_whole(z, z, *args, 0, **{**good, "x_obs": np.zeros((3, 3))})
 
 
 def test_the_support_sole_lookup_equals_both_planned_soles(setup):

@@ -24,6 +24,7 @@ from collections import deque
 
 import numpy as np
 
+from walker.control.foot_masses import body_error
 from walker.errors import ConfigError, check_choice
 
 
@@ -95,6 +96,32 @@ class DelayedObserver:
             x[2] += dt_u
         self.x_hat = x
         return e, self._A_pred @ e if now else None, -1
+
+    def correct_whole(
+        self,
+        com: np.ndarray,
+        zmp: np.ndarray,
+        feet: np.ndarray,
+        S: np.ndarray,
+        D: np.ndarray,
+        j: int,
+        mass: float,
+        m_foot: float,
+        gravity: float,
+        now: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, int]:
+        """:meth:`correct` with the error delta of whole-body measurements: the CoM and ZMP ``com``, ``zmp`` (their
+        first two entries) of a robot of ``mass`` whose LIPM body carries its feet as point masses ``m_foot``
+        (:func:`walker.control.foot_masses.body_error`); ``feet`` (n, 2, 3), ``S`` (n, 2), ``D`` (n,) the feet's
+        positions and terms by frame, ``j`` the measurement's frame. Returns delta and what :meth:`correct` returns.
+        Two planes; compiled in one call with the native backend, the same numbers as its delta and correction."""
+        if self._kernel is not None and self.x_obs.shape == (3, 2):
+            delta, e, self.x_obs, self.x_hat, e_now = self._kernel.correct_whole(
+                com, zmp, feet, S, D, j, mass, m_foot, gravity, self.x_obs, self._dt_u_buffer, now
+            )
+            return delta, e, e_now, -1
+        delta = body_error(com, zmp, feet[j], S[j], D.item(j), mass, m_foot, gravity, self.x_obs)
+        return (delta, *self.correct(delta, now))
 
     def advance(self, u: np.ndarray) -> np.ndarray:
         """x_hat(k + 1) = A0 x_hat(k) (+ e without delay) + b u(k); returns it."""

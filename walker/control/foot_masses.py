@@ -175,3 +175,35 @@ def feet_terms_kernel(
 def _sampling_error(plan: FootstepPlan, height: float, t: float) -> None:
     """Raise the error of :class:`FeetPositions` for the sample of ``plan`` at ``t`` the compiled kernel refused."""
     FeetPositions(plan, height).positions(t)
+
+
+def body_error(
+    com: np.ndarray,
+    zmp: np.ndarray,
+    feet: np.ndarray,
+    s: np.ndarray,
+    d: float,
+    mass: float,
+    m_foot: float,
+    gravity: float,
+    x_obs: np.ndarray,
+) -> np.ndarray:
+    """The observer's delta (2, 2) (rows CoM, ZMP; columns x, y) of whole-body measurements: the LIPM body's CoM
+    (M c - m_f (x_l + x_r)) / m_b and ZMP (D p - S) / (m_b g) from the whole-body CoM ``com`` and ZMP ``zmp``
+    (their first two entries), the feet's positions ``feet`` (2, 3) (left, right) and the terms ``d``, ``s`` (2,)
+    of the measurement's frame, less the CoM and ZMP rows of ``x_obs`` (3, 2). In floats, each entry by the
+    operations of numpy's elementwise code (a sum over the feet is 0.0 + a + b, as numpy's sum); native/lipm.hpp's
+    ``body_error`` does the same."""
+    (lx, ly, _), (rx, ry, _) = feet.tolist()
+    cx, cy = com.tolist()[:2]
+    px, py = zmp.tolist()[:2]
+    m_b = mass - 2.0 * m_foot
+    w = m_b * gravity
+    s_x, s_y = s.tolist()
+    (o_cx, o_cy), _, (o_px, o_py) = x_obs.tolist()
+    return np.array(
+        [
+            [(mass * cx - m_foot * (0.0 + lx + rx)) / m_b - o_cx, (mass * cy - m_foot * (0.0 + ly + ry)) / m_b - o_cy],
+            [(d * px - s_x) / w - o_px, (d * py - s_y) / w - o_py],
+        ]
+    )

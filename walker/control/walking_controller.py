@@ -51,7 +51,12 @@ import pinocchio as pin
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import FeetPositions, feet_terms_kernel, foot_mass_terms, foot_mass_terms_at
+from walker.control.foot_masses import (
+    FeetPositions,
+    feet_terms_kernel,
+    foot_mass_terms,
+    foot_mass_terms_at,
+)
 from walker.control.robot_setup import RobotSetup
 from walker.control.servo_targets import ServoTargets
 from walker.errors import ConfigError
@@ -405,25 +410,10 @@ class WalkingController:
         return np.array([(d * float(p[0]) - s_x) / w, (d * float(p[1]) - s_y) / w])
 
     def _measurement_error(self, com: np.ndarray, zmp: np.ndarray, j: int) -> np.ndarray:
-        """The observer's delta (2, 2) of the measured whole-body CoM and ZMP at frame ``j``:
-        ``observer.error(_body_com(com[:2], feet at j), _body_zmp(zmp[:2], j))``, in floats (the same operations)."""
-        obs = self.observer
-        if not self.m_foot or obs.x_obs.shape != (3, 2):
-            return obs.error(self._body_com(com[:2], self.samples[j, :, :2]), self._body_zmp(np.asarray(zmp[:2]), j))
-        (lx, ly, _), (rx, ry, _) = self.samples[j].tolist()
-        cx, cy = com.tolist()[:2]
-        px, py = zmp.tolist()[:2]
-        m, m_f, m_b = self.mass, self.m_foot, self.m_body
-        w = m_b * self.config.gravity
-        s_x, s_y = self.S[j].tolist()
-        d = self.D.item(j)
-        (o_cx, o_cy), _, (o_px, o_py) = obs.x_obs.tolist()
-        return np.array(
-            [
-                [(m * cx - m_f * (0.0 + lx + rx)) / m_b - o_cx, (m * cy - m_f * (0.0 + ly + ry)) / m_b - o_cy],
-                [(d * px - s_x) / w - o_px, (d * py - s_y) / w - o_py],
-            ]
-        )
+        """The observer's delta of the measured whole-body CoM and ZMP at frame ``j``, by the body conversions (the
+        general form of :meth:`DelayedObserver.correct_whole`'s two-plane one)."""
+        body_com = self._body_com(com[:2], self.samples[j, :, :2])
+        return self.observer.error(body_com, self._body_zmp(np.asarray(zmp[:2]), j))
 
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
@@ -505,10 +495,17 @@ class WalkingController:
         obs = self.observer
         zmp_measured = est.zmp.zmp
         if zmp_measured is not None and cfg.observer_feedback:
-            delta = self._measurement_error(est.com, zmp_measured, self._frame(record.t))
+            j, now = self._frame(record.t), self.balance is not None  # e_now: for the balance hook only
+            if self.m_foot and obs.x_obs.shape == (3, 2):  # the body's measurement formed by the observer
+                m, m_f, g = self.mass, self.m_foot, self.config.gravity
+                feet, S, D = self.samples, self.S, self.D
+                delta, e, e_now, dT = obs.correct_whole(est.com, zmp_measured, feet, S, D, j, m, m_f, g, now)
+            else:
+                delta = self._measurement_error(est.com, zmp_measured, j)
+                e, e_now, dT = obs.correct(delta, now=now)
         else:
             delta = np.zeros((2, 2))
-        e, e_now, dT = obs.correct(delta, now=self.balance is not None)  # e_now: for the balance hook only
+            e, e_now, dT = obs.correct(delta, now=self.balance is not None)
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
         if self.balance is not None and e_now is not None and np.any(e_now):
