@@ -44,13 +44,21 @@ _STAGES: tuple[tuple[str, str, str], ...] = (
     ("`WalkingController.step` (all)", "walker.control.walking_controller:WalkingController", "step"),
     ("  `StateEstimator.update`", "walker.estimation.estimator:StateEstimator", "update"),
     ("  `WholeBodyIK.solve`", "walker.kinematics.ik:WholeBodyIK", "solve"),
-    ("  `ComplianceFeedforward.torques`", "walker.control.compliance:ComplianceFeedforward", "torques"),
+    (
+        "  servo targets (`ServoTargets.targets`: velocity + compliance feedforward)",
+        "walker.control.servo_targets:ServoTargets",
+        "targets",
+    ),
     (
         "  reference window + preview law (`_preview_control`)",
         "walker.control.walking_controller:WalkingController",
         "_preview_control",
     ),
-    ("  `DelayedObserver.correct` + `advance`", "walker.control.delayed_observer:DelayedObserver", "correct advance"),
+    (
+        "  `DelayedObserver.correct_whole` + `advance` (`correct` where no ZMP is measured)",
+        "walker.control.delayed_observer:DelayedObserver",
+        "correct_whole correct advance",
+    ),
     (
         "  foot-mass terms (`_ensure_terms`, one new frame)",
         "walker.control.walking_controller:WalkingController",

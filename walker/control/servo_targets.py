@@ -77,10 +77,10 @@ class ServoTargets:
         and CoM; ``placed`` the kinematics of ``q`` at hand (``ComplianceFeedforward.generalized``'s: the robot's
         Pinocchio data or the native IK kernel right after the IK solved for ``q``)."""
         previous = self._previous
-        self._previous = q_ik.copy()
+        if self.lag_gain is not None:
+            self._previous = q_ik.copy()
         if self._kernel is not None and placed is not None and not isinstance(placed, pin.Data):
-            lag_previous = previous if self.lag_gain is not None else None
-            return self._kernel.targets(placed, q_ik, lag_previous, _SUPPORT_CODES[support], zmp, com)
+            return self._kernel.targets(placed, q_ik, previous, _SUPPORT_CODES[support], zmp, com)
         q_target = q_ik
         if self.lag_gain is not None and previous is not None:
             rate = (q_ik - previous) / self.dt

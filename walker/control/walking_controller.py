@@ -51,12 +51,7 @@ import pinocchio as pin
 from walker.control.compliance import ComplianceFeedforward
 from walker.control.config import WalkerConfig
 from walker.control.delayed_observer import DelayedObserver
-from walker.control.foot_masses import (
-    FeetPositions,
-    feet_terms_kernel,
-    foot_mass_terms,
-    foot_mass_terms_at,
-)
+from walker.control.foot_masses import FeetPositions, feet_terms_kernel, foot_mass_terms, foot_mass_terms_at
 from walker.control.robot_setup import RobotSetup
 from walker.control.servo_targets import ServoTargets
 from walker.errors import ConfigError
