@@ -378,23 +378,23 @@ class WalkingController:
         m, m_f, m_b = self.mass, self.m_foot, self.m_body
         return np.array([(m * cx - m_f * (0.0 + lx + rx)) / m_b, (m * cy - m_f * (0.0 + ly + ry)) / m_b])
 
-    def _whole_com(self, c_body: np.ndarray, left: FootPose, right: FootPose) -> np.ndarray:
-        """Whole-body CoM from the LIPM body's and the feet at their poses."""
+    def _whole(self, x: np.ndarray, left: FootPose, right: FootPose, j: int) -> tuple[float, float, float, float]:
+        """The whole robot's CoM and ZMP (x, y) of the LIPM body's state ``x`` (3, 2) with the feet at their poses
+        and their terms at frame ``j``: (m_b c_b + m_f (x_l + x_r)) / M and (m_b g p_b + S) / D, as floats."""
+        (cx, cy), _, (px, py) = x.tolist()
         if not self.m_foot:
-            return c_body
-        lx, ly, rx, ry = left.x, left.y, right.x, right.y
-        cx, cy = c_body.tolist()
+            return cx, cy, px, py
         m, m_f, m_b = self.mass, self.m_foot, self.m_body
-        return np.array([(m_b * cx + m_f * (0.0 + lx + rx)) / m, (m_b * cy + m_f * (0.0 + ly + ry)) / m])
-
-    def _whole_zmp(self, p_body: np.ndarray, j: int) -> np.ndarray:
-        if not self.m_foot:
-            return p_body
-        w = self.m_body * self.config.gravity
+        lx, ly, rx, ry = left.x, left.y, right.x, right.y
+        w = m_b * self.config.gravity
         s_x, s_y = self.S[j].tolist()
         d = self.D.item(j)
-        p_x, p_y = p_body.tolist()
-        return np.array([(w * p_x + s_x) / d, (w * p_y + s_y) / d])
+        return (
+            (m_b * cx + m_f * (0.0 + lx + rx)) / m,
+            (m_b * cy + m_f * (0.0 + ly + ry)) / m,
+            (w * px + s_x) / d,
+            (w * py + s_y) / d,
+        )
 
     def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
         if not self.m_foot:
@@ -527,11 +527,12 @@ class WalkingController:
         # the phase just computed serves the feet too, unless a touch-down above changed the plan
         poses = self.feet.poses(t_next, phase=ph if self.plan is plan and self.feet.plan is plan else None)
         left, right = poses["left"], poses["right"]
-        com_xy = self._whole_com(x_next[0], left, right)
-        zmp_next = self._whole_zmp(x_next[2], self._frame(t_next))
-        com_ref_x, com_ref_y = com_xy.tolist()
+        com_ref_x, com_ref_y, obs_zmp_x, obs_zmp_y = self._whole(x_next, left, right, self._frame(t_next))
+        zmp_next = np.array([obs_zmp_x, obs_zmp_y])
         com_target = np.array([com_ref_x, com_ref_y, self.com_z])
+        com_xy = com_target[:2]  # the LIPM's CoM, for the compliance feedforward
         if cfg.com_feedforward:
+            com_xy = com_xy.copy()
             com_target[:2] += cfg.com_feedforward * x_next[1]
         target = IKTarget(com=com_target, left_sole=self._sole_target(0, left), right_sole=self._sole_target(1, right))
         result = self.ik.solve(target)
@@ -550,7 +551,6 @@ class WalkingController:
         com_x, com_y, com_z = est.com.tolist()
         odo_x, odo_y = odo[:2].tolist()
         (_, _), (vel_x, vel_y), (_, _) = x_next.tolist()
-        obs_zmp_x, obs_zmp_y = zmp_next.tolist()
         e_com_x, e_com_y = e[0].tolist()
         mod_x, mod_y = self.step_shift.tolist()
         # the pattern is ``lead`` frames ahead: log its columns (PATTERN_COLUMNS, in that order) at the robot's
