@@ -179,3 +179,23 @@ def test_walker_push_cli_runs_the_mpc_and_names_the_variant(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary) == ["mpc"] and summary["mpc"]["status"] == "recovered"
     assert summary["mpc"]["step_modifications"][0]["infeasible_ticks"] == 0
+
+
+def test_the_mpc_pattern_switches_the_walkers_plan_with_its_feet_and_feet_terms():
+    from types import SimpleNamespace
+
+    from walker.balance.mpc_walker import MpcWalkerPattern
+    from walker.control.foot_masses import feet_samples
+
+    c = _controller_at(150)
+    c._ensure_terms(c.k + c.N + 4)
+    nxt = next(i for i, step in enumerate(c.plan) if step.t_begin > c.time(c.k))
+    moved = c.plan.shifted(nxt, 0.02, -0.01)
+    chosen = SimpleNamespace(plan=moved, zmp=c.x_hat[2].copy(), solve_time_s=0.0)
+    mpc = SimpleNamespace(step=lambda estimate, plan: chosen, velocity_command=None)
+    u = MpcWalkerPattern(mpc, (0.05, 0.0)).control(c, c.k)  # type: ignore[arg-type]
+    assert np.array_equal(u, np.zeros(2))  # the MPC's ZMP where the model's is: no ZMP rate
+    assert c.plan is moved and c.feet.plan is moved
+    window = slice(c.k - c.delay - 2, c.k + c.N + 4)
+    expected = feet_samples(moved, c.t0, c.dt, len(c.ref), c.config.step_height)
+    assert c._valid >= window.stop and np.array_equal(c.samples[window], expected[window])

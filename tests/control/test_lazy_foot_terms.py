@@ -102,3 +102,27 @@ def test_tick_by_tick_filling_equals_redoing_the_edge_frame_every_tick():
         assert n == plain._valid and n > k + fast.N
         assert np.array_equal(fast.samples[: n + 1], plain.samples[: n + 1])
         assert np.array_equal(fast.D[:n], plain.D[:n]) and np.array_equal(fast.S[:n], plain.S[:n])
+
+
+@pytest.mark.parametrize("kernels", ["native", "python"])
+def test_a_pattern_generators_plan_change_moves_the_feet_terms_too(kernels):
+    # what the MPC does each tick it moves a footstep: WalkingController.replan, which leaves the feet trajectory,
+    # the feet samples and the terms on the new plan for the observer's oldest frame on, at once
+    setup = nao_like_setup()
+    soles = setup.sole_positions()
+    plan = Scenario(duration=6.0).plan(tuple(soles["left"][:2]), tuple(soles["right"][:2]))
+    ctrl = WalkingController(setup, plan, WalkerConfig(kernels=kernels))
+    ctrl._ensure_terms(len(ctrl.ref))
+    ctrl.k = 150
+    nxt = next(i for i, step in enumerate(plan) if step.t_begin > ctrl.time(150))  # the next footstep: in the window
+    moved = plan.shifted(nxt, 0.02, 0.01)
+    ctrl.replan(moved)
+    assert ctrl.plan is moved and ctrl.feet.plan is moved
+    samples, D, S = _full(ctrl, moved)
+    start, window = 150 - ctrl.delay - 2, slice(150 - ctrl.delay - 2, 150 + ctrl.N + 4)
+    assert ctrl._valid >= window.stop  # filled at once: the tick's later stages read the new terms
+    assert np.array_equal(ctrl.samples[window], samples[window])
+    assert np.allclose(ctrl.D[window], D[window], rtol=0, atol=1e-12)
+    assert np.allclose(ctrl.S[window], S[window], rtol=0, atol=1e-12)
+    assert not np.array_equal(ctrl.samples[window], _full(ctrl, plan)[0][window])  # the change is real
+    assert start > 0

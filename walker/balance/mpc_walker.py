@@ -8,8 +8,8 @@ delay compensation), swing feet, IK and servos stay the controller's own. Each t
    (c, c', c'' = omega^2 (c - p)), an exact change of variables of the LIPM;
 2. :class:`~walker.balance.mpc.HerdtMpc` solves its two QPs (jerks and footstep positions) on the current plan,
    which supplies step timing and sides (the feet on the ground are fixed);
-3. the footsteps it chose become the controller's plan (``controller.plan``, ``controller.feet.replan``: the
-   swing in progress is retargeted smoothly, landed feet never move);
+3. the footsteps it chose become the controller's plan (``controller.replan``: the swing in progress is
+   retargeted smoothly, landed feet never move, the feet point masses' terms follow);
 4. the MPC's ZMP at t(k + 1) is handed back as the ZMP rate u(k) = (p_mpc(k + 1) - p(k)) / dt, so the controller
    advances x_hat with its own cart-table model x(k + 1) = A0 x(k) + b u(k) and its observer sees exactly the
    inputs it was sent. Why not the MPC's CoM directly: the observer's delay compensation replays the past inputs
@@ -87,9 +87,8 @@ class MpcWalkerPattern:
             self.planned_zmp = x[2].copy()
             return np.zeros(2)
         self.solve_time_s = out.solve_time_s
-        if out.plan is not plan:
-            controller.plan = out.plan
-            controller.feet.replan(out.plan, t)
+        if out.plan is not plan:  # the feet trajectory and the feet point masses' terms follow the new footsteps
+            controller.replan(out.plan)
         self._plan = out.plan
         self.planned_zmp = np.asarray(out.zmp, dtype=float)
         return (self.planned_zmp - x[2]) / controller.dt

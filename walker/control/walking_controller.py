@@ -421,9 +421,18 @@ class WalkingController:
             self.ref[mod.frame + n :] += shift[n - 1]
             shift = shift[n - 1]
         self.step_shift = self.step_shift + shift
-        self.plan = mod.plan
-        self.feet.replan(mod.plan, self.time(self.k))
-        self._foot_terms(mod.plan, self.k - self.delay - 2)
+        self.replan(mod.plan)
+
+    def replan(self, plan: FootstepPlan, from_frame: int | None = None) -> None:
+        """Switch to ``plan`` at this tick: the feet trajectory retargets the swing in progress
+        (:meth:`FeetTrajectory.replan`), and the feet point masses' samples and terms follow the new plan from frame
+        ``from_frame`` on (default: the oldest the observer still compares a measurement at, k - delay - 2), up to
+        the end of the preview window. Every plan change goes through here: a balance strategy's modification, an
+        early touch-down, a pattern generator's footsteps (the MPC). The reference ZMP is the caller's."""
+        self.plan = plan
+        self.feet.replan(plan, self.time(self.k))
+        self._foot_terms(plan, self.k - self.delay - 2 if from_frame is None else from_frame)
+        self._ensure_terms(self.k + self.N + 4)
 
     def _plan_soles(self, t: float) -> dict[str, np.ndarray]:
         """Where the feet trajectory has the soles at time ``t`` (planned, or where they touched down early)."""
@@ -457,10 +466,7 @@ class WalkingController:
         new_ref = self._reference(plan)
         frame = min(frame, len(self.ref) - 1)
         self.ref[frame:] = new_ref[frame : len(self.ref)] if len(new_ref) >= len(self.ref) else self.ref[frame:]
-        self.plan = plan
-        self.feet.replan(plan, self.time(self.k))
-        self._foot_terms(plan, frame - self.delay - 2)
-        self._ensure_terms(self.k + self.N + 4)
+        self.replan(plan, frame - self.delay - 2)
 
     def _sole_target(self, i: int, pose: FootPose) -> pin.SE3:
         """The IK's sole placement for a foot pose; a stance foot keeps its pose for many ticks: reuse it."""
