@@ -65,6 +65,23 @@ def test_tick_timer_delegates_and_times_the_tick_and_its_balance_part():
     assert np.isnan(TickTimer.stats([])[0])
 
 
+def test_tick_timer_times_steps_3_to_5_of_every_tick_of_the_walker():
+    # the walker corrects its observer with correct_whole (feet point masses) or correct (none): a span each tick
+    from walker.control import WalkingController, nao_like_setup
+    from walker.gait import WalkCommand
+    from walker.plant import KinematicPlant, run_kinematic, walker_config
+
+    setup = nao_like_setup()
+    plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=0.5), 2.6, t_start=0.2)
+    for foot_mass in (1.2, 0.0):
+        config = walker_config(foot_mass=foot_mass)
+        timer = TickTimer(no_op_hook=True)
+        controller = timer(WalkingController(setup, plan, config))
+        run_kinematic(controller, KinematicPlant(setup, config.control_dt), 0.5)
+        assert len(timer.tick_s) == len(timer.control_s) == len(timer.balance_s) == 50, foot_mass
+        assert all(0.0 < span < tick for span, tick in zip(timer.control_s, timer.tick_s, strict=True))
+
+
 def _result(name, lateral, balance_us, tick_us, control_us=None):
     control_us = balance_us + 20.0 if control_us is None else control_us
     return StrategyResult(

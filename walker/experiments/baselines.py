@@ -66,7 +66,8 @@ class _Timed:
 
 
 class _Span:
-    """Delegates to an observer, timing from the end of ``correct`` to the start of ``advance`` into ``sink``.
+    """Delegates to an observer, timing from the end of its correction (``correct``, or ``correct_whole`` from
+    whole-body measurements) to the start of ``advance`` into ``sink``.
 
     In a controller tick that span is steps 3-5: balance hook, plan change, reference window and preview
     controller (or the pattern generator replacing them), whatever the strategy.
@@ -85,6 +86,11 @@ class _Span:
 
     def correct(self, *args: Any, **kw: Any) -> Any:
         out = self._inner.correct(*args, **kw)
+        object.__setattr__(self, "_t", time.perf_counter())
+        return out
+
+    def correct_whole(self, *args: Any, **kw: Any) -> Any:
+        out = self._inner.correct_whole(*args, **kw)
         object.__setattr__(self, "_t", time.perf_counter())
         return out
 
