@@ -84,7 +84,7 @@ class WalkerConfig:
     # the IK and the servo-compliance feedforward: "native", compiled (walker.kinematics.native, walker._native);
     # "python", their reference in Python on Pinocchio and numpy, equal to the compiled ones within rounding (a few
     # units in the last place; the feet terms bit for bit). Why native: the same tick at about a third of the
-    # controller's cost (results/bench.md: 10 s walk, closed loop / bare physics 2.52 -> 1.51)
+    # controller's cost (results/bench.md: 10 s walk, closed loop / bare physics 2.32 -> 1.39)
     com_feedforward: float = 0.0  # [s] lead of the CoM target along the planned CoM velocity (servo lag)
     observer_feedback: bool = True  # False: open-loop preview control (sensors only logged)
     plan_anchors: bool = True  # estimation references the support sole to its planned (or early-landed) pose
