@@ -215,6 +215,28 @@ class ComplianceFeedforward:
             self._gravity, self._fid_l, self._fid_r, code, zmp, com, gravity, com_height, self.mass
         )
 
+    def native_servo_targets(
+        self, lag_gain: np.ndarray | None, dt: float, share: float, gravity: float, com_height: float
+    ) -> Any:
+        """The compiled servo-target stage on this feedforward's robot (native/servo.hpp, used by
+        :class:`walker.control.servo_targets.ServoTargets`): ``lag_gain`` [s] (n_joints,) or None, the control
+        period ``dt`` [s], the share of the feedforward, the LIPM's ``gravity`` and ``com_height``."""
+        from walker.kinematics import native
+
+        return native.load().ServoTargets(
+            [] if lag_gain is None else np.asarray(lag_gain, dtype=float).tolist(),
+            dt,
+            self.inv_kp.tolist(),
+            self.pairs,
+            share,
+            self._gravity.tolist(),
+            self._fid_l,
+            self._fid_r,
+            gravity,
+            com_height,
+            self.mass,
+        )
+
     @staticmethod
     def _wrenches_fast(
         o_l: np.ndarray, o_r: np.ndarray, support: str | None, zx: float, zy: float, force: list[float]

@@ -52,22 +52,8 @@ class ServoTargets:
         self._previous: np.ndarray | None = None  # the last tick's IK joint targets (the velocity term's)
         self._kernel: Any = None
         if native and compliance is not None:
-            from walker.kinematics import native as native_module
-
-            c = compliance
-            self._kernel = native_module.load().ServoTargets(
-                [] if self.lag_gain is None else self.lag_gain.tolist(),
-                self.dt,
-                c.inv_kp.tolist(),
-                c.pairs,
-                self.share,
-                c._gravity.tolist(),
-                c._fid_l,
-                c._fid_r,
-                self.gravity,
-                self.com_height,
-                c.mass,
-            )
+            args = (self.lag_gain, self.dt, self.share, self.gravity, self.com_height)
+            self._kernel = compliance.native_servo_targets(*args)
 
     def targets(
         self, q: np.ndarray, q_ik: np.ndarray, support: str | None, zmp: np.ndarray, com: np.ndarray, placed: Any
