@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from walker.control import WalkerConfig, WalkingController, nao_like_setup
+from walker.control.delayed_observer import DelayedObserver
 from walker.control.foot_masses import body_error
 from walker.experiments.scenario import Scenario
 from walker.gait import FootPose, WalkCommand
@@ -74,6 +75,9 @@ def test_bad_arrays_for_the_compiled_whole_body_correction_are_refused_by_name(s
         kernel.correct_whole(np.zeros(1), z, *args, 0, **good)
     with pytest.raises(ValueError, match=r"x_obs must have shape \(3, 2\)"):
         kernel.correct_whole(z, z, *args, 0, **{**good, "x_obs": np.zeros((3, 3))})
+    three = DelayedObserver(obs.A0, obs.dt, obs.L, obs.delay, np.zeros((3, 3)), backend="native")
+    with pytest.raises(ValueError, match=r"two planes x and y: x_obs \(3, 2\), got \(3, 3\)"):
+        three.correct_whole(z, z, *args, 0, ctrl.mass, ctrl.m_foot, 9.81)
 
 
 def test_the_support_sole_lookup_equals_both_planned_soles(setup):

@@ -115,7 +115,9 @@ class DelayedObserver:
         (:func:`walker.control.foot_masses.body_error`); ``feet`` (n, 2, 3), ``S`` (n, 2), ``D`` (n,) the feet's
         positions and terms by frame, ``j`` the measurement's frame. Returns delta and what :meth:`correct` returns.
         Two planes; compiled in one call with the native backend, the same numbers as its delta and correction."""
-        if self._kernel is not None and self.x_obs.shape == (3, 2):
+        if self.x_obs.shape != (3, 2):
+            raise ValueError(f"correct_whole is for the two planes x and y: x_obs (3, 2), got {self.x_obs.shape}")
+        if self._kernel is not None:
             delta, e, self.x_obs, self.x_hat, e_now = self._kernel.correct_whole(
                 com, zmp, feet, S, D, j, mass, m_foot, gravity, self.x_obs, self._dt_u_buffer, now
             )
