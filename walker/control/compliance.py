@@ -77,7 +77,6 @@ class ComplianceFeedforward:
         self.model = robot.model
         self.data = robot.model.createData()
         self.sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
-        self._fid_l, self._fid_r = self.sole["left"], self.sole["right"]
         self.pairs = [(robot.joint_index(a), robot.joint_index(b)) for a, b in coupled_joints]
         for a, b in self.pairs:
             if kp[a] <= 0.0:
@@ -212,7 +211,7 @@ class ComplianceFeedforward:
         force as :meth:`_ground_force` has it (the kernel computes it, by the same products)."""
         code = 0 if support is None else (1 if support == "left" else 2)
         return kernel.ground_static_forces(
-            self._gravity, self._fid_l, self._fid_r, code, zmp, com, gravity, com_height, self.mass
+            self._gravity, self.sole["left"], self.sole["right"], code, zmp, com, gravity, com_height, self.mass
         )
 
     def native_servo_targets(
@@ -230,8 +229,8 @@ class ComplianceFeedforward:
             self.pairs,
             share,
             self._gravity.tolist(),
-            self._fid_l,
-            self._fid_r,
+            self.sole["left"],
+            self.sole["right"],
             gravity,
             com_height,
             self.mass,
