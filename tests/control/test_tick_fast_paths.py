@@ -34,7 +34,8 @@ def test_the_body_error_equals_the_observer_error_of_the_body_conversions(setup)
         com, zmp = rng.normal(scale=0.1, size=3), rng.normal(scale=0.1, size=2)
         x_obs = rng.normal(scale=0.1, size=(3, 2))
         ctrl.observer.x_obs = x_obs
-        plain = ctrl.observer.error(ctrl._body_com(com[:2], ctrl.samples[j, :, :2]), ctrl._body_zmp(zmp, j))
+        body_zmp = (ctrl.D[j] * zmp - ctrl.S[j]) / (ctrl.m_body * 9.81)  # (D p - S) / (m_b g)
+        plain = ctrl.observer.error(ctrl._body_com(com[:2], ctrl.samples[j, :, :2]), body_zmp)
         fast = body_error(com, zmp, ctrl.samples[j], ctrl.S[j], ctrl.D.item(j), ctrl.mass, ctrl.m_foot, 9.81, x_obs)
         assert np.array_equal(fast, plain)
 

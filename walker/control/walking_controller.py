@@ -396,20 +396,6 @@ class WalkingController:
             (w * py + s_y) / d,
         )
 
-    def _body_zmp(self, p: np.ndarray, j: int) -> np.ndarray:
-        if not self.m_foot:
-            return p
-        w = self.m_body * self.config.gravity
-        s_x, s_y = self.S[j].tolist()
-        d = float(self.D[j])
-        return np.array([(d * float(p[0]) - s_x) / w, (d * float(p[1]) - s_y) / w])
-
-    def _measurement_error(self, com: np.ndarray, zmp: np.ndarray, j: int) -> np.ndarray:
-        """The observer's delta of the measured whole-body CoM and ZMP at frame ``j``, by the body conversions (the
-        general form of :meth:`DelayedObserver.correct_whole`'s two-plane one)."""
-        body_com = self._body_com(com[:2], self.samples[j, :, :2])
-        return self.observer.error(body_com, self._body_zmp(np.asarray(zmp[:2]), j))
-
     def apply(self, mod: Modification) -> None:
         """Apply a balance strategy's modification: shift the reference from its frame on, switch plans."""
         shift = np.asarray(mod.shift, dtype=float)
@@ -495,25 +481,23 @@ class WalkingController:
         # 2. observer: delayed measurement error, observer update on the delayed time line, prediction to now
         obs = self.observer
         zmp_measured = est.zmp.zmp
-        if zmp_measured is not None and cfg.observer_feedback:
-            j, now = self._frame(record.t), self.balance is not None  # e_now: for the balance hook only
-            if self.m_foot and obs.x_obs.shape == (3, 2):  # the body's measurement formed by the observer
-                m, m_f, g = self.mass, self.m_foot, self.config.gravity
-                feet, S, D = self.samples, self.S, self.D
-                delta, e, e_now, dT = obs.correct_whole(est.com, zmp_measured, feet, S, D, j, m, m_f, g, now)
-            else:
-                delta = self._measurement_error(est.com, zmp_measured, j)
-                e, e_now, dT = obs.correct(delta, now=now)
-        else:
-            delta = np.zeros((2, 2))
-            e, e_now, dT = obs.correct(delta, now=self.balance is not None)
+        now = self.balance is not None  # e_now: for the balance hook only
+        if zmp_measured is None or not cfg.observer_feedback:
+            delta = np.zeros((2, 2))  # nothing to correct with: predict only
+            e, e_now, dT = obs.correct(delta, now=now)
+        elif self.m_foot:  # the LIPM body's measurement, formed from the whole robot's and the feet by the observer
+            m, m_f, g, j = self.mass, self.m_foot, self.config.gravity, self._frame(record.t)
+            feet, S, D = self.samples, self.S, self.D
+            delta, e, e_now, dT = obs.correct_whole(est.com, zmp_measured, feet, S, D, j, m, m_f, g, now)
+        else:  # the whole-body LIPM (no feet masses): the measurements are its own
+            delta = obs.error(est.com[:2], zmp_measured[:2])
+            e, e_now, dT = obs.correct(delta, now=now)
         T = k + dT
         # 3. balance strategy: e_now enters the state of frame T + 1 (paper eqs. 15-32)
         if self.balance is not None and e_now is not None and np.any(e_now):
             mod = self.balance.update(self, T, e_now, delta)
             if mod is not None:
-                self.apply(mod)
-            self._ensure_terms(k + self.N + 4)
+                self.apply(mod)  # its plan's feet terms filled for the window (replan)
         # 4-5. reference window and preview control (eq. 6)
         if self.pattern is None:
             u = self._preview_control(k)
