@@ -56,6 +56,9 @@ def test_an_extended_grid_and_new_seeds_run_only_the_new_runs(tmp_path):
     outcome = _sweep(moved, out)
     assert (outcome.total, outcome.skipped, outcome.ran) == (12, 6, 6)
     assert set(faults.ends(faults.journal(log)).values()) == {1} and len(faults.ends(faults.journal(log))) == 12
+    # the reused runs' records never named omega: the summary gives them the value they ran at, not a gap
+    df = read_summary(out)
+    assert df["omega"].notna().all() and sorted(df["omega"].value_counts().items()) == [(6.0, 6), (8.0, 6)]
 
 
 def test_a_resumed_sweep_equals_one_run_in_one_go(tmp_path):

@@ -400,7 +400,9 @@ def _reuse(
         if row.get("status") == "error":
             errors += 1
             continue
-        rows[rid] = {**row, "index": index}
+        # a parameter an older spec left out ran at the base's value (locate checked it): the summary says so
+        missing = {k: identity.base.get(k) for k in spec.parameters() if k not in row}
+        rows[rid] = {**row, **missing, "index": index}
         done.add(rid)
     if aside:
         warn(
