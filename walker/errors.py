@@ -38,7 +38,13 @@ class SimulationError(WalkerError):
 
 
 class DivergenceError(SimulationError):
-    """MuJoCo reported BADQPOS/BADQVEL/BADQACC or reset its state."""
+    """The controller's own state became NaN or inf: the loop it closes is unstable (an observer or preview gain
+    that does not stabilize this plant, say). The run drivers end the run with status ``diverged`` and this
+    message as its reason; ``columns`` may hold the log up to the tick before."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.columns: dict[str, Any] | None = None
 
 
 def check_finite(field: str, value: Any) -> None:

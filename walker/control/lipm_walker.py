@@ -21,6 +21,7 @@ it decides after u(k).
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ from walker.balance.api import BalanceStrategy, BalanceView, PatternLaw, PlanCha
 from walker.control.config import WalkerConfig
 from walker.control.pattern import Pattern
 from walker.control.preview_law import PreviewLaw
-from walker.errors import ConfigError
+from walker.errors import ConfigError, DivergenceError
 from walker.gait import FootstepPlan
 from walker.lipm import Correction, LipmParams, Observer, observer_gain, preview_gains
 
@@ -155,5 +156,10 @@ class LipmWalker:
         if self.strategy is not None and not decide_first:  # without a delay: after u(k) (eq. 15)
             self._apply(self.strategy.decide(self.view(correction, estimate)))
         x_next = self.observer.advance(u)
+        if not math.isfinite(float(x_next.sum())):  # NaN or inf anywhere: the sum is not finite
+            raise DivergenceError(
+                f"the observer's LIPM state went non-finite at frame {k} (t = {pattern.time(k):.3f} s): "
+                f"x_hat(k + 1) = {x_next.tolist()} (rows c, dc/dt, p; columns x, y)"
+            )
         self.k += 1
         return LipmTick(u, x_next, np.array(reference, dtype=float), correction)

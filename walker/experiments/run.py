@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from walker.balance.registry import STRATEGIES, StrategyContext, build_strategy, strategy_events
-from walker.errors import ConfigError
+from walker.errors import ConfigError, DivergenceError
 from walker.experiments.metrics import align_measurements, push_metrics, walk_metrics
 from walker.experiments.scenario import Scenario, robot_setup
 from walker.logs import write_log
@@ -243,9 +243,13 @@ def _run_kinematic(
         setup, scenario.walker.control_dt, gravity=scenario.walker.gravity, servo_time_constants=lags
     )
     sensors = DelayedNoisySensors(scenario.sensors, scenario.seed).push
-    columns = run_kinematic(stepper, plant, scenario.duration, sensors=sensors, progress=bar)
+    status, reason = "ok", ""
+    try:
+        columns = run_kinematic(stepper, plant, scenario.duration, sensors=sensors, progress=bar)
+    except DivergenceError as exc:
+        status, reason, columns = "diverged", str(exc), exc.columns or {}
     t_end = float(columns["t"][-1]) + scenario.walker.control_dt if len(columns.get("t", ())) else 0.0
-    return "ok", "", t_end, columns
+    return status, reason, t_end, columns
 
 
 def _run_lipm(
@@ -269,7 +273,11 @@ def _run_lipm(
         measured = plant.measurement()
         com, zmp = measured.com, measured.zmp
         correction = walker.correct(com, zmp, measured.t)
-        tick = walker.plan_frame(correction, measured)
+        try:
+            tick = walker.plan_frame(correction, measured)
+        except DivergenceError as exc:
+            status, reason = "diverged", str(exc)
+            break
         impulse = None
         if push_t is not None:
             overlap = min(t + dt, push_t + pc.duration) - max(t, push_t)

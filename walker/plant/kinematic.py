@@ -49,7 +49,7 @@ import pinocchio as pin
 from walker.control.compliance import split_between_feet
 from walker.control.config import WalkerConfig
 from walker.control.robot_setup import RobotSetup
-from walker.errors import ConfigError, check_range
+from walker.errors import ConfigError, DivergenceError, check_range
 from walker.estimation.base import RecordJointOrder
 from walker.interfaces import Controller, JointCommand, SensorRecord
 from walker.kinematics import RobotKinematics, flat_on_ground
@@ -300,7 +300,8 @@ def run_kinematic(
     columns. ``sensors`` maps each of the plant's records to what the controller sees, e.g. the ``push`` of a
     :class:`walker.sim.sensor_model.DelayedNoisySensors` for the Nao's delay and noise (that module is free of
     MuJoCo); the walker's ``sensor_delay_frames`` is then 1 + its delay. ``progress``: a progress bar updated once
-    per tick (its ``update(1)``)."""
+    per tick (its ``update(1)``). A :class:`~walker.errors.DivergenceError` of the controller is raised with the
+    log up to the tick before in its ``columns``."""
     check_range("duration", duration, 0.0, 3600.0, lo_open=True, unit="s")
     dt = getattr(controller, "dt", None)  # a WalkingController's control period
     if isinstance(dt, float) and abs(dt - plant.dt) > 1e-12:
@@ -308,7 +309,11 @@ def run_kinematic(
     rows: list[dict[str, float]] = []
     for _ in range(math.floor(duration / plant.dt + 1e-9)):
         record = plant.record()
-        command = controller.step(record if sensors is None else sensors(record))
+        try:
+            command = controller.step(record if sensors is None else sensors(record))
+        except DivergenceError as exc:
+            exc.columns = _columns(rows)
+            raise
         s = plant.apply(command)  # the state of the tick's own time: the newest configuration is one tick on
         row = {
             "t": s.t,
@@ -331,6 +336,10 @@ def run_kinematic(
         rows.append(row)
         if progress is not None:
             progress.update(1)  # type: ignore[attr-defined]
+    return _columns(rows)
+
+
+def _columns(rows: list[dict[str, float]]) -> dict[str, np.ndarray]:
     keys = dict.fromkeys(k for r in rows for k in r) if rows else {"t": None}  # a signal appearing later: NaN before
     return {k: np.array([r.get(k, np.nan) for r in rows], dtype=float) for k in keys}
 

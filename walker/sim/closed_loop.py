@@ -18,7 +18,7 @@ from types import EllipsisType
 import mujoco
 import numpy as np
 
-from walker.errors import ConfigError, ModelError, check_range
+from walker.errors import ConfigError, DivergenceError, ModelError, check_range
 from walker.interfaces import Controller
 from walker.sim.monitors import DivergenceMonitor, FallCriteria, FallDetector, all_finite
 from walker.sim.mujoco_sensors import MujocoSensors, SensorMap
@@ -220,7 +220,11 @@ def run_closed_loop(
     for tick in range(config.ticks):
         # The control tick's step: sensors of data.time (mj_step1), the controller, its targets into this step.
         mj_step1(model, data)
-        command = step(push_record(read(data)))
+        try:
+            command = step(push_record(read(data)))
+        except DivergenceError as exc:
+            status, reason = "diverged", str(exc)
+            break
         q_target = command.q_target
         if len(ones) != len(q_target):
             ones = np.ones(len(q_target))
