@@ -214,12 +214,12 @@ def run() -> str:
     for _ in range(REPEATS):
         # the bare loop right before and right after the closed loop and its replay: their mean cancels a drift
         # of the machine's speed over the repeat (these shared cores change speed over seconds)
-        bare_before, steps = _bare(first.targets, cfg.substeps, first.controller.joint_names)
+        bare_before, steps = _bare(first.targets, cfg.substeps, first.controller.body.joint_names)
         res, rec, wall, cfg = _closed_loop()
         alone_wall, replayed_com = _loop_alone(rec, cfg)
         if not np.array_equal(replayed_com, res.columns["com_true_x"]):
             raise RuntimeError("the loop-alone replay did not run the closed loop's physics (true CoM differs)")
-        bare_after, steps = _bare(rec.targets, cfg.substeps, rec.controller.joint_names)
+        bare_after, steps = _bare(rec.targets, cfg.substeps, rec.controller.body.joint_names)
         bare_wall = 0.5 * (bare_before + bare_after)
         repeats.append((wall / bare_wall, wall, bare_wall, alone_wall, rec, res))
     ratio, wall, bare_wall, alone_wall, rec, res = sorted(repeats, key=lambda p: p[0])[REPEATS // 2]
