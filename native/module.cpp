@@ -1,6 +1,7 @@
-// walker._native: the whole-body IK and the servo-target stage (ik.hpp, servo.hpp) for Python (pybind11).
-// walker/kinematics/ik.py and walker/control/servo_targets.py are the only callers: they validate configs and
-// map names to indices; this file checks array shapes and hands over. Errors are ValueError (std::invalid_argument)
+// walker._native: the whole-body IK, the servo-target stage and the estimator's floating-base kinematics (ik.hpp,
+// servo.hpp, base.hpp) for Python (pybind11). walker/kinematics/ik.py, walker/control/servo_targets.py and
+// walker/estimation/base.py are the only callers: they validate configs and map names to indices; this file checks
+// array shapes and hands over. Errors are ValueError (std::invalid_argument)
 // naming the argument; the Python side re-raises them as ConfigError.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -14,6 +15,7 @@
 #include <utility>
 #include <vector>
 
+#include "base.hpp"
 #include "ik.hpp"
 #include "servo.hpp"
 
@@ -142,6 +144,13 @@ Eigen::Vector2d xy(const Array& a, const char* name) {
   return Eigen::Vector2d(v[0], v[1]);
 }
 
+// A new C-ordered array of `rows` x `cols` (cols 0: 1-D) doubles copied from `data`.
+py::array_t<double> array_of(const double* data, py::ssize_t rows, py::ssize_t cols) {
+  py::array_t<double> out = cols ? py::array_t<double>({rows, cols}) : py::array_t<double>(rows);
+  std::copy(data, data + rows * (cols ? cols : 1), out.mutable_data());
+  return out;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_native, m) {
@@ -220,6 +229,52 @@ PYBIND11_MODULE(_native, m) {
           py::arg("q"), "(left x, left y, right x, right y) of sole_origins(q), as floats")
       .def_property("jacobians_at_result", &IKSolver::jacobians_at_result, &IKSolver::set_jacobians_at_result,
                     "a solve evaluates its result with the Jacobians too (the servo stage reads them)");
+
+  py::class_<walker::BaseKinematics>(m, "BaseKinematics",
+                                     "The estimator's floating-base kinematics (native/base.hpp)")
+      .def(py::init([](const std::string& model, int imu, int left, int right) {
+             return std::make_unique<walker::BaseKinematics>(model, imu, left, right);
+           }),
+           py::arg("model"), py::arg("imu"), py::arg("left_sole"), py::arg("right_sole"),
+           "model: pinocchio.Model.saveToString(); the IMU's and the soles' frame ids")
+      .def_property_readonly("n_points", &walker::BaseKinematics::n_points)
+      .def_property_readonly("n_joints", &walker::BaseKinematics::n_joints)
+      .def(
+          "set_points",
+          [](walker::BaseKinematics& b, const std::vector<int>& side, const std::vector<int>& frame,
+             const Array& offsets) {
+            const auto n = static_cast<py::ssize_t>(side.size());
+            const double* o = n ? doubles(offsets, {n, 3}, "offsets") : nullptr;
+            std::vector<Eigen::Vector3d> offset(side.size());
+            for (py::ssize_t i = 0; i < n; ++i) offset[i] = Eigen::Vector3d(o[3 * i], o[3 * i + 1], o[3 * i + 2]);
+            b.set_points(side, frame, offset);
+          },
+          py::arg("side"), py::arg("frame"), py::arg("offsets"),
+          "per point: side 0 / 1 (rigid on the left / right sole at its row of offsets (n, 3), sole frame) or -1 (the "
+          "origin of frame `frame`)")
+      .def(
+          "update",
+          [](walker::BaseKinematics& b, const Array& joints, const Array& quat, int support, const Array& p_sole) {
+            if (quat.ndim() != 1 || quat.shape(0) != 4)
+              throw std::invalid_argument("quaternion must have 4 entries (w, x, y, z), got shape " + shape_of(quat));
+            const double* w = quat.data();
+            const Eigen::Vector4d q(w[0], w[1], w[2], w[3]);
+            const double n2 = q.squaredNorm();
+            if (!(n2 > 1e-18) || !std::isfinite(n2))  // also false for NaN
+              throw std::invalid_argument("quaternion [" + std::to_string(w[0]) + ", " + std::to_string(w[1]) + ", " +
+                                          std::to_string(w[2]) + ", " + std::to_string(w[3]) +
+                                          "] cannot be normalised");
+            const auto p = vec(p_sole, 3, "p_world_sole");
+            walker::BasePose out;
+            b.update(vec(joints, b.n_joints(), "joints"), q, support, Eigen::Vector3d(p[0], p[1], p[2]), out);
+            return py::make_tuple(array_of(out.R.data(), 3, 3), array_of(out.p.data(), 3, 0),
+                                  array_of(out.com.data(), 3, 0), array_of(out.sole[0].data(), 4, 4),
+                                  array_of(out.sole[1].data(), 4, 4),
+                                  array_of(out.points.data(), out.points.rows(), 3));
+          },
+          py::arg("joints"), py::arg("quat_wxyz"), py::arg("support"), py::arg("p_world_sole"),
+          "(R_world_base (3, 3), p_world_base (3,), CoM (3,), left sole (4, 4), right sole (4, 4), points (n, 3)), "
+          "world frame, with sole `support` (0 left, 1 right) at p_world_sole");
 
   m.def(
       "box_qp",

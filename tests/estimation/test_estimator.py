@@ -10,15 +10,10 @@ import pinocchio as pin
 import pytest
 
 from walker.errors import ConfigError
-from walker.estimation import (
-    EstimatorConfig,
-    FilteredDifference,
-    SensorFrames,
-    StateEstimator,
-    quat_wxyz_to_matrix,
-)
+from walker.estimation import EstimatorConfig, FilteredDifference, SensorFrames, StateEstimator
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics import RobotKinematics
+from walker.model.joint_map import quat_wxyz_to_matrix
 
 from .talos_fsrs import talos_with_fsrs
 
@@ -279,8 +274,11 @@ def test_configuration_errors_name_what_is_wrong(talos):
         est.update(short)
     with pytest.raises(ConfigError, match=r"support_hysteresis = 0.5 is out of range"):
         EstimatorConfig(frames(ex), support_hysteresis=0.5)
-    with pytest.raises(ConfigError, match="cannot be normalised"):
-        quat_wxyz_to_matrix([0, 0, 0, 0])
+    zero_imu = StateEstimator(rb, EstimatorConfig(frames(ex), orientation_time_constant=0.0), np.zeros(3), np.zeros(3))
+    with pytest.raises(ConfigError, match=r"quaternion \[0\.0+, 0\.0+, 0\.0+, 0\.0+\] cannot be normalised"):
+        zero_imu.update(dataclasses.replace(rec, imu_quat=np.zeros(4)))
+    with pytest.raises(ConfigError, match=r"quaternion must have 4 entries \(w, x, y, z\), got shape \(3,\)"):
+        zero_imu.update(dataclasses.replace(rec, imu_quat=np.ones(3)))
 
 
 def test_floating_base_returns_world_points_on_the_feet_and_elsewhere(talos):
@@ -307,31 +305,69 @@ def world_placement(rb, q, frame):
     return rb.placement(frame).homogeneous
 
 
-def test_floating_base_live_views_equal_fresh_lookups_and_follow_a_new_data(talos):
-    # the estimator reads the Pinocchio data through views taken once; the plain form looks every value up
+def test_compiled_floating_base_equals_pinocchios_python_api(talos):
+    # the compiled kinematics (native/base.cpp) against pin.forwardKinematics, pin.updateFramePlacements and
+    # pin.centerOfMass with the base at the origin, composed with the IMU's orientation and the support sole
     from walker.estimation import FloatingBaseEstimator
 
     ex, rb = talos
-    names = ("left_fsr_FL", "imu_link", "right_fsr_RR", "left_fsr_RR")
+    names = ("left_fsr_FL", "imu_link", "right_fsr_RR", "torso_2_link", "left_fsr_RR")
     fb = FloatingBaseEstimator(rb, "imu_mounted", ex.left_sole, ex.right_sole, points=names)
+    model, data = rb.model, rb.model.createData()
     rng = np.random.default_rng(9)
-    for i in range(6):
-        if i == 3:
-            rb.data = rb.model.createData()  # the views must be taken again from the new data
+    for i in range(20):
         q = true_configuration(ex, rb, rng)
-        quat = pin.Quaternion(rng.normal(size=4)).normalized()
+        quat = rng.normal(size=4) * rng.uniform(0.5, 2.0)  # normalised by the estimator
         p_sole = rng.normal(scale=0.1, size=3)
         support = ("left", "right")[i % 2]
-        base, soles, _ = fb.update(q[7:], [quat.w, quat.x, quat.y, quat.z], support, p_sole)
-        d, oMf = rb.data, rb.data.oMf
-        R = quat_wxyz_to_matrix([quat.w, quat.x, quat.y, quat.z]) @ oMf[rb.frame_id("imu_mounted")].rotation.T
+        base, soles, pts = fb.update(q[7:], quat, support, p_sole)
+        q0 = np.concatenate([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], q[7:]])
+        pin.forwardKinematics(model, data, q0)
+        pin.updateFramePlacements(model, data)
+        com_base = pin.centerOfMass(model, data, q0)
+        oMf = data.oMf
+        R_imu = pin.Quaternion(quat[0], quat[1], quat[2], quat[3]).normalized().matrix()
+        R = R_imu @ oMf[rb.frame_id("imu_mounted")].rotation.T
         sole = ex.left_sole if support == "left" else ex.right_sole
         p_base = p_sole - R @ oMf[rb.frame_id(sole)].translation
         M = pin.SE3(R, p_base)
-        assert np.array_equal(base.R_world_base, R) and np.array_equal(base.p_world_base, p_base)
-        assert np.array_equal(base.com, p_base + R @ d.com[0])
+        tol = 1e-12
+        assert np.max(np.abs(base.R_world_base - R)) < tol and np.max(np.abs(base.p_world_base - p_base)) < tol
+        assert np.max(np.abs(base.com - (p_base + R @ com_base))) < tol
         for side, name in (("left", ex.left_sole), ("right", ex.right_sole)):
-            assert np.array_equal(soles[side], (M * oMf[rb.frame_id(name)]).homogeneous)
+            assert np.max(np.abs(soles[side] - (M * oMf[rb.frame_id(name)]).homogeneous)) < tol
+        world = np.array([(M * oMf[rb.frame_id(n)]).translation for n in names])
+        assert np.max(np.abs(pts - world)) < tol
+        assert np.array_equal(base.joints, q[7:])
+
+
+def test_sole_points_replace_their_frames_and_the_base_refuses_bad_input(talos):
+    from walker.estimation import FloatingBaseEstimator
+
+    ex, rb = talos
+    names = ("left_fsr_FL", "imu_link", "right_fsr_RR")
+    fb = FloatingBaseEstimator(rb, "imu_mounted", ex.left_sole, ex.right_sole, points=names)
+    offsets = np.array([[0.1, 0.02, -0.01], [0.0, 0.0, 0.05]])
+    fb.set_sole_points("right", np.array([0, 1]), offsets)  # a point need not sit on that sole's body
+    q = true_configuration(ex, rb, np.random.default_rng(3))
+    quat = [1.0, 0.0, 0.0, 0.0]
+    base, soles, pts = fb.update(q[7:], quat, "left", np.zeros(3))
+    M = pin.SE3(soles["right"])
+    assert np.max(np.abs(pts[:2] - np.array([M.act(o) for o in offsets]))) < 1e-12
+    # a list, a float32 array and a strided view are the same quaternion
+    for same in (np.array(quat, dtype=np.float32), np.repeat(np.array(quat), 2)[::2], tuple(quat)):
+        again = fb.update(q[7:], same, "left", np.zeros(3))
+        assert np.array_equal(again[2], pts) and np.array_equal(again[0].com, base.com)
+    with pytest.raises(ConfigError, match=r"support = 'middle'; valid choices: 'left', 'right'"):
+        fb.update(q[7:], quat, "middle", np.zeros(3))  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"quaternion \[nan, 0\.0+, 0\.0+, 0\.0+\] cannot be normalised"):
+        fb.update(q[7:], [np.nan, 0.0, 0.0, 0.0], "left", np.zeros(3))
+    with pytest.raises(ConfigError, match=r"joints must have shape \(\d+,\), got \(3,\)"):
+        fb.update(q[7:10], quat, "left", np.zeros(3))
+    with pytest.raises(ConfigError, match=r"p_world_sole must have shape \(3,\), got \(2,\)"):
+        fb.update(q[7:], quat, "left", np.zeros(2))
+    with pytest.raises(ConfigError, match=r"point rows \[3\] out of range 0\.\.2"):
+        fb.set_sole_points("left", np.array([3]), np.zeros((1, 3)))
 
 
 def test_an_unchanged_anchor_is_kept_and_bad_anchors_still_fail_with_the_field(talos):

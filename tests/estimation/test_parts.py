@@ -143,23 +143,3 @@ def test_quaternion_matrix_float_normalisation_equals_the_array_division():
             ]
         )
         assert np.array_equal(quat_wxyz_to_matrix(a), plain)
-
-
-def test_record_quaternion_matrix_equals_the_model_one_for_arrays_lists_and_other_dtypes():
-    from walker.estimation.base import quat_wxyz_to_matrix as record_matrix
-    from walker.model.joint_map import quat_wxyz_to_matrix as model_matrix
-
-    rng = np.random.default_rng(4)
-    for _ in range(300):
-        a = rng.normal(size=4) * rng.uniform(0.5, 2.0)
-        assert model_matrix(a).shape == (3, 3) and model_matrix(a).flags.c_contiguous
-        # (a strided view's dot product may round differently from a contiguous copy's: each is compared with
-        # the model function on the same array)
-        for q in (a, a.tolist(), tuple(a.tolist()), np.repeat(a, 2)[::2]):
-            assert np.array_equal(record_matrix(q), model_matrix(np.asarray(q, dtype=float)))
-    f32 = np.array([0.9, 0.1, -0.2, 0.3], dtype=np.float32)
-    assert np.array_equal(record_matrix(f32), model_matrix(f32.astype(float)))
-    with pytest.raises(ConfigError, match="cannot be normalised"):
-        record_matrix(np.zeros(4))
-    with pytest.raises(ConfigError, match="must have 4 entries"):
-        record_matrix([1.0, 0.0, 0.0])

@@ -13,7 +13,7 @@ from walker.kinematics import WholeBodyIK, example_robot, native
 
 def test_a_module_older_than_a_source_is_refused_naming_it(stale_native_module):
     built, _ = stale_native_module("ik.cpp")
-    with pytest.raises(ConfigError, match=r"older than its sources \(ik\.cpp\): run `make native`"):
+    with pytest.raises(ConfigError, match=r"older than their sources \(ik\.cpp\): run `make native`"):
         native.load()
     os.utime(built, (3000.0, 3000.0))  # rebuilt: accepted
     assert native.load().__file__ == str(built)
@@ -34,11 +34,11 @@ def test_a_missing_module_or_another_pinocchio_is_refused(monkeypatch, stale_nat
     from walker.kinematics import IKConfig
 
     cfg = IKConfig(talos.left_sole, talos.right_sole, talos.torso)
-    with pytest.raises(ConfigError, match=r"\(walker\._native\) is not built or does not load .*: run `make native`"):
+    with pytest.raises(ConfigError, match=r"\(walker\._native\) are not built or do not load .*: run `make native`"):
         WholeBodyIK(talos.kinematics, cfg, talos.q_stand)
 
 
 def test_the_module_in_use_is_current_and_built_against_this_pinocchio():
     module = native.load()
     assert module.PINOCCHIO_VERSION == pin.__version__
-    assert {"IKSolver", "ServoStage", "box_qp"} <= set(dir(module))
+    assert {"IKSolver", "ServoStage", "BaseKinematics", "box_qp"} <= set(dir(module))

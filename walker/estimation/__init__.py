@@ -1,6 +1,6 @@
 """Estimation from sensors only: floating base, measured CoM and CoM velocity, FSR ZMP, support foot."""
 
-from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder, quat_wxyz_to_matrix
+from walker.estimation.base import BaseEstimate, FloatingBaseEstimator, RecordJointOrder
 from walker.estimation.estimator import Estimate, EstimatorConfig, SensorFrames, StateEstimator
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
@@ -19,6 +19,5 @@ __all__ = [
     "SupportTracker",
     "ZMPMeasurement",
     "measure_zmp",
-    "quat_wxyz_to_matrix",
     "split_force_over_fsrs",
 ]

@@ -10,7 +10,8 @@ A humanoid's base pose is not measured. It is rebuilt from three things the robo
 
 Then every world position is ``p_world_x = p_world_base + R_world_base base_p_x``; in particular the measured
 CoM ``c = p_world_base + R_world_base base_c(q_joints)``. One forward pass with the base at the origin gives
-all of it, so the reconstruction costs a single kinematics update.
+all of it, so the reconstruction costs a single kinematics update, compiled over Pinocchio's C++ API
+(native/base.cpp, docs/native.md).
 """
 
 from __future__ import annotations
@@ -18,37 +19,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from walker.errors import ConfigError
 from walker.gait.footsteps import Side
+from walker.kinematics import native
 from walker.kinematics.robot import RobotKinematics
-from walker.model.joint_map import unit_quat_matrix
-
-
-def quat_wxyz_to_matrix(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Rotation matrix of a (w, x, y, z) quaternion (:class:`walker.interfaces.SensorRecord` convention)."""
-    if len(quat_wxyz) != 4:
-        raise ConfigError(f"quaternion must have 4 entries (w, x, y, z), got {len(quat_wxyz)}")
-    if isinstance(quat_wxyz, np.ndarray) and quat_wxyz.dtype == np.float64 and quat_wxyz.ndim == 1:  # a record's
-        a = quat_wxyz
-        w, x, y, z = a.tolist()
-    else:
-        w, x, y, z = (float(v) for v in quat_wxyz)
-        a = np.array([w, x, y, z])
-    if not w * w + x * x + y * y + z * z > 1e-18:  # also false for NaN
-        raise ConfigError(f"quaternion {[w, x, y, z]} cannot be normalised")
-    return unit_quat_matrix(a, w, x, y, z)
-
-
-def _as_slice(rows: slice | np.ndarray) -> slice | np.ndarray:
-    """Contiguous ascending rows as a slice (cheaper to index with), others unchanged."""
-    if isinstance(rows, slice) or len(rows) == 0:
-        return rows
-    r = np.asarray(rows)
-    return slice(int(r[0]), int(r[0]) + len(r)) if np.array_equal(r, np.arange(r[0], r[0] + len(r))) else rows
 
 
 class RecordJointOrder:
@@ -94,6 +73,10 @@ class BaseEstimate:
 class FloatingBaseEstimator:
     """Rebuilds the base from encoders, IMU and a support sole (module docstring).
 
+    The kinematics are compiled (``walker._native.BaseKinematics``, native/base.cpp): one call per update runs
+    Pinocchio's forward pass, CoM and frame placements with the base at the origin and returns the world frame
+    results; this class names the frames, lays out the points and builds the results.
+
     Args:
         robot: the robot's kinematics; extra frames (FSRs) must already be in its model.
         imu_frame, left_sole, right_sole: frame names.
@@ -111,43 +94,41 @@ class FloatingBaseEstimator:
         self.robot = robot
         self._imu = robot.frame_id(imu_frame)
         self._sole = {"left": robot.frame_id(left_sole), "right": robot.frame_id(right_sole)}
+        self._support_index = {"left": 0, "right": 1}
         self.point_names = tuple(points)
-        # Points on a sole's body (FSRs) are rigid in that sole frame: keep their offsets, so that their world
-        # positions are one matrix product per foot; any other point is looked up frame by frame.
+        # Points on a sole's body (FSRs) are rigid in that sole frame: they are placed at their offsets in it (one
+        # sole placement per foot); any other point is its own frame's origin. Per point: the side it is rigid on
+        # (-1: none), its frame and its offset in the sole frame.
         frames = robot.model.frames
-        self._rigid: list[tuple[str, slice | np.ndarray, np.ndarray]] = []  # (side, point rows, offsets (n, 3))
-        taken: set[int] = set()
-        for side, sid in self._sole.items():
+        fids = [robot.frame_id(p) for p in self.point_names]
+        self._sides = [-1] * len(fids)
+        self._frames = fids
+        self._offsets = np.zeros((len(fids), 3))
+        for k, sid in enumerate(self._sole.values()):
             sole = frames[sid]
-            rows = [i for i, p in enumerate(points) if frames[robot.frame_id(p)].parentJoint == sole.parentJoint]
-            offsets = [sole.placement.actInv(frames[robot.frame_id(points[i])].placement.translation) for i in rows]
-            if rows:
-                contiguous = rows == list(range(rows[0], rows[0] + len(rows)))
-                index = slice(rows[0], rows[0] + len(rows)) if contiguous else np.array(rows)
-                self._rigid.append((side, index, np.array(offsets)))
-                taken.update(rows)
-        loose = [i for i in range(len(points)) if i not in taken]
-        self._loose_rows = np.array(loose, dtype=int)
-        self._loose_ids = [robot.frame_id(points[i]) for i in loose]
-        self._q = robot.configuration()  # base at the origin, identity orientation
-        self._views_of: object = None  # the Pinocchio data of self._live (see _bind)
-        self._live: tuple = ()
+            for i, fid in enumerate(fids):
+                if frames[fid].parentJoint == sole.parentJoint:
+                    self._sides[i] = k
+                    self._offsets[i] = sole.placement.actInv(frames[fid].placement.translation)
+        self._kernel = self._build_kernel()
+
+    def _build_kernel(self) -> Any:
+        """The compiled kinematics on the robot's own model (frames included), with this object's points."""
+        kernel = native.load().BaseKinematics(
+            self.robot.model.saveToString(), self._imu, self._sole["left"], self._sole["right"]
+        )
+        kernel.set_points(self._sides, self._frames, self._offsets)
+        return kernel
 
     def __getstate__(self) -> dict:
-        # the live views belong to this object's Pinocchio data: a copy (deepcopy, pickle) takes them anew
+        # the compiled kinematics are rebuilt by a copy (deepcopy, pickle) from the model and the points
         state = self.__dict__.copy()
-        state["_views_of"], state["_live"] = None, ()
+        state["_kernel"] = None
         return state
 
-    def _bind(self, d: pin.Data) -> None:
-        """Live views into Pinocchio data ``d`` (its bindings return arrays and placements that share the data's
-        memory, so every update shows through): the CoM, the IMU frame's rotation, the sole frames' placements and
-        origins. Looked up once per data object instead of at every update."""
-        oMf = d.oMf
-        frames = {side: oMf[fid] for side, fid in self._sole.items()}
-        origins = {side: M.translation for side, M in frames.items()}
-        self._live = (d.com[0], oMf[self._imu].rotation, frames, origins)
-        self._views_of = d
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._kernel = self._build_kernel()
 
     def set_sole_points(self, side: Side, rows: np.ndarray, offsets: np.ndarray) -> None:
         """Make points ``rows`` rigid on sole ``side`` at ``offsets`` (n, 3) in the sole frame, replacing where
@@ -158,19 +139,10 @@ class FloatingBaseEstimator:
         offsets = np.asarray(offsets, dtype=float).reshape(len(rows), 3)
         if np.any(rows < 0) or np.any(rows >= len(self.point_names)):
             raise ConfigError(f"point rows {rows.tolist()} out of range 0..{len(self.point_names) - 1}")
-        keep = set(rows.tolist())
-        rigid = []
-        for s, r, o in self._rigid:
-            if isinstance(r, slice):
-                r = np.arange(r.start, r.stop)
-            mask = np.array([i not in keep for i in r], dtype=bool)
-            if mask.any():
-                rigid.append((s, r[mask], o[mask]))
-        rigid.append((side, rows, offsets))
-        self._rigid = [(s, _as_slice(r), o) for s, r, o in rigid]
-        loose = [(i, f) for i, f in zip(self._loose_rows, self._loose_ids, strict=True) if int(i) not in keep]
-        self._loose_rows = np.array([i for i, _ in loose], dtype=int)
-        self._loose_ids = [f for _, f in loose]
+        for i, offset in zip(rows.tolist(), offsets, strict=True):
+            self._sides[i] = self._support_index[side]
+            self._offsets[i] = offset
+        self._kernel.set_points(self._sides, self._frames, self._offsets)
 
     def update(
         self,
@@ -183,7 +155,7 @@ class FloatingBaseEstimator:
 
         Args:
             joints: [rad] joint angles in the robot's joint order.
-            imu_quat_wxyz: IMU orientation in the world, (w, x, y, z).
+            imu_quat_wxyz: IMU orientation in the world, (w, x, y, z) (normalised here).
             support: the sole whose world position is known.
             p_world_sole: [m] (3,) its world position.
 
@@ -191,29 +163,12 @@ class FloatingBaseEstimator:
             the base estimate; the world placements (4x4 homogeneous) of both soles, by side; and the world
             positions of the extra points, shape (n_points, 3).
         """
-        if support not in self._sole:
+        index = self._support_index.get(support)
+        if index is None:
             raise ConfigError(f"support = {support!r}; valid choices: 'left', 'right'")
-        p_sole = np.asarray(p_world_sole, dtype=float)
-        q = self._q
-        q[7:] = joints
-        rb, d = self.robot, self.robot.data
-        rb.update(q, jacobians=False)
-        R_world_imu = quat_wxyz_to_matrix(imu_quat_wxyz)
-        if self._views_of is not d:
-            self._bind(d)
-        com_base, R_base_imu, frames, origins = self._live
-        R = R_world_imu @ R_base_imu.T
-        p_base = p_sole - R @ origins[support]
-        com = p_base + R @ com_base
-        M_world_base = pin.SE3(R, p_base)
-        placements = {side: M_world_base * M for side, M in frames.items()}
-        soles = {side: M.homogeneous for side, M in placements.items()}
-        pts = np.empty((len(self.point_names), 3))
-        for side, rows, offsets in self._rigid:
-            M = placements[side]
-            pts[rows] = M.translation + offsets @ M.rotation.T
-        if self._loose_ids:
-            oMf = d.oMf
-            local = np.array([oMf[f].translation for f in self._loose_ids])
-            pts[self._loose_rows] = p_base + local @ R.T
-        return BaseEstimate(R, p_base, com, q[7:].copy()), soles, pts
+        joints = np.array(joints, dtype=float)
+        try:
+            R, p_base, com, left, right, pts = self._kernel.update(joints, imu_quat_wxyz, index, p_world_sole)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(str(exc)) from None
+        return BaseEstimate(R, p_base, com, joints), {"left": left, "right": right}, pts

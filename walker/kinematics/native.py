@@ -1,4 +1,5 @@
-"""The compiled stage of the walker's tick, ``walker._native``: the whole-body IK and the servo targets.
+"""The compiled stages of the walker's tick, ``walker._native``: the estimator's floating-base kinematics, the
+whole-body IK and the servo targets.
 
 The module is C++ over Pinocchio, Eigen and ProxQP (``native/``, docs/native.md), built in place by ``make native``
 against this environment's packages. :func:`load` imports it and refuses a module that would not run what its
@@ -37,19 +38,18 @@ def load() -> ModuleType:
         module = importlib.import_module(_MODULE)
     except ImportError as exc:
         raise ConfigError(
-            f"the compiled IK and servo stage ({_MODULE}) is not built or does not load ({exc}): run `make native`"
+            f"the compiled stages ({_MODULE}) are not built or do not load ({exc}): run `make native`"
         ) from exc
     built = Path(module.__file__ or "")
     if built.is_file():
         newer = [p.name for p in _sources(built) if p.stat().st_mtime > built.stat().st_mtime]
         if newer:
             raise ConfigError(
-                f"the compiled IK and servo stage ({_MODULE}) is older than its sources ({', '.join(newer)}): "
-                "run `make native`"
+                f"the compiled stages ({_MODULE}) are older than their sources ({', '.join(newer)}): run `make native`"
             )
     if module.PINOCCHIO_VERSION != pin.__version__:
         raise ConfigError(
-            f"the compiled IK and servo stage ({_MODULE}) was built against Pinocchio {module.PINOCCHIO_VERSION}, "
+            f"the compiled stages ({_MODULE}) were built against Pinocchio {module.PINOCCHIO_VERSION}, "
             f"this environment has {pin.__version__}: run `make native`"
         )
     _loaded = module
