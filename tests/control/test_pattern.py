@@ -154,3 +154,28 @@ def test_bad_masses_are_refused_by_name():
         FootMasses(mass=5.3, foot_mass=3.0, height=0.03, gravity=9.81, dt=0.01)
     with pytest.raises(ConfigError, match="before the pattern starts"):
         Pattern(_plan(), WalkerConfig(), MASS, 100.0)
+
+
+def test_one_frames_terms_on_floats_equal_the_array_form_bit_for_bit():
+    body = FootMasses(MASS, 1.2, 0.03, 9.81, 0.01)
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        block = rng.normal(scale=0.1, size=(3, 2, 3))
+        D, S = body.terms(block)
+        d, s = body.frame_terms(*block.tolist())
+        assert d == D[0] and s == tuple(S[0].tolist())
+
+
+def test_the_cached_body_reference_equals_the_conversion_of_the_current_reference():
+    plan = _plan()
+    pattern = Pattern(plan, WalkerConfig(), MASS, 0.0)
+    k = 150
+    for j in range(k):
+        pattern.window(j)
+    nxt = next(i for i, step in enumerate(plan) if step.t_begin > pattern.time(k))
+    f = pattern.frame(plan[nxt].t_begin)
+    pattern.apply(PlanChange(plan.shifted(nxt, 0.0, 0.03), frame=f, shift=np.array([0.0, 0.03])), k)
+    for j in range(k, k + 50):
+        window = pattern.window(j)  # fills the terms it needs
+        sl = slice(j, j + pattern.N + 2)
+        assert np.array_equal(window, pattern.body.body_reference(pattern.ref[sl], pattern.D[sl], pattern.S[sl]))

@@ -62,6 +62,25 @@ class FootMasses:
         S = m_f * (mid[:, :, :2] * (g + zdd)[:, :, None] - z[:, :, None] * acc[:, :, :2]).sum(axis=1)
         return D, S
 
+    def frame_terms(self, prev: list, mid: list, nxt: list) -> tuple[float, tuple[float, float]]:
+        """:meth:`terms` of one frame, from the samples (left, right) of it and its neighbours as nested lists of
+        floats ((2, 3) each): D and S (x, y), the same numbers by the same operations on floats (one frame is
+        what a control tick adds; numpy's per-call cost is most of it on arrays this small)."""
+        g, m_f, h, dt2 = self.gravity, self.foot_mass, self.height, self.dt * self.dt
+        (plx, ply, plz), (prx, pry, prz) = prev
+        (mlx, mly, mlz), (mrx, mry, mrz) = mid
+        (nlx, nly, nlz), (nrx, nry, nrz) = nxt
+        alx, aly, alz = (nlx - 2.0 * mlx + plx) / dt2, (nly - 2.0 * mly + ply) / dt2, (nlz - 2.0 * mlz + plz) / dt2
+        arx, ary, arz = (nrx - 2.0 * mrx + prx) / dt2, (nry - 2.0 * mry + pry) / dt2, (nrz - 2.0 * mrz + prz) / dt2
+        zl, zr = mlz + h, mrz + h
+        gl, gr = g + alz, g + arz
+        D = self.mass * g + m_f * (alz + arz)
+        S = (
+            m_f * ((mlx * gl - zl * alx) + (mrx * gr - zr * arx)),
+            m_f * ((mly * gl - zl * aly) + (mry * gr - zr * ary)),
+        )
+        return D, S
+
     def body_reference(self, ref: np.ndarray, D: np.ndarray, S: np.ndarray) -> np.ndarray:
         """The LIPM body's reference ZMP (n, 2) of the whole robot's ``ref`` (n, 2)."""
         if not self.foot_mass:

@@ -67,8 +67,10 @@ class Pattern:
         self.samples = np.zeros((n, 2, 3))  # [m] sole positions (left, right) at every frame
         self.D = np.full(n, mass * config.gravity)
         self.S = np.zeros((n, 2))
+        self.body_ref = np.zeros((n, 2))  # [m] the LIPM body's reference ZMP (FootMasses.body_reference)
         self._sampled = 0  # samples are of the current feet trajectory for frames < _sampled
         self._valid = 0  # D and S are for frames < _valid
+        self._body_valid = 0  # body_ref is of the current ref, D and S for frames < _body_valid
         self.ensure(self.N + 3)
 
     # --------------------------------------------------------------------------------------------- frames
@@ -88,7 +90,7 @@ class Pattern:
     # --------------------------------------------------------------------------------------------- the LIPM
 
     def ensure(self, upto: int) -> None:
-        """Make the feet samples and terms valid for frames < ``upto``."""
+        """Make the feet samples, terms and the LIPM body's reference valid for frames < ``upto``."""
         n = len(self.ref)
         upto = min(upto, n)
         if upto <= self._valid:
@@ -100,20 +102,28 @@ class Pattern:
             self.samples[j] = ((left.x, left.y, left.z), (right.x, right.y, right.z))
         self._sampled = max(self._sampled, need)
         a, b = self._valid, upto
-        block = self.samples[max(a - 1, 0) : min(b + 1, n)]
-        if a == 0:
-            block = np.concatenate([block[:1], block])  # the end frames have no acceleration
-        if b == n:
-            block = np.concatenate([block, block[-1:]])
-        self.D[a:b], self.S[a:b] = self.body.terms(block)
+        body = self.body
+        if b == a + 1 and 0 < a < n - 1:  # one frame between two samples: what a control tick adds
+            D, S = body.frame_terms(*self.samples[a - 1 : a + 2].tolist())
+            self.D[a] = D
+            self.S[a] = S
+        else:
+            block = self.samples[max(a - 1, 0) : min(b + 1, n)]
+            if a == 0:
+                block = np.concatenate([block[:1], block])  # the end frames have no acceleration
+            if b == n:
+                block = np.concatenate([block, block[-1:]])
+            self.D[a:b], self.S[a:b] = body.terms(block)
         self._valid = b
+        c = min(self._body_valid, a)
+        self.body_ref[c:b] = body.body_reference(self.ref[c:b], self.D[c:b], self.S[c:b])
+        self._body_valid = b
 
     def window(self, k: int) -> np.ndarray:
-        """The LIPM body's reference over frames k .. k + N + 1 (the preview window of frame k)."""
+        """The LIPM body's reference over frames k .. k + N + 1 (the preview window of frame k), a new array."""
         k = min(k, len(self.ref) - self.N - 2)
         self.ensure(k + self.N + 2)
-        sl = slice(k, k + self.N + 2)
-        return self.body.body_reference(self.ref[sl], self.D[sl], self.S[sl])
+        return self.body_ref[k : k + self.N + 2].copy()
 
     def feet_at(self, frame: int) -> np.ndarray:
         """[m] (2, 3) the soles (left, right) at ``frame`` as the terms have them (the last frame's after the end)."""
@@ -151,10 +161,12 @@ class Pattern:
             n = min(len(change.shift), len(self.ref) - f)
             delta = np.concatenate([change.shift[:n], np.repeat(change.shift[n - 1 :], len(self.ref) - f - n, axis=0)])
         self.ref[f:] += delta
+        self._body_valid = min(self._body_valid, f)
         self.plan = change.plan
         self.feet.replan(change.plan, self.time(k))
         self._sampled = min(self._sampled, max(k, 0))
         self._valid = min(self._valid, max(k - 1, 0))
+        self._body_valid = min(self._body_valid, self._valid)
         return np.array(delta[-1])
 
     def touch_down(self, side: Side, index: int, t: float, frame: int, early_transfer: bool) -> PlanChange | None:
