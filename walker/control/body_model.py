@@ -81,6 +81,13 @@ class FootMasses:
         )
         return D, S
 
+    def frame_reference(self, ref: list[float], D: float, S: tuple[float, float]) -> tuple[float, float]:
+        """:meth:`body_reference` of one frame on floats: ``ref`` (x, y), its D and S (x, y) (:meth:`frame_terms`)."""
+        if not self.foot_mass:
+            return ref[0], ref[1]
+        w = self.body_mass * self.gravity
+        return (D * ref[0] - S[0]) / w, (D * ref[1] - S[1]) / w
+
     def body_reference(self, ref: np.ndarray, D: np.ndarray, S: np.ndarray) -> np.ndarray:
         """The LIPM body's reference ZMP (n, 2) of the whole robot's ``ref`` (n, 2)."""
         if not self.foot_mass:
@@ -91,22 +98,34 @@ class FootMasses:
         """The body's CoM (2,) from the whole robot's (2,) and the feet (2, 3)."""
         if not self.foot_mass:
             return np.asarray(com, dtype=float)[:2]
-        return (self.mass * np.asarray(com)[:2] - self.foot_mass * (feet[0, :2] + feet[1, :2])) / self.body_mass
+        (cx, cy), (fl, fr) = _xy(com), np.asarray(feet, dtype=float).tolist()
+        m, m_f, m_b = self.mass, self.foot_mass, self.body_mass
+        return np.array([(m * cx - m_f * (fl[0] + fr[0])) / m_b, (m * cy - m_f * (fl[1] + fr[1])) / m_b])
 
     def body_zmp(self, zmp: np.ndarray, D: float, S: np.ndarray) -> np.ndarray:
         """The body's ZMP (2,) from the whole robot's (2,) and the terms of its frame."""
         if not self.foot_mass:
             return np.asarray(zmp, dtype=float)[:2]
-        return (D * np.asarray(zmp)[:2] - S) / (self.body_mass * self.gravity)
+        (px, py), (sx, sy), w = _xy(zmp), _xy(S), self.body_mass * self.gravity
+        return np.array([(D * px - sx) / w, (D * py - sy) / w])
 
     def whole_com(self, com: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """The whole robot's CoM (2,) from the body's (2,) and the feet (2, 3)."""
         if not self.foot_mass:
             return np.asarray(com, dtype=float)
-        return (self.body_mass * np.asarray(com) + self.foot_mass * (feet[0, :2] + feet[1, :2])) / self.mass
+        (cx, cy), (fl, fr) = _xy(com), np.asarray(feet, dtype=float).tolist()
+        m, m_f, m_b = self.mass, self.foot_mass, self.body_mass
+        return np.array([(m_b * cx + m_f * (fl[0] + fr[0])) / m, (m_b * cy + m_f * (fl[1] + fr[1])) / m])
 
     def whole_zmp(self, zmp: np.ndarray, D: float, S: np.ndarray) -> np.ndarray:
         """The whole robot's ZMP (2,) from the body's (2,) and the terms of its frame."""
         if not self.foot_mass:
             return np.asarray(zmp, dtype=float)
-        return (self.body_mass * self.gravity * np.asarray(zmp) + S) / D
+        (px, py), (sx, sy), w = _xy(zmp), _xy(S), self.body_mass * self.gravity
+        return np.array([(w * px + sx) / D, (w * py + sy) / D])
+
+
+def _xy(v: np.ndarray) -> list[float]:
+    """The first two entries of ``v`` as floats (the conversions run on floats: per entry the operations numpy
+    would run on the (2,) arrays, without its per-call cost)."""
+    return v[:2].tolist() if isinstance(v, np.ndarray) and v.dtype == np.float64 else [float(v[0]), float(v[1])]

@@ -30,10 +30,12 @@ from walker.control.config import WalkerConfig
 from walker.control.pattern import Pattern
 from walker.control.preview_law import PreviewLaw
 from walker.errors import ConfigError
+from walker.frozen import frozen_result, make
 from walker.gait import FootstepPlan
 from walker.lipm import Correction, LipmParams, Observer, observer_gain, preview_gains
 
 
+@frozen_result  # built by LipmWalker.plan_frame
 @dataclass(frozen=True)
 class LipmTick:
     """What one frame planned: u(k), the next state, the reference ZMP of this frame, the correction."""
@@ -156,4 +158,5 @@ class LipmWalker:
             self._apply(self.strategy.decide(self.view(correction, estimate)))
         x_next = self.observer.advance(u)
         self.k += 1
-        return LipmTick(u, x_next, np.array(reference, dtype=float), correction)
+        reference = np.array(reference, dtype=float)
+        return make(LipmTick, {"u": u, "x_next": x_next, "reference": reference, "correction": correction})

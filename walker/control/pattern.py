@@ -103,19 +103,20 @@ class Pattern:
         self._sampled = max(self._sampled, need)
         a, b = self._valid, upto
         body = self.body
-        if b == a + 1 and 0 < a < n - 1:  # one frame between two samples: what a control tick adds
-            D, S = body.frame_terms(*self.samples[a - 1 : a + 2].tolist())
-            self.D[a] = D
-            self.S[a] = S
-        else:
-            block = self.samples[max(a - 1, 0) : min(b + 1, n)]
-            if a == 0:
-                block = np.concatenate([block[:1], block])  # the end frames have no acceleration
-            if b == n:
-                block = np.concatenate([block, block[-1:]])
-            self.D[a:b], self.S[a:b] = body.terms(block)
-        self._valid = b
         c = min(self._body_valid, a)
+        if b == a + 1 and 0 < a < n - 1 and c == a:  # one frame between two samples: what a control tick adds
+            D, S = body.frame_terms(*self.samples[a - 1 : a + 2].tolist())
+            self.D[a], self.S[a] = D, S
+            self.body_ref[a] = body.frame_reference(self.ref[a].tolist(), D, S)
+            self._valid = self._body_valid = b
+            return
+        block = self.samples[max(a - 1, 0) : min(b + 1, n)]
+        if a == 0:
+            block = np.concatenate([block[:1], block])  # the end frames have no acceleration
+        if b == n:
+            block = np.concatenate([block, block[-1:]])
+        self.D[a:b], self.S[a:b] = body.terms(block)
+        self._valid = b
         self.body_ref[c:b] = body.body_reference(self.ref[c:b], self.D[c:b], self.S[c:b])
         self._body_valid = b
 

@@ -116,14 +116,17 @@ class WalkingController:
         # 1. estimation, and an early touch-down it shows
         est = self.estimator.update(record, p_world_soles=pattern.soles(record.t) if cfg.plan_anchors else None)
         self.estimate = est
-        self._touch_down(phase_at(pattern.plan, t_next), est, record.t)
+        plan = pattern.plan
+        phase = phase_at(plan, t_next)
+        self._touch_down(phase, est, record.t)
         # 2. the walker in the LIPM: observer, strategy, pattern law
         zmp = est.zmp.zmp
         correction = self.lipm_walker.correct(est.com, zmp, record.t)
         tick = self.lipm_walker.plan_frame(correction, est)
         x_next = tick.x_next
         # 3. body targets at t(k + 1), IK, servo targets
-        phase = phase_at(pattern.plan, t_next)
+        if pattern.plan is not plan:  # a touch-down or the strategy changed the plan
+            phase = phase_at(pattern.plan, t_next)
         poses = pattern.feet.poses(t_next, phase=phase)
         D, S = pattern.terms_at(k + 1)
         body = pattern.body

@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from walker.errors import ConfigError
+from walker.frozen import frozen_result, make
 from walker.gait.footsteps import Side
 from walker.kinematics import native
 from walker.kinematics.robot import RobotKinematics
@@ -50,6 +51,7 @@ class RecordJointOrder:
         return v[self.take]
 
 
+@frozen_result  # built by FloatingBaseEstimator.update
 @dataclass(frozen=True)
 class BaseEstimate:
     """The reconstructed floating base and what follows from it, world frame."""
@@ -171,4 +173,5 @@ class FloatingBaseEstimator:
             R, p_base, com, left, right, pts = self._kernel.update(joints, imu_quat_wxyz, index, p_world_sole)
         except (TypeError, ValueError) as exc:
             raise ConfigError(str(exc)) from None
-        return BaseEstimate(R, p_base, com, joints), {"left": left, "right": right}, pts
+        base = make(BaseEstimate, {"R_world_base": R, "p_world_base": p_base, "com": com, "joints": joints})
+        return base, {"left": left, "right": right}, pts

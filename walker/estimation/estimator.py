@@ -49,6 +49,7 @@ from walker.estimation.orientation import OrientationFilter
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
 from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
+from walker.frozen import frozen_result, make
 from walker.gait.footsteps import Side, other_side
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics.robot import RobotKinematics
@@ -123,6 +124,7 @@ class EstimatorConfig:
         check_range("EstimatorConfig.touchdown_force", self.touchdown_force, 0.0, lo_open=True, unit="N")
 
 
+@frozen_result  # built by StateEstimator.update
 @dataclass(frozen=True)
 class Estimate:
     """Everything estimated at one tick (world frame)."""
@@ -301,7 +303,21 @@ class StateEstimator:
         v = self._velocity.update(record.t, base.com, hold=hold)
         threshold = self.config.touchdown_force
         loaded = frozenset(side for side, f in (("left", force_l), ("right", force_r)) if f >= threshold)
-        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry, loaded)
+        return make(
+            Estimate,
+            {
+                "t": record.t,
+                "support": support,
+                "support_changed": changed,
+                "base": base,
+                "com": base.com,
+                "com_velocity": v,
+                "zmp": zmp,
+                "soles": soles,
+                "com_odometry": com_odometry,
+                "loaded": loaded,
+            },
+        )
 
 
 def _sole_position(side: Side, p_world_sole: Sequence[float] | np.ndarray) -> np.ndarray:

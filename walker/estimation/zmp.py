@@ -19,8 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from walker.errors import ConfigError
+from walker.frozen import frozen_result, make
 
 
+@frozen_result  # built by measure_zmp_clipped
 @dataclass(frozen=True)
 class FootPressure:
     """Total FSR force of one foot and its centre of pressure (world), if loaded."""
@@ -33,6 +35,7 @@ class FootPressure:
         return self.cop is not None
 
 
+@frozen_result  # built by measure_zmp_clipped
 @dataclass(frozen=True)
 class ZMPMeasurement:
     """The measured ZMP (world x, y) and its ingredients."""
@@ -89,11 +92,13 @@ def measure_zmp_clipped(
     defined even when one foot is below ``min_force``."""
     m_l = f_left @ p_world_fsr_left
     m_r = f_right @ p_world_fsr_right
-    left = FootPressure(force_left, m_l / force_left if force_left >= min_force and force_left > 0.0 else None)
-    right = FootPressure(force_right, m_r / force_right if force_right >= min_force and force_right > 0.0 else None)
+    cop_l = m_l / force_left if force_left >= min_force and force_left > 0.0 else None
+    cop_r = m_r / force_right if force_right >= min_force and force_right > 0.0 else None
+    left = make(FootPressure, {"force": force_left, "cop": cop_l})
+    right = make(FootPressure, {"force": force_right, "cop": cop_r})
     F = force_left + force_right
     zmp = ((m_l + m_r) / F)[:2] if F >= min_force and F > 0.0 else None
-    return ZMPMeasurement(zmp, left, right)
+    return make(ZMPMeasurement, {"zmp": zmp, "left": left, "right": right})
 
 
 def split_force_over_fsrs(force: float, cop: np.ndarray, points: np.ndarray) -> np.ndarray:

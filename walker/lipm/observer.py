@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg
 
 from walker.errors import ConfigError
+from walker.frozen import frozen_result, make
 from walker.lipm.cart_table import cart_table
 from walker.lipm.params import LipmParams, ObserverWeights
 
@@ -54,6 +55,7 @@ def observer_error_matrix(lipm: LipmParams, L: np.ndarray) -> np.ndarray:
     return m.A0 - np.asarray(L) @ m.Cm
 
 
+@frozen_result  # built by Observer.apply
 @dataclass(frozen=True)
 class Correction:
     """What one measurement did to the observer (module docstring).
@@ -128,7 +130,7 @@ class Observer:
             delta = np.zeros((2, e.shape[1]))
         if not self.delay:
             self._pending = e
-            return Correction(delta, e, e, self.k)
+            return make(Correction, {"delta": delta, "e": e, "e_now": e, "T": self.k})
         x = self.A0 @ self.x_obs + e
         inputs = iter(self._inputs)
         x[2] += self.b[2] * next(inputs)
@@ -137,7 +139,7 @@ class Observer:
             x = self.A0 @ x
             x[2] += self.b[2] * u
         self.x_hat = x
-        return Correction(delta, e, self._A_pred @ e, self.k - 1)
+        return make(Correction, {"delta": delta, "e": e, "e_now": self._A_pred @ e, "T": self.k - 1})
 
     def predict(self) -> Correction:
         """A frame without a measurement: the delayed time line moves on by the model alone."""
