@@ -134,20 +134,15 @@ class WalkingController:
         zmp_next = body.whole_zmp(x_next[2], D, S)
         q_target, ik = self.body.command(com, x_next[1], poses["left"], poses["right"], phase.support, zmp_next)
         # 4. the log row
-        shift = self.lipm_walker.step_shift
+        # the values of PATTERN_COLUMNS, as floats (tolist: each entry's float, in one call per array)
         planned = (
-            float(tick.reference[0]),
-            float(tick.reference[1]),
-            float(com[0]),
-            float(com[1]),
-            float(zmp_next[0]),
-            float(zmp_next[1]),
-            float(x_next[1, 0]),
-            float(x_next[1, 1]),
+            *tick.reference.tolist(),
+            *com.tolist(),
+            *zmp_next.tolist(),
+            *x_next[1].tolist(),
             float(phase.index),
             SUPPORT_CODES[phase.support],
-            float(shift[0]),
-            float(shift[1]),
+            *self.lipm_walker.step_shift.tolist(),
         )
         info = self.recorder.row(k, est, correction.e, ik, planned)
         self.k += 1

@@ -15,8 +15,12 @@ import pinocchio as pin
 from walker.control.config import WalkerConfig
 from walker.control.robot_setup import RobotSetup
 from walker.control.servo_targets import ServoTargets
+from walker.frozen import make
 from walker.gait import FootPose
 from walker.kinematics import IKResult, IKTarget, WholeBodyIK, sole_placement
+
+# IKTarget's fields in order, the torso upright with its yaw free (the com and soles are set per tick)
+_NO_TORSO = {"com": None, "left_sole": None, "right_sole": None, "torso_rotation": None, "torso_yaw": None}
 
 
 class WholeBody:
@@ -67,10 +71,16 @@ class WholeBody:
         ``com_velocity`` (2,), the feet at ``left``/``right``, ``support`` the only foot on the ground (None in a
         double support) and ``zmp`` (2,) the whole robot's planned ZMP (where the servo feedforward puts the
         ground force)."""
-        target = np.array([com[0], com[1], self.com_height])
-        if self.config.com_feedforward:
-            target[:2] += self.config.com_feedforward * np.asarray(com_velocity)
-        result = self.ik.solve(IKTarget(com=target, left_sole=self._sole(left), right_sole=self._sole(right)))
+        cx, cy = com[:2].tolist() if isinstance(com, np.ndarray) else (float(com[0]), float(com[1]))
+        lead = self.config.com_feedforward
+        if lead:  # the CoM led along its velocity (the same operations on floats)
+            vx, vy = np.asarray(com_velocity, dtype=float).tolist()
+            cx, cy = cx + lead * vx, cy + lead * vy
+        target = np.array([cx, cy, self.com_height])
+        goal = make(
+            IKTarget, {**_NO_TORSO, "com": target, "left_sole": self._sole(left), "right_sole": self._sole(right)}
+        )
+        result = self.ik.solve(goal)
         self.last = result
         q = self.servo.targets(result, support, zmp, com)
         return q, result

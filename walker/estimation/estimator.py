@@ -274,7 +274,7 @@ class StateEstimator:
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
         f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
-        force_l, force_r = float(f_l.sum()), float(f_r.sum())
+        force_l, force_r = float(_sum(f_l)), float(_sum(f_r))  # ndarray.sum without its Python wrapper
         support, changed = self._tracker.update(force_l, force_r)
         if p_world_soles is not None and p_world_support is None:
             p_world_support = p_world_soles[support]
@@ -302,7 +302,7 @@ class StateEstimator:
             zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
         threshold = self.config.touchdown_force
-        loaded = frozenset(side for side, f in (("left", force_l), ("right", force_r)) if f >= threshold)
+        loaded = _LOADED[(force_l >= threshold, force_r >= threshold)]
         return make(
             Estimate,
             {
@@ -318,6 +318,16 @@ class StateEstimator:
                 "loaded": loaded,
             },
         )
+
+
+_sum = np.add.reduce
+# Estimate.loaded by (left loaded, right loaded)
+_LOADED = {
+    (False, False): frozenset(),
+    (True, False): frozenset(("left",)),
+    (False, True): frozenset(("right",)),
+    (True, True): frozenset(("left", "right")),
+}
 
 
 def _sole_position(side: Side, p_world_sole: Sequence[float] | np.ndarray) -> np.ndarray:

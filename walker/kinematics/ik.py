@@ -118,6 +118,7 @@ def upright(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+@frozen_result  # walker.control.whole_body.WholeBody builds it with walker.frozen.make every tick
 @dataclass(frozen=True)
 class IKTarget:
     """What the IK should reach at one tick (world frame)."""

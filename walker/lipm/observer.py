@@ -105,7 +105,10 @@ class Observer:
         planes = self.x_hat.shape[1]
         self._inputs: deque[np.ndarray] = deque([np.zeros(planes)] * self.delay, maxlen=max(self.delay, 1))
         self._A_pred = np.linalg.matrix_power(self.A0, max(self.delay - 1, 0))
-        self._pending = np.zeros_like(self.x_hat)  # without a delay: e(k), entering x_hat(k + 1)
+        self._zeros = np.zeros_like(self.x_hat)
+        self._zeros.setflags(write=False)
+        self._pending = self._zeros  # without a delay: e(k), entering x_hat(k + 1) (replaced, never written)
+        self._b2 = self.b[2]
 
     @property
     def inputs(self) -> tuple[np.ndarray, ...]:
@@ -114,6 +117,10 @@ class Observer:
 
     def error(self, com: np.ndarray, zmp: np.ndarray) -> np.ndarray:
         """delta (2, P) = y - Cm x_obs for a measured CoM and ZMP, rows (P,)."""
+        if self.x_obs.shape[1] == 2 and np.shape(com) == np.shape(zmp) == (2,):  # both planes: on floats
+            (c0, c1), (p0, p1) = np.asarray(com, dtype=float).tolist(), np.asarray(zmp, dtype=float).tolist()
+            (o0, o1), _, (o2, o3) = self.x_obs.tolist()
+            return np.array([[c0 - o0, c1 - o1], [p0 - o2, p1 - o3]])
         return np.array([np.asarray(com, dtype=float) - self.x_obs[0], np.asarray(zmp, dtype=float) - self.x_obs[2]])
 
     def correct(self, delta: np.ndarray) -> Correction:
@@ -131,13 +138,14 @@ class Observer:
         if not self.delay:
             self._pending = e
             return make(Correction, {"delta": delta, "e": e, "e_now": e, "T": self.k})
-        x = self.A0 @ self.x_obs + e
+        A0, b2 = self.A0, self._b2
+        x = A0 @ self.x_obs + e
         inputs = iter(self._inputs)
-        x[2] += self.b[2] * next(inputs)
+        x[2] += b2 * next(inputs)
         self.x_obs = x
         for u in inputs:
-            x = self.A0 @ x
-            x[2] += self.b[2] * u
+            x = A0 @ x
+            x[2] += b2 * u
         self.x_hat = x
         return make(Correction, {"delta": delta, "e": e, "e_now": self._A_pred @ e, "T": self.k - 1})
 
@@ -149,8 +157,8 @@ class Observer:
         """x_hat(k + 1) = A0 x_hat(k) + b u(k) (+ e(k) without a delay); returns it and moves on to frame k + 1."""
         u = np.array(u, dtype=float)
         x = self.A0 @ self.x_hat + self._pending
-        x[2] += self.b[2] * u
-        self._pending = np.zeros_like(x)
+        x[2] += self._b2 * u
+        self._pending = self._zeros
         if self.delay:
             self._inputs.append(u)
         else:
