@@ -41,6 +41,11 @@ _STAGES: tuple[tuple[str, str, str], ...] = (
     ("physics (`mj_step`, `mj_step1` + `mj_step2`)", "mujoco", "mj_step mj_step1 mj_step2"),
     ("`WalkingController.step` (all)", "walker.control.walking_controller:WalkingController", "step"),
     ("  `StateEstimator.update`", "walker.estimation.estimator:StateEstimator", "update"),
+    (
+        "    floating base and CoM, compiled (`FloatingBaseEstimator.update`)",
+        "walker.estimation.base:FloatingBaseEstimator",
+        "update",
+    ),
     ("  the support soles' anchors (`Pattern.soles`)", "walker.control.pattern:Pattern", "soles"),
     ("  observer correction (`LipmWalker.correct`)", "walker.control.lipm_walker:LipmWalker", "correct"),
     (
