@@ -59,18 +59,23 @@ class Recorder:
         zmp = estimate.zmp.zmp  # type: ignore[attr-defined]
         com = estimate.com  # type: ignore[attr-defined]
         odo = com if estimate.com_odometry is None else estimate.com_odometry  # type: ignore[attr-defined]
+        # each entry's float (tolist: one call per array instead of an index and a float per entry)
+        zx, zy = (np.nan, np.nan) if zmp is None else np.asarray(zmp, dtype=float)[:2].tolist()
+        cx, cy, cz = np.asarray(com, dtype=float)[:3].tolist()
+        ox, oy = np.asarray(odo, dtype=float)[:2].tolist()
+        ex, ey = np.asarray(e, dtype=float)[0, :2].tolist()
         row = {
             "frame": float(k),
             "sensor_t": float(estimate.t),  # type: ignore[attr-defined]
-            "zmp_x": np.nan if zmp is None else float(zmp[0]),
-            "zmp_y": np.nan if zmp is None else float(zmp[1]),
-            "com_x": float(com[0]),
-            "com_y": float(com[1]),
-            "com_z": float(com[2]),
-            "com_odo_x": float(odo[0]),
-            "com_odo_y": float(odo[1]),
-            "e_com_x": float(e[0, 0]),
-            "e_com_y": float(e[0, 1]),
+            "zmp_x": zx,
+            "zmp_y": zy,
+            "com_x": cx,
+            "com_y": cy,
+            "com_z": cz,
+            "com_odo_x": ox,
+            "com_odo_y": oy,
+            "e_com_x": ex,
+            "e_com_y": ey,
             "ik_iterations": float(ik.iterations),  # type: ignore[attr-defined]
             "ik_com_error": float(ik.com_error),  # type: ignore[attr-defined]
         }
