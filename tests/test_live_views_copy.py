@@ -8,14 +8,14 @@ import pickle
 import numpy as np
 import pinocchio as pin
 
-from walker.control import nao_like_setup
 from walker.control.servo_targets import ServoTargets
 from walker.estimation.base import FloatingBaseEstimator
 from walker.kinematics import IKTarget, WholeBodyIK
+from walker.robots import load_robot
 
 
 def test_copies_take_their_views_from_their_own_data():
-    setup = nao_like_setup()
+    setup = load_robot("nao_like").setup
     kin, fr = setup.kinematics, setup.frames
     ik = WholeBodyIK(kin, setup.ik_config(2), setup.q_stand.copy())
     base = FloatingBaseEstimator(kin, fr.imu, fr.left_sole, fr.right_sole, points=(*fr.left_fsr, *fr.right_fsr))
@@ -46,7 +46,7 @@ def test_a_copied_walking_controller_continues_as_the_original_and_keeps_its_sta
     from walker.gait import WalkCommand
     from walker.plant import KinematicPlant, walker_config
 
-    setup = nao_like_setup()
+    setup = load_robot("nao_like").setup
     plan = setup.plan_walk(WalkCommand(speed_x=0.05, step_duration=1.0), 6.0, t_start=0.2)
     config = walker_config()
     ctrl, plant = WalkingController(setup, plan, config), KinematicPlant(setup, config.control_dt)

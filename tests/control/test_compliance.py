@@ -5,18 +5,18 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walker.control import nao_like_setup
 from walker.control.compliance import foot_loads, inverse_stiffness, split_between_feet
 from walker.control.servo_targets import ServoTargets
 from walker.errors import ConfigError
 from walker.kinematics import WholeBodyIK
+from walker.robots import load_robot
 
 G, ZC = 9.81, 0.26
 
 
 @pytest.fixture(scope="module")
 def setup():
-    return nao_like_setup()
+    return load_robot("nao_like").setup
 
 
 def _stage(setup):

@@ -8,7 +8,7 @@
   :mod:`walker.balance.mpc_qp` (building): the strategies; :mod:`walker.balance.dcm`: the one DCM.
 
 Every strategy runs unchanged in the whole-body walker and on the 3D-LIPM plant (``sim.plant = "lipm"``,
-:mod:`walker.plant.lipm`), both through :class:`walker.control.lipm_walker.LipmWalker`.
+:mod:`walker.plant.lipm`), both through :mod:`walker.control.lipm_walker`.
 """
 
 from walker.balance.api import BalanceStrategy, BalanceView, PatternLaw, PlanChange

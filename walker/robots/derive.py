@@ -20,9 +20,18 @@ Then, with the reference robot's values marked ``_ref`` (:data:`REFERENCE`) and 
 * speeds scale by sqrt(k) (equal Froude number v^2 / (g l)), durations by sqrt(k), turn rates by 1 / sqrt(k);
 * the IK's torso and posture weights (on errors in radians) by k^2: the CoM and sole tasks weigh errors in
   metres, whose Jacobians grow with the robot's size, so this keeps the trade-off between them;
-* the foot point mass is the mass of one leg (the bodies the leg joints move; nao_like's tuned 1.2 kg stands
-  for its 1.21 kg leg); the fall height threshold is the reference's share of h_0;
-* the control period stays the reference's 10 ms (the Nao's DCM cycle) unless the description overrides it.
+* the foot point mass is 0 (the whole-body LIPM): the feet-as-point-masses model is an effective one, tuned on
+  nao_like (1.2 kg, which its description gives), and a leg's mass in its place makes a bigger robot worse
+  (``docs/robots.md``); the fall height threshold is the reference's share of h_0;
+* the IK warm-starts each tick from its last two solutions extrapolated only when its tasks fix every variable
+  (``RobotGeometry.ik_free_directions`` 0): where they leave the pelvis free to turn about the vertical (six
+  independent joints per leg), the extrapolation carries that free motion on from tick to tick and the pelvis
+  wanders until a hip joint reaches its limit;
+* the control period stays the reference's 10 ms (the Nao's DCM cycle) unless the description overrides it;
+* the balance strategies' step-adjustment limits and triggers (:func:`derive_balance`): lengths by k, step widths
+  by w_0 / w_0_ref; the levels of "stabilized" after a push (:func:`stability_levels`): the ZMP error by k, the
+  CoM velocity error by sqrt(k); push impulses (:func:`impulse_scale`) by m / m_ref sqrt(k), a change of the
+  CoM's velocity at equal Froude number.
 
 Measured values for the shipped robots are in ``docs/robots.md``.
 """
@@ -31,6 +40,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from walker.errors import ConfigError
@@ -48,6 +58,7 @@ class RobotGeometry:
     sole_length: float  # [m] L_s
     sole_width: float  # [m] W_s
     leg_mass: float  # [kg] the bodies moved by one leg's joints
+    ik_free_directions: int = 0  # directions of the IK's variables its tasks leave free at the stand
 
 
 # nao_like's values (walker.model.nao_like_spec; the stand of its `stand` keyframe)
@@ -59,7 +70,7 @@ REFERENCE = RobotGeometry(
     stance_width=0.1,
     sole_length=0.155,
     sole_width=0.091,
-    leg_mass=1.2,  # the tuned foot point mass (its leg's bodies weigh 1.21 kg)
+    leg_mass=1.20744,
 )
 
 # The walker's settings on the reference robot (walker.control.WalkerConfig, walker.gait.WalkLimits and
@@ -105,6 +116,62 @@ _LIMIT_SCALING = {  # how each limit scales: "length", "width", "speed", "time",
 }
 
 
+# The balance strategies' settings in metres (scenario parameters under balance.; their defaults, in
+# walker.balance.registry.BalanceConfig, are the reference robot's) and how each scales
+_BALANCE_KINDS = {
+    "limits.max_dx": "length",
+    "limits.max_dy": "length",
+    "limits.min_width": "width",
+    "limits.max_width": "width",
+    "limits.max_length": "length",
+    "lunge.threshold": "length",
+    "capture_point.threshold": "length",
+    "capture_point.release": "length",
+}
+# how walker.experiments.metrics.StabilityCriteria's levels scale (their defaults are the reference robot's)
+_STABILITY_KINDS = {"zmp_error": "length", "com_velocity_error": "speed"}
+
+
+def similarity(geometry: RobotGeometry, reference: RobotGeometry = REFERENCE) -> dict[str, float]:
+    """Scale factors against the reference robot by kind of quantity (module docstring)."""
+    k = geometry.leg_length / reference.leg_length
+    return {
+        "length": k,
+        "width": geometry.stance_width / reference.stance_width,
+        "speed": math.sqrt(k),
+        "time": math.sqrt(k),
+        "rate": 1.0 / math.sqrt(k),
+        "none": 1.0,
+    }
+
+
+def derive_balance(geometry: RobotGeometry, *, reference: RobotGeometry = REFERENCE) -> dict[str, float]:
+    """The balance strategies' step limits and triggers (keys below the scenario's ``balance.``), scaled."""
+    from walker.balance.registry import BalanceConfig
+
+    defaults, scale = BalanceConfig(), similarity(geometry, reference)
+    out = {}
+    for key, kind in _BALANCE_KINDS.items():
+        table, name = key.split(".")
+        out[key] = _rounded(getattr(getattr(defaults, table), name) * scale[kind])
+    return out
+
+
+def stability_levels(
+    geometry: RobotGeometry, levels: Mapping[str, float], *, reference: RobotGeometry = REFERENCE
+) -> dict[str, float]:
+    """Fields of :class:`walker.experiments.metrics.StabilityCriteria`: the reference's ``levels`` of normal
+    walking (its defaults), scaled."""
+    scale = similarity(geometry, reference)
+    return {key: _rounded(levels[key] * scale[kind]) for key, kind in _STABILITY_KINDS.items()}
+
+
+def impulse_scale(geometry: RobotGeometry, *, reference: RobotGeometry = REFERENCE) -> float:
+    """m / m_ref sqrt(l / l_ref), to three significant digits: how push impulses compare across robots."""
+    k = geometry.leg_length / reference.leg_length
+    return float(f"{geometry.mass / reference.mass * math.sqrt(k):.3g}")
+
+
 def limit_fields() -> tuple[str, ...]:
     """The keys of a description's ``[limits]`` table (:class:`walker.gait.WalkLimits` fields)."""
     return tuple(_REF_LIMITS)
@@ -126,12 +193,12 @@ class DerivedSettings:
     foot_mass_height: float  # [m] its height above the sole
     weight_torso: float  # [-] IK weight of the torso orientation
     weight_posture: float  # [-] IK weight of a held-joint posture task
+    ik_extrapolate: float  # 1: the IK starts each tick from its last two solutions extrapolated; 0: from the last
     min_torso_height: float  # [m] fall: root body below this height
     max_tilt: float  # [rad] fall: root body tilted beyond this
 
     def walker_config_fields(self) -> dict[str, float | int]:
-        """The fields of today's :class:`walker.control.WalkerConfig` these settings give (foot_mass clipped
-        to its valid range there)."""
+        """The fields of :class:`walker.control.WalkerConfig` these settings give."""
         return {
             "control_dt": self.control_dt,
             "com_height": self.com_height,
@@ -141,9 +208,15 @@ class DerivedSettings:
             "zmp_toe": self.zmp_toe,
             "zmp_inward": self.zmp_inward,
             "zmp_path_stride": self.zmp_path_stride,
-            "foot_mass": min(self.foot_mass, 2.0),
+            "foot_mass": self.foot_mass,
             "foot_mass_height": self.foot_mass_height,
         }
+
+
+def _rounded(value: float) -> float:
+    """``value`` to 12 significant digits: a derived setting is a scale, not a measurement, and the reference robot
+    gets its tuned values exactly (its measured leg length differs from the tuned one in the last bit)."""
+    return float(f"{value:.12g}")
 
 
 def horizon_frames(com_height: float, dt: float, gravity: float = 9.81) -> int:
@@ -174,17 +247,21 @@ def derive_settings(
         "zmp_toe": r["zmp_toe"] * along,
         "zmp_inward": r["zmp_inward"] * across,
         "zmp_path_stride": r["zmp_path_stride"] * along,
-        "foot_mass": geometry.leg_mass,
+        "foot_mass": 0.0,
         "foot_mass_height": r["foot_mass_height"] * k,
         "weight_torso": r["weight_torso"] * k * k,
         "weight_posture": r["weight_posture"] * k * k,
+        "ik_extrapolate": 1.0 if geometry.ik_free_directions == 0 else 0.0,
         "min_torso_height": r["min_torso_height"] * geometry.root_height / reference.root_height,
         "max_tilt": math.radians(45.0),
     }
+    values = {key: _rounded(v) for key, v in values.items()}
     for key, v in (overrides or {}).items():
         if key not in values:
             raise ConfigError(f"unknown walker setting {key!r}; valid keys: {', '.join(values)}")
         values[key] = float(v)
+    if values["ik_extrapolate"] not in (0.0, 1.0):
+        raise ConfigError(f"walker.ik_extrapolate = {values['ik_extrapolate']!r} must be 0 or 1")
     if values["horizon"] != int(values["horizon"]) or values["horizon"] < 4:
         raise ConfigError(f"walker.horizon = {values['horizon']!r} must be a whole number of frames >= 4")
     return DerivedSettings(**values)
@@ -194,16 +271,8 @@ def derive_limits(
     geometry: RobotGeometry, overrides: dict[str, float] | None = None, *, reference: RobotGeometry = REFERENCE
 ) -> dict[str, float]:
     """:class:`walker.gait.WalkLimits` fields scaled from the reference robot's (module docstring)."""
-    k = geometry.leg_length / reference.leg_length
-    scale = {
-        "length": k,
-        "width": geometry.stance_width / reference.stance_width,
-        "speed": math.sqrt(k),
-        "time": math.sqrt(k),
-        "rate": 1.0 / math.sqrt(k),
-        "none": 1.0,
-    }
-    out = {name: value * scale[_LIMIT_SCALING[name]] for name, value in _REF_LIMITS.items()}
+    scale = similarity(geometry, reference)
+    out = {name: _rounded(value * scale[_LIMIT_SCALING[name]]) for name, value in _REF_LIMITS.items()}
     for key, v in (overrides or {}).items():
         if key not in out:
             raise ConfigError(f"unknown step limit {key!r}; valid keys: {', '.join(out)}")
