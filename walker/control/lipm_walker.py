@@ -31,10 +31,12 @@ from walker.control.config import WalkerConfig
 from walker.control.pattern import Pattern
 from walker.control.preview_law import PreviewLaw
 from walker.errors import ConfigError, DivergenceError
+from walker.frozen import frozen_result, make
 from walker.gait import FootstepPlan
 from walker.lipm import Correction, LipmParams, Observer, observer_gain, preview_gains
 
 
+@frozen_result  # built by LipmWalker.plan_frame
 @dataclass(frozen=True)
 class LipmTick:
     """What one frame planned: u(k), the next state, the reference ZMP of this frame, the correction."""
@@ -162,4 +164,5 @@ class LipmWalker:
                 f"x_hat(k + 1) = {x_next.tolist()} (rows c, dc/dt, p; columns x, y)"
             )
         self.k += 1
-        return LipmTick(u, x_next, np.array(reference, dtype=float), correction)
+        reference = np.array(reference, dtype=float)
+        return make(LipmTick, {"u": u, "x_next": x_next, "reference": reference, "correction": correction})

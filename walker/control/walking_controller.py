@@ -116,14 +116,17 @@ class WalkingController:
         # 1. estimation, and an early touch-down it shows
         est = self.estimator.update(record, p_world_soles=pattern.soles(record.t) if cfg.plan_anchors else None)
         self.estimate = est
-        self._touch_down(phase_at(pattern.plan, t_next), est, record.t)
+        plan = pattern.plan
+        phase = phase_at(plan, t_next)
+        self._touch_down(phase, est, record.t)
         # 2. the walker in the LIPM: observer, strategy, pattern law
         zmp = est.zmp.zmp
         correction = self.lipm_walker.correct(est.com, zmp, record.t)
         tick = self.lipm_walker.plan_frame(correction, est)
         x_next = tick.x_next
         # 3. body targets at t(k + 1), IK, servo targets
-        phase = phase_at(pattern.plan, t_next)
+        if pattern.plan is not plan:  # a touch-down or the strategy changed the plan
+            phase = phase_at(pattern.plan, t_next)
         poses = pattern.feet.poses(t_next, phase=phase)
         D, S = pattern.terms_at(k + 1)
         body = pattern.body
@@ -131,20 +134,15 @@ class WalkingController:
         zmp_next = body.whole_zmp(x_next[2], D, S)
         q_target, ik = self.body.command(com, x_next[1], poses["left"], poses["right"], phase.support, zmp_next)
         # 4. the log row
-        shift = self.lipm_walker.step_shift
+        # the values of PATTERN_COLUMNS, as floats (tolist: each entry's float, in one call per array)
         planned = (
-            float(tick.reference[0]),
-            float(tick.reference[1]),
-            float(com[0]),
-            float(com[1]),
-            float(zmp_next[0]),
-            float(zmp_next[1]),
-            float(x_next[1, 0]),
-            float(x_next[1, 1]),
+            *tick.reference.tolist(),
+            *com.tolist(),
+            *zmp_next.tolist(),
+            *x_next[1].tolist(),
             float(phase.index),
             SUPPORT_CODES[phase.support],
-            float(shift[0]),
-            float(shift[1]),
+            *self.lipm_walker.step_shift.tolist(),
         )
         info = self.recorder.row(k, est, correction.e, ik, planned)
         self.k += 1

@@ -48,6 +48,7 @@ from walker.estimation.orientation import OrientationFilter
 from walker.estimation.support import SupportTracker
 from walker.estimation.velocity import FilteredDifference
 from walker.estimation.zmp import ZMPMeasurement, measure_zmp, measure_zmp_clipped
+from walker.frozen import frozen_result, make
 from walker.gait.footsteps import Side, other_side
 from walker.interfaces import FSR_ORDER, SensorRecord
 from walker.kinematics.robot import RobotKinematics
@@ -122,6 +123,7 @@ class EstimatorConfig:
         check_range("EstimatorConfig.touchdown_force", self.touchdown_force, 0.0, lo_open=True, unit="N")
 
 
+@frozen_result  # built by StateEstimator.update
 @dataclass(frozen=True)
 class Estimate:
     """Everything estimated at one tick (world frame)."""
@@ -271,7 +273,7 @@ class StateEstimator:
         f_l = np.maximum(np.asarray(record.fsr_left, dtype=float), 0.0)
         f_r = np.maximum(np.asarray(record.fsr_right, dtype=float), 0.0)
         previous = self._tracker.support
-        force_l, force_r = float(f_l.sum()), float(f_r.sum())
+        force_l, force_r = float(_sum(f_l)), float(_sum(f_r))  # ndarray.sum without its Python wrapper
         support, changed = self._tracker.update(force_l, force_r)
         if p_world_soles is not None and p_world_support is None:
             p_world_support = p_world_soles[support]
@@ -299,8 +301,32 @@ class StateEstimator:
             zmp = measure_zmp(f_l, f_r, points[:4], points[4:], self.config.min_contact_force)
         v = self._velocity.update(record.t, base.com, hold=hold)
         threshold = self.config.touchdown_force
-        loaded = frozenset(side for side, f in (("left", force_l), ("right", force_r)) if f >= threshold)
-        return Estimate(record.t, support, changed, base, base.com, v, zmp, soles, com_odometry, loaded)
+        loaded = _LOADED[(force_l >= threshold, force_r >= threshold)]
+        return make(
+            Estimate,
+            {
+                "t": record.t,
+                "support": support,
+                "support_changed": changed,
+                "base": base,
+                "com": base.com,
+                "com_velocity": v,
+                "zmp": zmp,
+                "soles": soles,
+                "com_odometry": com_odometry,
+                "loaded": loaded,
+            },
+        )
+
+
+_sum = np.add.reduce
+# Estimate.loaded by (left loaded, right loaded)
+_LOADED = {
+    (False, False): frozenset(),
+    (True, False): frozenset(("left",)),
+    (False, True): frozenset(("right",)),
+    (True, True): frozenset(("left", "right")),
+}
 
 
 def _sole_position(side: Side, p_world_sole: Sequence[float] | np.ndarray) -> np.ndarray:
