@@ -22,7 +22,7 @@ native: $(STAMP)
 	$(MAKE) --no-print-directory -j$(NATIVE_JOBS) -f native/Makefile PY=$(PY)
 
 test: native
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 
 demo: native
 	$(PY) -m walker lipm fig2 --out results/paper

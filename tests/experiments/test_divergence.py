@@ -16,6 +16,7 @@ from walker.lipm import Observer
 from walker.robots import load_robot
 
 FRAME = 40
+pytestmark = pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")  # the NaN and inf
 
 
 def test_a_non_finite_observer_state_is_named_with_its_frame():
