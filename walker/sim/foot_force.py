@@ -54,7 +54,24 @@ def _points(points) -> list[np.ndarray]:
     return out
 
 
-class ContactFeet:
+class _SoleReadings:
+    """The four readings per foot from each foot's normal force and centre of pressure (:meth:`foot`)."""
+
+    _points: list[np.ndarray]  # per foot, the FSR-like points (x, y) in its sole frame
+
+    def foot(self, data: mujoco.MjData, side: int) -> tuple[float, np.ndarray]:
+        raise NotImplementedError
+
+    def __call__(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        out = []
+        for side in (0, 1):
+            normal, cop = self.foot(data, side)
+            n = self._points[side].shape[0]
+            out.append(split_force_over_fsrs(normal, cop, self._points[side]) if normal > 0.0 else np.zeros(n))
+        return out[0], out[1]
+
+
+class ContactFeet(_SoleReadings):
     """Readings from the per-foot contact sensors (module docstring)."""
 
     def __init__(self, model: mujoco.MjModel, contact: tuple[str, str], soles: tuple[str, str], points) -> None:
@@ -74,16 +91,8 @@ class ContactFeet:
         cop = R.T @ (block[7:10] - data.site_xpos[sid])
         return normal, cop[:2]
 
-    def __call__(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        out = []
-        for side in (0, 1):
-            normal, cop = self.foot(data, side)
-            n = self._points[side].shape[0]
-            out.append(split_force_over_fsrs(normal, cop, self._points[side]) if normal > 0.0 else np.zeros(n))
-        return out[0], out[1]
 
-
-class ForceTorqueFeet:
+class ForceTorqueFeet(_SoleReadings):
     """Readings from a force-torque sensor per sole (module docstring)."""
 
     def __init__(
@@ -105,11 +114,3 @@ class ForceTorqueFeet:
         if normal <= 0.0:
             return 0.0, np.full(2, np.nan)
         return normal, np.array([float(tau[1]) / normal, -float(tau[0]) / normal])
-
-    def __call__(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        out = []
-        for side in (0, 1):
-            normal, cop = self.foot(data, side)
-            n = self._points[side].shape[0]
-            out.append(split_force_over_fsrs(normal, cop, self._points[side]) if normal > 0.0 else np.zeros(n))
-        return out[0], out[1]
