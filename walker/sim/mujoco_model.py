@@ -16,6 +16,7 @@ Servo torque-speed models (``servo=``):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -29,11 +30,17 @@ def compile_mjcf(path: Path) -> mujoco.MjModel:
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: model file not found")
+    return compile_strictly(path, lambda: mujoco.MjModel.from_xml_path(str(path)))
+
+
+def compile_strictly(path: Path | str, compile: Callable[[], mujoco.MjModel]) -> mujoco.MjModel:
+    """``compile()`` with MuJoCo's compiler warnings caught: a failure or any warning is a :class:`ModelError`
+    naming ``path``."""
     messages: list[str] = []
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(messages.append)
     try:
-        model = mujoco.MjModel.from_xml_path(str(path))
+        model = compile()
     except ValueError as exc:
         raise ModelError(f"{path}: MuJoCo could not compile the model: {exc}") from None
     finally:

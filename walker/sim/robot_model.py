@@ -51,6 +51,7 @@ from walker.errors import ModelError
 from walker.robots.description import SIDES, Frame, Problems, RobotDescription
 from walker.robots.kinematics import fsr_site_layout, rpy_matrix
 from walker.robots.paths import resolve_path
+from walker.sim.mujoco_model import compile_strictly, keyframe_data
 from walker.sim.mujoco_sensors import SensorMap
 
 ROOT_JOINT = "root"
@@ -83,8 +84,6 @@ class MujocoRobot:
     keyframe: str = STAND_KEY
 
     def stand_data(self) -> mujoco.MjData:
-        from walker.sim.mujoco_model import keyframe_data
-
         return keyframe_data(self.model, self.keyframe)
 
 
@@ -516,18 +515,7 @@ class _Builder:
         return name, True
 
     def compile(self) -> mujoco.MjModel:
-        messages: list[str] = []
-        previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(messages.append)
-        try:
-            model = self.spec.compile()
-        except ValueError as exc:
-            raise ModelError(f"{self.path}: MuJoCo could not compile the model: {exc}") from None
-        finally:
-            mujoco.set_mju_user_warning(previous)
-        if messages:
-            raise ModelError(f"{self.path}: MuJoCo compiler warning(s): " + "; ".join(m.strip() for m in messages))
-        return model
+        return compile_strictly(self.path, self.spec.compile)
 
 
 def _hinges(model: mujoco.MjModel) -> dict[str, int]:
