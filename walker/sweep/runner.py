@@ -401,8 +401,7 @@ def _reuse(
             errors += 1
             continue
         # a parameter an older spec left out ran at the base's value (locate checked it): the summary says so
-        missing = {k: identity.base.get(k) for k in spec.parameters() if k not in row}
-        rows[rid] = {**row, **missing, "index": index}
+        rows[rid] = {**row, **spec.parameters_of(row, identity), "index": index}
         done.add(rid)
     if aside:
         warn(

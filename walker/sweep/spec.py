@@ -223,8 +223,11 @@ class SweepSpec:
         if isinstance(seed, bool) or seed not in self.seeds:
             return None
         index = position * len(self.seeds) + self.seeds.index(seed)
-        params = {k: values[k] if k in values else identity.base.get(k) for k in self.parameters()}
-        return index if identity.of(params, seed) == run_id else None
+        return index if identity.of(self.parameters_of(values, identity), seed) == run_id else None
+
+    def parameters_of(self, values: Mapping[str, Any], identity: Identity) -> dict[str, Any]:
+        """This spec's parameters as a record of ``values`` ran them: one the record lacks at the base's value."""
+        return {k: values[k] if k in values else identity.base.get(k) for k in self.parameters()}
 
     def runs(self, identity: Identity | None = None) -> list[RunSpec]:
         """Every run, as a list (:meth:`iter_runs` for big sweeps)."""
